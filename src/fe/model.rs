@@ -1,0 +1,157 @@
+//! Data types of a frame model. Plain data with public fields; [`FrameModel::validate`]
+//! checks a model built by hand or read from a file.
+
+/// Index of a DoF within a node: 0..3 translations ux, uy, uz (m), 3..6 rotations rx, ry, rz
+/// (rad), about the node's DoF axes (global axes unless the node has a frame).
+pub type Dof = usize;
+
+/// A node: a point with 6 DoFs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Node {
+    /// User-facing identifier (unique in the model).
+    pub id: usize,
+    /// Position in global coordinates, m.
+    pub xyz: [f64; 3],
+    /// Optional DoF frame: `frame[k]` is the k-th local axis as a unit vector in global
+    /// coordinates (rows of the rotation matrix global -> local). When set, the node's six
+    /// DoFs (and its fixed DoFs and constraint terms) are along these axes, which makes joints
+    /// with inclined axes (R, H, cylindrical) one-term constraints.
+    pub frame: Option<[[f64; 3]; 3]>,
+}
+
+/// Isotropic linear-elastic material.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    pub name: String,
+    /// Young's modulus, Pa.
+    pub e: f64,
+    /// Shear modulus, Pa.
+    pub g: f64,
+    /// Density, kg/m^3.
+    pub rho: f64,
+}
+
+/// Cross-section properties.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    pub name: String,
+    /// Area, m^2.
+    pub a: f64,
+    /// Second moment about local y, m^4 (bending in the local x-z plane).
+    pub iy: f64,
+    /// Second moment about local z, m^4 (bending in the local x-y plane).
+    pub iz: f64,
+    /// St-Venant torsion constant, m^4 (torsional stiffness G J).
+    pub j: f64,
+    /// Polar second moment Iy + Iz, m^4 (torsional inertia rho Ip).
+    pub ip: f64,
+}
+
+impl Section {
+    /// Solid rectangle with side `dy` along local y and `dz` along local z (m).
+    /// A = dy dz, Iz = dz dy^3/12, Iy = dy dz^3/12, Ip = Iy + Iz, and the torsion constant
+    /// J = a b^3 (1/3 - 0.21 (b/a) (1 - b^4/(12 a^4))) with a the longer, b the shorter side
+    /// (the convention of `tests/data/CONVENTIONS.json`).
+    pub fn solid_rectangle(name: impl Into<String>, dy: f64, dz: f64) -> Self {
+        let a = dy.max(dz);
+        let b = dy.min(dz);
+        let iz = dz * dy.powi(3) / 12.0;
+        let iy = dy * dz.powi(3) / 12.0;
+        let j = a * b.powi(3) * (1.0 / 3.0 - 0.21 * (b / a) * (1.0 - b.powi(4) / (12.0 * a.powi(4))));
+        Section { name: name.into(), a: dy * dz, iy, iz, j, ip: iy + iz }
+    }
+
+    /// Solid circle of diameter `d` (m): A = pi d^2/4, Iy = Iz = pi d^4/64, J = Ip = pi d^4/32.
+    pub fn solid_circle(name: impl Into<String>, d: f64) -> Self {
+        let pi = std::f64::consts::PI;
+        let i = pi * d.powi(4) / 64.0;
+        Section { name: name.into(), a: pi * d * d / 4.0, iy: i, iz: i, j: 2.0 * i, ip: 2.0 * i }
+    }
+}
+
+/// A 3D Euler-Bernoulli beam element between two nodes (12 DoF, no shear deformation,
+/// consistent mass).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Beam {
+    pub id: usize,
+    /// Node ids `[i, j]`; the local x axis runs from i to j.
+    pub nodes: [usize; 2],
+    /// Index into [`FrameModel::sections`].
+    pub section: usize,
+    /// Index into [`FrameModel::materials`].
+    pub material: usize,
+    /// Orientation vector in the local x-z plane (global coordinates): local
+    /// y = unit(vecxz x x), z = x x y. Must not be parallel to the element.
+    pub vecxz: [f64; 3],
+}
+
+/// A lumped (rigid-body) mass attached to a node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodalMass {
+    pub node: usize,
+    /// Translational mass along global x, y, z, kg (equal for a rigid body).
+    pub mass: [f64; 3],
+    /// Rotary inertia about the mass centre, global axes, kg m^2 (symmetric).
+    pub inertia: [[f64; 3]; 3],
+    /// Offset of the mass centre from the node, global coordinates, m.
+    pub offset: [f64; 3],
+}
+
+/// A linear spring between nodes a and b: force on b = -k (u_b - u_a), with `k` a 6x6
+/// stiffness on the relative displacement, in global coordinates (N/m, N m/rad; symmetric).
+/// The element stiffness is [[k, -k], [-k, k]]. The paper's S joints are 3-axis springs
+/// (eqs. (32)-(33)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spring {
+    pub id: usize,
+    pub nodes: [usize; 2],
+    pub k: [[f64; 6]; 6],
+}
+
+impl Spring {
+    /// A spring with a diagonal stiffness: `k[d]` on DoF d (0..6), global axes.
+    pub fn diagonal(id: usize, nodes: [usize; 2], k: [f64; 6]) -> Self {
+        let mut m = [[0.0; 6]; 6];
+        for d in 0..6 {
+            m[d][d] = k[d];
+        }
+        Spring { id, nodes, k: m }
+    }
+}
+
+/// One term of a constraint: `coef * u[node][dof]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Term {
+    pub node: usize,
+    pub dof: Dof,
+    pub coef: f64,
+}
+
+/// A linear multi-point constraint `u[slave_node][slave_dof] = sum of terms`.
+/// Masters may themselves be slaves of other constraints (chains are resolved); a DoF may be
+/// the slave of at most one constraint and must not be fixed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Constraint {
+    pub slave_node: usize,
+    pub slave_dof: Dof,
+    pub terms: Vec<Term>,
+}
+
+/// The model: everything needed to assemble M and K.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FrameModel {
+    pub nodes: Vec<Node>,
+    pub materials: Vec<Material>,
+    pub sections: Vec<Section>,
+    pub beams: Vec<Beam>,
+    pub masses: Vec<NodalMass>,
+    pub springs: Vec<Spring>,
+    /// Fixed DoFs `(node id, dof)`.
+    pub fixed: Vec<(usize, Dof)>,
+    pub constraints: Vec<Constraint>,
+    /// Gravity acceleration vector, m/s^2 (for the load vector of eq. (12)); none by default.
+    pub gravity: Option<[f64; 3]>,
+    /// External nodal loads `(node id, [Fx, Fy, Fz, Mx, My, Mz])` along the node's DoF axes,
+    /// N and N m.
+    pub loads: Vec<(usize, [f64; 6])>,
+}
