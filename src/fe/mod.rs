@@ -9,7 +9,19 @@
 //! (34)), which nobody writes by hand.
 //!
 //! Units are SI throughout: m, kg, s, N, Pa, rad.
+//!
+//! * [`beam`]: the element (eqs. (7)-(12)).
+//! * [`assemble`]: DoF numbering and global K, M, F.
+//! * [`constraints`]: the transformation T and the reduced system.
+//! * [`joints`]: helpers that emit the constraints of R, H, cylindrical joints and rigid links.
 
+pub mod assemble;
+pub mod beam;
+pub mod constraints;
+pub mod error;
 pub mod model;
 
+pub use assemble::{assemble, Assembled, DofMap};
+pub use constraints::Reduction;
+pub use error::FeError;
 pub use model::*;

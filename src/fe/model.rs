@@ -155,3 +155,92 @@ pub struct FrameModel {
     /// N and N m.
     pub loads: Vec<(usize, [f64; 6])>,
 }
+
+impl FrameModel {
+    /// Check the model's values and references: at least one node, unique finite nodes with
+    /// orthonormal frames, E > 0, G > 0, rho >= 0, positive section properties (Ip >= 0),
+    /// elements naming existing nodes/materials/sections with non-zero length and a vecxz not
+    /// parallel to the axis, non-negative finite masses, finite springs, loads and gravity,
+    /// DoF indices in 0..6. Constraint structure is checked by
+    /// [`Reduction::new`](super::constraints::Reduction::new).
+    pub fn validate(&self) -> Result<(), super::error::FeError> {
+        use super::error::FeError;
+        let bad = |what, index, field, value: f64| FeError::BadValue { what, index, field, value };
+        if self.nodes.is_empty() {
+            return Err(FeError::Empty);
+        }
+        let map = super::assemble::DofMap::new(self)?;
+        for n in &self.nodes {
+            if !n.xyz.iter().all(|c| c.is_finite()) {
+                return Err(FeError::BadNode(n.id));
+            }
+            if let Some(f) = n.frame {
+                let r = nalgebra::Matrix3::from_fn(|i, j| f[i][j]);
+                let e = (r * r.transpose() - nalgebra::Matrix3::identity()).norm();
+                if !(e < 1e-9) {
+                    return Err(FeError::BadNode(n.id));
+                }
+            }
+        }
+        for (i, m) in self.materials.iter().enumerate() {
+            for (field, v, zero_ok) in [("E", m.e, false), ("G", m.g, false), ("rho", m.rho, true)] {
+                if !v.is_finite() || v < 0.0 || (v == 0.0 && !zero_ok) {
+                    return Err(bad("material", i, field, v));
+                }
+            }
+        }
+        for (i, s) in self.sections.iter().enumerate() {
+            for (field, v, zero_ok) in [("A", s.a, false), ("Iy", s.iy, false), ("Iz", s.iz, false), ("J", s.j, false), ("Ip", s.ip, true)] {
+                if !v.is_finite() || v < 0.0 || (v == 0.0 && !zero_ok) {
+                    return Err(bad("section", i, field, v));
+                }
+            }
+        }
+        for b in &self.beams {
+            let pi = map.node_or(b.nodes[0], "element")?;
+            let pj = map.node_or(b.nodes[1], "element")?;
+            if b.material >= self.materials.len() {
+                return Err(FeError::UnknownRef { element: b.id, what: "material", index: b.material });
+            }
+            if b.section >= self.sections.len() {
+                return Err(FeError::UnknownRef { element: b.id, what: "section", index: b.section });
+            }
+            super::beam::local_axes(self.nodes[pi].xyz, self.nodes[pj].xyz, b.vecxz)
+                .map_err(|err| FeError::Element { element: b.id, err })?;
+        }
+        for (i, m) in self.masses.iter().enumerate() {
+            map.node_or(m.node, "nodal mass")?;
+            if let Some(&v) = m.mass.iter().find(|v| !v.is_finite() || **v < 0.0) {
+                return Err(bad("nodal mass", i, "mass", v));
+            }
+            if let Some(&v) = m.inertia.iter().flatten().chain(m.offset.iter()).find(|v| !v.is_finite()) {
+                return Err(bad("nodal mass", i, "inertia/offset", v));
+            }
+        }
+        for (i, s) in self.springs.iter().enumerate() {
+            map.node_or(s.nodes[0], "spring")?;
+            map.node_or(s.nodes[1], "spring")?;
+            if let Some(&v) = s.k.iter().flatten().find(|v| !v.is_finite()) {
+                return Err(bad("spring", i, "k", v));
+            }
+        }
+        for (i, (id, l)) in self.loads.iter().enumerate() {
+            map.node_or(*id, "load")?;
+            if let Some(&v) = l.iter().find(|v| !v.is_finite()) {
+                return Err(bad("load", i, "value", v));
+            }
+        }
+        if let Some(g) = self.gravity {
+            if let Some(&v) = g.iter().find(|v| !v.is_finite()) {
+                return Err(bad("gravity", 0, "value", v));
+            }
+        }
+        for &(id, d) in &self.fixed {
+            map.node_or(id, "fixed")?;
+            if d >= 6 {
+                return Err(FeError::BadDof { what: "fixed", node: id, dof: d });
+            }
+        }
+        Ok(())
+    }
+}

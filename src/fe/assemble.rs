@@ -1,0 +1,244 @@
+//! Assembly of the global stiffness K, mass M and load F of a [`FrameModel`] (the sums
+//! `sum J^T M^e J` of eqs. (13)-(14) done by DoF numbering instead of by hand).
+//!
+//! DoF numbering: 6 per node in node order, `6 * position + dof`. A node with a `frame` has its
+//! DoFs along its local axes: every block touching it is transformed by `G = diag(R^T, R^T)`
+//! (R the frame, rows = local axes), i.e. `K_n = G^T K G` for `u_global = G u_node`.
+
+use std::collections::HashMap;
+
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+use super::beam::{self, Mat12};
+use super::error::FeError;
+use super::model::{Dof, FrameModel, NodalMass};
+
+/// Global DoF numbering: node id -> position; DoF `6 * position + dof`.
+#[derive(Debug, Clone)]
+pub struct DofMap {
+    pos: HashMap<usize, usize>,
+    n_nodes: usize,
+}
+
+impl DofMap {
+    /// Numbering of the model's nodes; fails on duplicate ids.
+    pub fn new(model: &FrameModel) -> Result<Self, FeError> {
+        let mut pos = HashMap::with_capacity(model.nodes.len());
+        for (i, n) in model.nodes.iter().enumerate() {
+            if pos.insert(n.id, i).is_some() {
+                return Err(FeError::DuplicateNode(n.id));
+            }
+        }
+        Ok(DofMap { pos, n_nodes: model.nodes.len() })
+    }
+    /// Position of a node id in `model.nodes`.
+    pub fn node(&self, id: usize) -> Option<usize> {
+        self.pos.get(&id).copied()
+    }
+    /// Position of a node, or a [`FeError::MissingNode`] naming `what` asked.
+    pub fn node_or(&self, id: usize, what: &'static str) -> Result<usize, FeError> {
+        self.node(id).ok_or(FeError::MissingNode { what, node: id })
+    }
+    /// Global index of `(node id, dof)`.
+    pub fn dof(&self, id: usize, dof: Dof) -> Option<usize> {
+        if dof >= 6 {
+            return None;
+        }
+        self.node(id).map(|p| 6 * p + dof)
+    }
+    /// Total number of DoFs (6 per node).
+    pub fn n_dofs(&self) -> usize {
+        6 * self.n_nodes
+    }
+    /// Number of nodes.
+    pub fn n_nodes(&self) -> usize {
+        self.n_nodes
+    }
+}
+
+/// Assembled global matrices as (row, col, value) triplets with duplicates (summed when a
+/// sparse matrix is built), and the load vector; all along the nodes' DoF axes.
+#[derive(Debug, Clone)]
+pub struct Assembled {
+    /// Number of DoFs.
+    pub n: usize,
+    /// Stiffness triplets (both triangles), N/m, N/rad, N m/rad.
+    pub k: Vec<(usize, usize, f64)>,
+    /// Mass triplets (both triangles), kg, kg m, kg m^2.
+    pub m: Vec<(usize, usize, f64)>,
+    /// Load vector: external loads plus gravity (eq. (12)), N and N m.
+    pub f: Vec<f64>,
+}
+
+impl Assembled {
+    /// Dense copy of a triplet list (for tests and small problems).
+    pub fn dense(n: usize, t: &[(usize, usize, f64)]) -> nalgebra::DMatrix<f64> {
+        let mut a = nalgebra::DMatrix::zeros(n, n);
+        for &(i, j, v) in t {
+            a[(i, j)] += v;
+        }
+        a
+    }
+}
+
+/// Skew matrix `S(c)` with `S(c) w = c x w`.
+pub fn skew(c: Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -c.z, c.y, c.z, 0.0, -c.x, -c.y, c.x, 0.0)
+}
+
+/// 6x6 rigid-body mass matrix of a lumped mass at a node (global axes): with the mass-centre
+/// velocity `v + w x c = A [v; w]`, `A = [I, -S(c)]`, the kinetic energy gives
+/// `M = A^T diag(mx, my, mz) A + diag(0, J)`, i.e. `[[m I, -m S(c)], [m S(c), J + m S(c)^T S(c)]]`
+/// for equal masses, generalized to per-axis masses.
+pub fn lumped_mass_matrix(nm: &NodalMass) -> SMatrix<f64, 6, 6> {
+    let a = lumped_a(nm);
+    let d = Matrix3::from_diagonal(&Vector3::from(nm.mass));
+    let mut m = a.transpose() * d * a;
+    let j = Matrix3::from_fn(|r, c| nm.inertia[r][c]);
+    let mut jb = m.fixed_view_mut::<3, 3>(3, 3);
+    jb += j;
+    m
+}
+
+fn lumped_a(nm: &NodalMass) -> SMatrix<f64, 3, 6> {
+    let mut a = SMatrix::<f64, 3, 6>::zeros();
+    a.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+    a.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-skew(Vector3::from(nm.offset))));
+    a
+}
+
+fn frame_g(model: &FrameModel, pos: usize) -> Option<Matrix3<f64>> {
+    // u_global = R^T u_node per 3-block
+    model.nodes[pos].frame.map(|f| Matrix3::from_fn(|r, c| f[r][c]).transpose())
+}
+
+/// Transform a block of `6 * nodes.len()` global DoFs to node DoFs in place: `A <- G^T A G`.
+fn to_node_axes<const N: usize>(model: &FrameModel, nodes: &[usize], a: &mut SMatrix<f64, N, N>) {
+    for (b, &p) in nodes.iter().enumerate() {
+        if let Some(g) = frame_g(model, p) {
+            for h in 0..2 {
+                let o = 6 * b + 3 * h;
+                // rows: G^T A ; cols: A G
+                let rows = g.transpose() * a.fixed_view::<3, N>(o, 0);
+                a.fixed_view_mut::<3, N>(o, 0).copy_from(&rows);
+                let cols = a.fixed_view::<N, 3>(0, o) * g;
+                a.fixed_view_mut::<N, 3>(0, o).copy_from(&cols);
+            }
+        }
+    }
+}
+
+fn vec_to_node_axes<const N: usize>(model: &FrameModel, nodes: &[usize], f: &mut SVector<f64, N>) {
+    for (b, &p) in nodes.iter().enumerate() {
+        if let Some(g) = frame_g(model, p) {
+            for h in 0..2 {
+                let o = 6 * b + 3 * h;
+                let v = g.transpose() * f.fixed_rows::<3>(o);
+                f.fixed_rows_mut::<3>(o).copy_from(&v);
+            }
+        }
+    }
+}
+
+fn push_block<const N: usize>(out: &mut Vec<(usize, usize, f64)>, nodes: &[usize], a: &SMatrix<f64, N, N>) {
+    for r in 0..N {
+        for c in 0..N {
+            let v = a[(r, c)];
+            if v != 0.0 {
+                out.push((6 * nodes[r / 6] + r % 6, 6 * nodes[c / 6] + c % 6, v));
+            }
+        }
+    }
+}
+
+/// Element matrices of beam `e` in the nodes' DoF axes, with its node positions.
+pub fn beam_blocks(model: &FrameModel, map: &DofMap, e: usize) -> Result<([usize; 2], Mat12, Mat12, beam::BeamMatrices), FeError> {
+    let b = &model.beams[e];
+    let pi = map.node_or(b.nodes[0], "element")?;
+    let pj = map.node_or(b.nodes[1], "element")?;
+    let mat = model.materials.get(b.material).ok_or(FeError::UnknownRef { element: b.id, what: "material", index: b.material })?;
+    let sec = model.sections.get(b.section).ok_or(FeError::UnknownRef { element: b.id, what: "section", index: b.section })?;
+    let bm = beam::beam_matrices(model.nodes[pi].xyz, model.nodes[pj].xyz, b.vecxz, mat.e, mat.g, mat.rho, sec)
+        .map_err(|err| FeError::Element { element: b.id, err })?;
+    let mut k = bm.k;
+    let mut m = bm.m;
+    to_node_axes(model, &[pi, pj], &mut k);
+    to_node_axes(model, &[pi, pj], &mut m);
+    Ok(([pi, pj], k, m, bm))
+}
+
+/// Assemble K, M and F of a validated model (call [`FrameModel::validate`] first for the
+/// value checks; this function checks only references and geometry).
+pub fn assemble(model: &FrameModel) -> Result<Assembled, FeError> {
+    let map = DofMap::new(model)?;
+    let n = map.n_dofs();
+    let mut k = Vec::with_capacity(model.beams.len() * 144 + model.springs.len() * 144);
+    let mut m = Vec::with_capacity(model.beams.len() * 144 + model.masses.len() * 36);
+    let mut f = vec![0.0; n];
+    for e in 0..model.beams.len() {
+        let (nodes, ke, me, bm) = beam_blocks(model, &map, e)?;
+        push_block(&mut k, &nodes, &ke);
+        push_block(&mut m, &nodes, &me);
+        if let Some(g) = model.gravity {
+            let b = &model.beams[e];
+            let (rho, a) = (model.materials[b.material].rho, model.sections[b.section].a);
+            let mut fe = beam::gravity_load(&bm.r, bm.len, rho, a, g);
+            vec_to_node_axes(model, &nodes, &mut fe);
+            for (r, v) in fe.iter().enumerate() {
+                f[6 * nodes[r / 6] + r % 6] += v;
+            }
+        }
+    }
+    for nm in &model.masses {
+        let p = map.node_or(nm.node, "nodal mass")?;
+        let mut mm = lumped_mass_matrix(nm);
+        to_node_axes(model, &[p], &mut mm);
+        push_block(&mut m, &[p], &mm);
+        if let Some(g) = model.gravity {
+            // the weight D g acts at the mass centre: node force D g, moment c x (D g) = A^T D g
+            let dg = Vector3::from(nm.mass).component_mul(&Vector3::from(g));
+            let mut fe: SVector<f64, 6> = lumped_a(nm).transpose() * dg;
+            vec_to_node_axes(model, &[p], &mut fe);
+            for r in 0..6 {
+                f[6 * p + r] += fe[r];
+            }
+        }
+    }
+    for s in &model.springs {
+        let pa = map.node_or(s.nodes[0], "spring")?;
+        let pb = map.node_or(s.nodes[1], "spring")?;
+        let ks = SMatrix::<f64, 6, 6>::from_fn(|r, c| s.k[r][c]);
+        let mut kk = SMatrix::<f64, 12, 12>::zeros();
+        kk.fixed_view_mut::<6, 6>(0, 0).copy_from(&ks);
+        kk.fixed_view_mut::<6, 6>(6, 6).copy_from(&ks);
+        kk.fixed_view_mut::<6, 6>(0, 6).copy_from(&(-ks));
+        kk.fixed_view_mut::<6, 6>(6, 0).copy_from(&(-ks));
+        to_node_axes(model, &[pa, pb], &mut kk);
+        push_block(&mut k, &[pa, pb], &kk);
+    }
+    for (id, load) in &model.loads {
+        let p = map.node_or(*id, "load")?;
+        for d in 0..6 {
+            f[6 * p + d] += load[d];
+        }
+    }
+    Ok(Assembled { n, k, m, f })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lumped_mass_matches_rigid_body_formula() {
+        let nm = NodalMass { node: 1, mass: [2.0; 3], inertia: [[0.3, 0.01, 0.0], [0.01, 0.4, 0.02], [0.0, 0.02, 0.5]], offset: [0.1, -0.2, 0.3] };
+        let m = lumped_mass_matrix(&nm);
+        let s = skew(Vector3::from(nm.offset));
+        let j = Matrix3::from_fn(|r, c| nm.inertia[r][c]);
+        let expect_12 = -2.0 * s;
+        let expect_22 = j + 2.0 * s.transpose() * s;
+        assert!((m.fixed_view::<3, 3>(0, 3) - expect_12).norm() < 1e-15);
+        assert!((m.fixed_view::<3, 3>(3, 0) - 2.0 * s).norm() < 1e-15);
+        assert!((m.fixed_view::<3, 3>(3, 3) - expect_22).norm() < 1e-15);
+    }
+}

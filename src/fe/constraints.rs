@@ -1,0 +1,215 @@
+//! Elimination of fixed DoFs and linear multi-point constraints by a transformation
+//! `u = T u_r`: `M_r = T^T M T`, `K_r = T^T K T`, `F_r = T^T F`.
+//!
+//! This generalizes the paper's boundary/compatibility matrices B (eq. (17)), D (eq. (30))
+//! and A (eq. (34)): each row of T is a unit vector for a free DoF, zero for a fixed DoF, and
+//! the resolved combination of free DoFs for a slave. Chains (a master that is itself a slave)
+//! are resolved recursively; cycles, a slave constrained twice, a fixed slave and references
+//! to missing nodes or DoFs are [`FeError`]s.
+
+use faer::sparse::{SparseColMat, Triplet};
+
+use super::assemble::DofMap;
+use super::error::FeError;
+use super::model::FrameModel;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Status {
+    Free(usize),
+    Fixed,
+    Slave(usize),
+}
+
+/// The transformation `u = T u_r` of a model: T stored by rows (each a short list).
+#[derive(Debug, Clone)]
+pub struct Reduction {
+    /// Number of full DoFs (6 per node).
+    pub n_full: usize,
+    /// Number of reduced (free, independent) DoFs.
+    pub n_reduced: usize,
+    /// `rows[i]`: the nonzeros `(reduced index, coef)` of row i of T.
+    pub rows: Vec<Vec<(usize, f64)>>,
+    /// Full DoF index of each reduced DoF.
+    pub free: Vec<usize>,
+}
+
+impl Reduction {
+    /// Build T from the model's fixed DoFs and constraints.
+    pub fn new(model: &FrameModel, map: &DofMap) -> Result<Self, FeError> {
+        let n = map.n_dofs();
+        let mut status = vec![Status::Free(0); n];
+        for &(id, d) in &model.fixed {
+            let i = map.dof(id, d).ok_or_else(|| bad(map, "fixed", id, d))?;
+            status[i] = Status::Fixed;
+        }
+        for (c, con) in model.constraints.iter().enumerate() {
+            let i = map.dof(con.slave_node, con.slave_dof).ok_or_else(|| bad(map, "constraint slave", con.slave_node, con.slave_dof))?;
+            match status[i] {
+                Status::Fixed => return Err(FeError::FixedSlave { node: con.slave_node, dof: con.slave_dof }),
+                Status::Slave(_) => return Err(FeError::SlaveTwice { node: con.slave_node, dof: con.slave_dof }),
+                Status::Free(_) => status[i] = Status::Slave(c),
+            }
+            for t in &con.terms {
+                map.dof(t.node, t.dof).ok_or_else(|| bad(map, "constraint term", t.node, t.dof))?;
+                if !t.coef.is_finite() {
+                    return Err(FeError::BadValue { what: "constraint", index: c, field: "coef", value: t.coef });
+                }
+            }
+        }
+        let mut free = Vec::new();
+        for (i, s) in status.iter_mut().enumerate() {
+            if let Status::Free(_) = s {
+                *s = Status::Free(free.len());
+                free.push(i);
+            }
+        }
+        if free.is_empty() {
+            return Err(FeError::NoFreeDof);
+        }
+        let mut rows: Vec<Option<Vec<(usize, f64)>>> = vec![None; n];
+        let mut visiting = vec![false; n];
+        for i in 0..n {
+            resolve(i, model, map, &status, &mut rows, &mut visiting)?;
+        }
+        Ok(Reduction { n_full: n, n_reduced: free.len(), rows: rows.into_iter().map(|r| r.unwrap_or_default()).collect(), free })
+    }
+
+    /// T as a sparse `n_full x n_reduced` matrix.
+    pub fn t_matrix(&self) -> SparseColMat<usize, f64> {
+        let trip: Vec<_> = self.rows.iter().enumerate().flat_map(|(i, r)| r.iter().map(move |&(j, v)| Triplet::new(i, j, v))).collect();
+        SparseColMat::try_new_from_triplets(self.n_full, self.n_reduced, &trip).expect("valid triplets")
+    }
+
+    /// Triplets of `T^T A T` from the triplets of A (duplicates allowed, summed later).
+    pub fn reduce_triplets(&self, a: &[(usize, usize, f64)]) -> Vec<Triplet<usize, usize, f64>> {
+        let mut out = Vec::with_capacity(a.len());
+        for &(i, j, v) in a {
+            for &(p, tp) in &self.rows[i] {
+                for &(q, tq) in &self.rows[j] {
+                    out.push(Triplet::new(p, q, tp * v * tq));
+                }
+            }
+        }
+        out
+    }
+
+    /// `T^T A T` as a sparse matrix (duplicates summed).
+    pub fn reduce_matrix(&self, a: &[(usize, usize, f64)]) -> SparseColMat<usize, f64> {
+        SparseColMat::try_new_from_triplets(self.n_reduced, self.n_reduced, &self.reduce_triplets(a)).expect("valid triplets")
+    }
+
+    /// `T^T f`.
+    pub fn reduce_vector(&self, f: &[f64]) -> Vec<f64> {
+        let mut r = vec![0.0; self.n_reduced];
+        for (i, row) in self.rows.iter().enumerate() {
+            for &(p, t) in row {
+                r[p] += t * f[i];
+            }
+        }
+        r
+    }
+
+    /// `u = T u_r`: all node DoFs from the reduced ones.
+    pub fn expand(&self, ur: &[f64]) -> Vec<f64> {
+        self.rows.iter().map(|row| row.iter().map(|&(p, t)| t * ur[p]).sum()).collect()
+    }
+}
+
+fn bad(map: &DofMap, what: &'static str, node: usize, dof: usize) -> FeError {
+    if map.node(node).is_none() {
+        FeError::MissingNode { what, node }
+    } else {
+        FeError::BadDof { what, node, dof }
+    }
+}
+
+fn resolve(
+    i: usize,
+    model: &FrameModel,
+    map: &DofMap,
+    status: &[Status],
+    rows: &mut Vec<Option<Vec<(usize, f64)>>>,
+    visiting: &mut Vec<bool>,
+) -> Result<(), FeError> {
+    if rows[i].is_some() {
+        return Ok(());
+    }
+    match status[i] {
+        Status::Free(r) => rows[i] = Some(vec![(r, 1.0)]),
+        Status::Fixed => rows[i] = Some(Vec::new()),
+        Status::Slave(c) => {
+            let con = &model.constraints[c];
+            if visiting[i] {
+                return Err(FeError::Cycle { node: con.slave_node, dof: con.slave_dof });
+            }
+            visiting[i] = true;
+            let mut acc: Vec<(usize, f64)> = Vec::new();
+            for t in &con.terms {
+                let j = map.dof(t.node, t.dof).expect("checked");
+                resolve(j, model, map, status, rows, visiting)?;
+                for &(p, v) in rows[j].as_ref().expect("resolved") {
+                    acc.push((p, t.coef * v));
+                }
+            }
+            acc.sort_by_key(|e| e.0);
+            let mut merged: Vec<(usize, f64)> = Vec::with_capacity(acc.len());
+            for (p, v) in acc {
+                match merged.last_mut() {
+                    Some(last) if last.0 == p => last.1 += v,
+                    _ => merged.push((p, v)),
+                }
+            }
+            merged.retain(|e| e.1 != 0.0);
+            visiting[i] = false;
+            rows[i] = Some(merged);
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fe::model::{Constraint, Node, Term};
+
+    fn model(n: usize) -> FrameModel {
+        FrameModel {
+            nodes: (0..n).map(|i| Node { id: i + 1, xyz: [i as f64, 0.0, 0.0], frame: None }).collect(),
+            ..Default::default()
+        }
+    }
+    fn con(sn: usize, sd: usize, terms: &[(usize, usize, f64)]) -> Constraint {
+        Constraint { slave_node: sn, slave_dof: sd, terms: terms.iter().map(|&(node, dof, coef)| Term { node, dof, coef }).collect() }
+    }
+
+    #[test]
+    fn chains_resolve_and_errors_are_typed() {
+        let mut m = model(3);
+        m.fixed.push((1, 1));
+        // u3.x = 2 u2.x, u2.x = u1.x + 3 u1.y (fixed, drops out)
+        m.constraints.push(con(3, 0, &[(2, 0, 2.0)]));
+        m.constraints.push(con(2, 0, &[(1, 0, 1.0), (1, 1, 3.0)]));
+        let map = DofMap::new(&m).unwrap();
+        let r = Reduction::new(&m, &map).unwrap();
+        assert_eq!(r.n_reduced, 18 - 3);
+        assert_eq!(r.rows[12], vec![(0, 2.0)]);
+        assert_eq!(r.rows[6], vec![(0, 1.0)]);
+        assert!(r.rows[1].is_empty());
+
+        let mut c = m.clone();
+        c.constraints.push(con(1, 0, &[(3, 0, 1.0)]));
+        assert!(matches!(Reduction::new(&c, &map), Err(FeError::Cycle { .. })));
+        let mut c = m.clone();
+        c.constraints.push(con(3, 0, &[(1, 2, 1.0)]));
+        assert_eq!(Reduction::new(&c, &map).unwrap_err(), FeError::SlaveTwice { node: 3, dof: 0 });
+        let mut c = m.clone();
+        c.constraints.push(con(1, 1, &[(1, 2, 1.0)]));
+        assert_eq!(Reduction::new(&c, &map).unwrap_err(), FeError::FixedSlave { node: 1, dof: 1 });
+        let mut c = m.clone();
+        c.constraints.push(con(1, 3, &[(7, 2, 1.0)]));
+        assert_eq!(Reduction::new(&c, &map).unwrap_err(), FeError::MissingNode { what: "constraint term", node: 7 });
+        let mut c = m.clone();
+        c.constraints.push(con(1, 3, &[(2, 6, 1.0)]));
+        assert!(matches!(Reduction::new(&c, &map), Err(FeError::BadDof { .. })));
+    }
+}

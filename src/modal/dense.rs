@@ -1,0 +1,94 @@
+//! Dense route: `M = L L^T` (faer Cholesky), `C = L^-1 K L^-T`, `C y = lambda y` (faer
+//! self-adjoint eigensolver), `phi = L^-T y`. All with `Par::Seq`.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltRegularization};
+use faer::linalg::evd::{self_adjoint_evd, self_adjoint_evd_scratch, ComputeEigenvectors};
+use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::sparse::SparseColMat;
+use faer::diag::Diag;
+use faer::{Mat, Par};
+
+use super::{check_zero_modes, lambda_scale, Eigen, ModalError};
+
+/// Dense copy of a sparse matrix.
+pub fn to_dense(a: &SparseColMat<usize, f64>) -> Mat<f64> {
+    let (cp, ri, v) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+    let mut d = Mat::<f64>::zeros(a.nrows(), a.ncols());
+    for j in 0..a.ncols() {
+        for p in cp[j]..cp[j + 1] {
+            d[(ri[p], j)] += v[p];
+        }
+    }
+    d
+}
+
+/// Lower Cholesky factor of a dense SPD matrix, `None` if not positive definite.
+pub fn cholesky_lower(a: &Mat<f64>) -> Option<Mat<f64>> {
+    let n = a.nrows();
+    let mut l = a.clone();
+    let mut buf = MemBuffer::new(cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default()));
+    cholesky_in_place(l.as_mut(), LltRegularization::default(), Par::Seq, MemStack::new(&mut buf), Default::default()).ok()?;
+    for j in 0..n {
+        for i in 0..j {
+            l[(i, j)] = 0.0;
+        }
+    }
+    if (0..n).any(|i| !(l[(i, i)] > 0.0) || !l[(i, i)].is_finite()) {
+        return None;
+    }
+    Some(l)
+}
+
+/// Lowest `nev` eigenpairs of `K phi = lambda M phi` from dense copies of the reduced matrices.
+pub fn eigen(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    nev: usize,
+    want_vectors: bool,
+    max_rigid_modes: usize,
+) -> Result<Eigen, ModalError> {
+    eigen_dense(&to_dense(k), &to_dense(m), nev, want_vectors, max_rigid_modes, lambda_scale(k, m))
+}
+
+/// [`eigen`] on dense matrices; `scale` is the zero-mode scale (`max K_ii/M_ii`).
+pub fn eigen_dense(k: &Mat<f64>, m: &Mat<f64>, nev: usize, want_vectors: bool, max_rigid_modes: usize, scale: f64) -> Result<Eigen, ModalError> {
+    let n = k.nrows();
+    if n == 0 {
+        return Ok(Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(0, 0)) });
+    }
+    let l = cholesky_lower(m).ok_or(ModalError::MassNotPositiveDefinite)?;
+    // X = L^-1 K, then C = L^-1 X^T = L^-1 K L^-T (K symmetric)
+    let mut x = k.clone();
+    solve_lower_triangular_in_place(l.as_ref(), x.as_mut(), Par::Seq);
+    let mut c = x.transpose().to_owned();
+    solve_lower_triangular_in_place(l.as_ref(), c.as_mut(), Par::Seq);
+    for j in 0..n {
+        for i in 0..j {
+            let s = 0.5 * (c[(i, j)] + c[(j, i)]);
+            c[(i, j)] = s;
+            c[(j, i)] = s;
+        }
+    }
+    if c.col_iter().flat_map(|col| col.iter().copied().collect::<Vec<_>>()).any(|v| !v.is_finite()) {
+        return Err(ModalError::NonFinite);
+    }
+    let mut s = Diag::<f64>::zeros(n);
+    let mut u = Mat::<f64>::zeros(n, n);
+    let mut buf = MemBuffer::new(self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, Par::Seq, Default::default()));
+    self_adjoint_evd(c.as_ref(), s.as_mut(), Some(u.as_mut()), Par::Seq, MemStack::new(&mut buf), Default::default())
+        .map_err(|_| ModalError::NoConvergence { converged: 0, wanted: nev, steps: 0 })?;
+    let all: Vec<f64> = (0..n).map(|i| s.column_vector()[i]).collect();
+    // ascending already; check zero modes over as many as could be zero
+    let look = (max_rigid_modes + 1).max(nev).min(n);
+    check_zero_modes(&all[..look], scale, max_rigid_modes)?;
+    let values = all[..nev].to_vec();
+    let vectors = if want_vectors {
+        let mut y = u.subcols(0, nev).to_owned();
+        solve_upper_triangular_in_place(l.transpose(), y.as_mut(), Par::Seq);
+        Some(y)
+    } else {
+        None
+    };
+    Ok(Eigen { values, vectors })
+}
