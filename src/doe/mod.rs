@@ -1,1 +1,29 @@
-//! See the crate docs.
+//! Design of experiments (paper Section 5): design space, Latin hypercube samplers, polynomial
+//! response surfaces (eqs. (36)-(39)), accuracy metrics (eqs. (40)-(42)), reliability-based
+//! sensitivity (eqs. (43)-(46)) and the ranking of design variables.
+//!
+//! Numeric kernels only: no I/O, no global state, seeded RNGs passed in by seed. One file per
+//! method, SALib-style:
+//!
+//! * [`space`]: parameters, their distributions, coding to [-1, 1];
+//! * [`sampling`]: plain, maximin-optimized and correlation-reduced LHS in the unit hypercube;
+//! * [`surrogate`]: the polynomial bases of eqs. (36)-(39) and their least-squares fit;
+//! * [`metrics`]: RS, RAAE, RMAE, RMSE, Table 4 thresholds, order selection;
+//! * [`reliability`]: R_p, beta and their derivatives (FOSM and exact polynomial moments), Monte Carlo check;
+//! * [`rank`]: sensitivity ranking and selection of design variables.
+
+pub mod error;
+pub mod metrics;
+pub mod rank;
+pub mod reliability;
+pub mod sampling;
+pub mod space;
+pub mod surrogate;
+
+pub use error::DoeError;
+pub use metrics::{accuracy, select_order, Accuracy, AccuracyFlags, SelectionRule, Thresholds};
+pub use rank::{rank, select, RankBy, RankedVariable, Selection};
+pub use reliability::{monte_carlo, reliability, InputMoments, MomentMethod, MonteCarlo, Reliability};
+pub use sampling::{sample, stream_seed, Criterion, Design, Sampler};
+pub use space::{DesignSpace, Distribution, Parameter};
+pub use surrogate::{fit, PolynomialBasis, ResponseSurface};

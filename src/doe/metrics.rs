@@ -1,0 +1,173 @@
+//! Accuracy metrics of a response surface on a validation set (paper eqs. (40)-(42)), the
+//! Table 4 acceptance thresholds and the choice of the surrogate order.
+//!
+//! Notation: y_i the actual responses, yhat_i the surrogate's predictions, i = 1..m,
+//! ybar = mean(y).
+
+use serde::{Deserialize, Serialize};
+
+fn mean(y: &[f64]) -> f64 {
+    y.iter().sum::<f64>() / y.len() as f64
+}
+
+/// R square (eq. (40)): RS = 1 - sum (y_i - yhat_i)^2 / sum (y_i - ybar)^2.
+pub fn rs(y: &[f64], yhat: &[f64]) -> f64 {
+    let yb = mean(y);
+    let sse: f64 = y.iter().zip(yhat).map(|(a, b)| (a - b) * (a - b)).sum();
+    let sst: f64 = y.iter().map(|a| (a - yb) * (a - yb)).sum();
+    1.0 - sse / sst
+}
+
+/// Relative average absolute error, eq. (40) as printed:
+/// RAAE = sum |y_i - yhat_i| / sum |y_i - ybar|.
+pub fn raae(y: &[f64], yhat: &[f64]) -> f64 {
+    let yb = mean(y);
+    let num: f64 = y.iter().zip(yhat).map(|(a, b)| (a - b).abs()).sum();
+    let den: f64 = y.iter().map(|a| (a - yb).abs()).sum();
+    num / den
+}
+
+/// Relative maximum absolute error, eq. (41) (the printed subscript typo `yhat_1` read as
+/// `yhat_i`): RMAE = max_i |y_i - yhat_i| / (sum |y_i - ybar| / m).
+pub fn rmae(y: &[f64], yhat: &[f64]) -> f64 {
+    let yb = mean(y);
+    let m = y.len() as f64;
+    let num = y.iter().zip(yhat).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let den: f64 = y.iter().map(|a| (a - yb).abs()).sum::<f64>() / m;
+    num / den
+}
+
+/// Root mean square error in its conventional form: RMSE = sqrt(sum (y_i - yhat_i)^2 / m),
+/// in the unit of the response. (Eq. (42) as printed is not an error; see [`rmse_as_printed`].)
+pub fn rmse(y: &[f64], yhat: &[f64]) -> f64 {
+    let sse: f64 = y.iter().zip(yhat).map(|(a, b)| (a - b) * (a - b)).sum();
+    (sse / y.len() as f64).sqrt()
+}
+
+/// Eq. (42) exactly as printed: sqrt(sum (y_i - ybar)^2 / m), i.e. the (population) standard
+/// deviation of the responses. It does not involve the predictions, so it is NOT an error
+/// measure; it is provided only to compare with the paper (PAPER-NOTES item 10).
+pub fn rmse_as_printed(y: &[f64]) -> f64 {
+    let yb = mean(y);
+    (y.iter().map(|a| (a - yb) * (a - yb)).sum::<f64>() / y.len() as f64).sqrt()
+}
+
+/// The four accuracy metrics of Table 4 (RMSE conventional).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Accuracy {
+    /// R square, eq. (40).
+    pub rs: f64,
+    /// Relative average absolute error, eq. (40).
+    pub raae: f64,
+    /// Relative maximum absolute error, eq. (41).
+    pub rmae: f64,
+    /// Conventional root mean square error (response unit), see [`rmse`].
+    pub rmse: f64,
+}
+
+/// Computes [`Accuracy`] for actual `y` and predicted `yhat` (same length, m >= 2).
+pub fn accuracy(y: &[f64], yhat: &[f64]) -> Accuracy {
+    Accuracy { rs: rs(y, yhat), raae: raae(y, yhat), rmae: rmae(y, yhat), rmse: rmse(y, yhat) }
+}
+
+/// Acceptance levels of Table 4: RS > 0.9, RAAE < 0.2, RMAE < 0.3, RMSE < 0.2.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Thresholds {
+    /// RS must exceed this (0.9).
+    pub rs_min: f64,
+    /// RAAE must stay below this (0.2).
+    pub raae_max: f64,
+    /// RMAE must stay below this (0.3).
+    pub rmae_max: f64,
+    /// RMSE must stay below this (0.2, in the response unit for the conventional RMSE).
+    pub rmse_max: f64,
+}
+
+impl Default for Thresholds {
+    /// The paper's Table 4 levels.
+    fn default() -> Self {
+        Thresholds { rs_min: 0.9, raae_max: 0.2, rmae_max: 0.3, rmse_max: 0.2 }
+    }
+}
+
+/// Which metrics pass their threshold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AccuracyFlags {
+    /// RS > rs_min.
+    pub rs: bool,
+    /// RAAE < raae_max.
+    pub raae: bool,
+    /// RMAE < rmae_max.
+    pub rmae: bool,
+    /// RMSE < rmse_max.
+    pub rmse: bool,
+}
+
+impl AccuracyFlags {
+    /// All four metrics pass.
+    pub fn all(&self) -> bool {
+        self.rs && self.raae && self.rmae && self.rmse
+    }
+}
+
+impl Accuracy {
+    /// Flags each metric against the thresholds (NaN never passes).
+    pub fn flags(&self, t: &Thresholds) -> AccuracyFlags {
+        AccuracyFlags {
+            rs: self.rs > t.rs_min,
+            raae: self.raae < t.raae_max,
+            rmae: self.rmae < t.rmae_max,
+            rmse: self.rmse < t.rmse_max,
+        }
+    }
+}
+
+/// How the surrogate order is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum SelectionRule {
+    /// The paper's rule (Section 5.1): among the orders whose worst error is acceptable
+    /// (RMAE below its threshold, and all the other Table 4 thresholds met), take the best overall
+    /// accuracy. Overall accuracy is judged by the three global metrics RS (higher), RAAE and RMSE
+    /// (lower): the order that is best on most of them wins; ties go to the lower order
+    /// (fewer terms). On Table 4 this picks the quadratic (RS tied with the cubic, RAAE and RMSE
+    /// lower), as the paper does. None if no order is acceptable.
+    Paper {
+        /// Acceptance levels (Table 4 by default).
+        thresholds: Thresholds,
+    },
+    /// Always this order, if it is among the candidates (user override).
+    Fixed {
+        /// The order to use.
+        order: u8,
+    },
+}
+
+impl Default for SelectionRule {
+    fn default() -> Self {
+        SelectionRule::Paper { thresholds: Thresholds::default() }
+    }
+}
+
+/// Picks an order from (order, validation accuracy) candidates by `rule`.
+pub fn select_order(candidates: &[(u8, Accuracy)], rule: SelectionRule) -> Option<u8> {
+    match rule {
+        SelectionRule::Fixed { order } => candidates.iter().find(|c| c.0 == order).map(|c| c.0),
+        SelectionRule::Paper { thresholds } => {
+            let mut ok: Vec<(u8, Accuracy)> =
+                candidates.iter().copied().filter(|(_, a)| a.flags(&thresholds).all()).collect();
+            ok.sort_by_key(|c| c.0);
+            if ok.is_empty() {
+                return None;
+            }
+            let best_rs = ok.iter().map(|c| c.1.rs).fold(f64::NEG_INFINITY, f64::max);
+            let best_raae = ok.iter().map(|c| c.1.raae).fold(f64::INFINITY, f64::min);
+            let best_rmse = ok.iter().map(|c| c.1.rmse).fold(f64::INFINITY, f64::min);
+            let votes = |a: &Accuracy| {
+                (a.rs == best_rs) as u8 + (a.raae == best_raae) as u8 + (a.rmse == best_rmse) as u8
+            };
+            let max_votes = ok.iter().map(|c| votes(&c.1)).max().unwrap_or(0);
+            ok.iter().find(|c| votes(&c.1) == max_votes).map(|c| c.0)
+        }
+    }
+}
