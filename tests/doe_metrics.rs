@@ -1,0 +1,59 @@
+//! Accuracy metrics (eqs. (40)-(42)), Table 4 thresholds and the order selection rule.
+
+use paquad::doe::metrics::{raae, rmae, rmse, rmse_as_printed, rs};
+use paquad::doe::{accuracy, select_order, Accuracy, SelectionRule, Thresholds};
+
+const Y: [f64; 4] = [1.0, 2.0, 3.0, 4.0];
+const YHAT: [f64; 4] = [1.1, 1.9, 3.2, 3.8];
+
+#[test]
+fn hand_computed_case() {
+    // Errors -0.1, 0.1, -0.2, 0.2; ybar = 2.5; SST = 5; sum |y - ybar| = 4; SSE = 0.1.
+    assert!((rs(&Y, &YHAT) - 0.98).abs() < 1e-14);
+    assert!((raae(&Y, &YHAT) - 0.15).abs() < 1e-14);
+    assert!((rmae(&Y, &YHAT) - 0.2).abs() < 1e-14);
+    assert!((rmse(&Y, &YHAT) - (0.1f64 / 4.0).sqrt()).abs() < 1e-14);
+    // Eq. (42) as printed is the spread of y: sqrt(5 / 4), whatever the predictions.
+    assert!((rmse_as_printed(&Y) - 1.25f64.sqrt()).abs() < 1e-14);
+    let a = accuracy(&Y, &YHAT);
+    assert_eq!(a, Accuracy { rs: rs(&Y, &YHAT), raae: raae(&Y, &YHAT), rmae: rmae(&Y, &YHAT), rmse: rmse(&Y, &YHAT) });
+    let f = a.flags(&Thresholds::default());
+    assert!(f.all(), "{f:?}");
+    let strict = Thresholds { rmae_max: 0.15, rs_min: 0.99, ..Thresholds::default() };
+    let f = a.flags(&strict);
+    assert!(!f.rs && f.raae && !f.rmae && f.rmse && !f.all(), "{f:?}");
+}
+
+#[test]
+fn perfect_prediction() {
+    let a = accuracy(&Y, &Y);
+    assert_eq!((a.rs, a.raae, a.rmae, a.rmse), (1.0, 0.0, 0.0, 0.0));
+    assert!(a.flags(&Thresholds::default()).all());
+}
+
+fn acc(rs: f64, raae: f64, rmae: f64, rmse: f64) -> Accuracy {
+    Accuracy { rs, raae, rmae, rmse }
+}
+
+#[test]
+fn paper_rule_picks_quadratic_on_table4() {
+    let table4 = [
+        (1u8, acc(0.98898, 0.01807, 0.05898, 0.02401)),
+        (2, acc(0.99985, 0.00157, 0.00789, 0.00201)),
+        (3, acc(0.99985, 0.00175, 0.00676, 0.00232)),
+        (4, acc(0.99984, 0.0022, 0.0107, 0.00284)),
+    ];
+    assert_eq!(select_order(&table4, SelectionRule::default()), Some(2));
+    assert_eq!(select_order(&table4, SelectionRule::Fixed { order: 3 }), Some(3));
+    assert_eq!(select_order(&table4, SelectionRule::Fixed { order: 5 }), None);
+    // Unacceptable orders are skipped even if their overall accuracy is best.
+    let mut t = table4;
+    t[1].1.rmae = 0.5;
+    assert_eq!(select_order(&t, SelectionRule::default()), Some(3));
+    // Nothing acceptable.
+    let bad = [(1u8, acc(0.5, 0.5, 0.9, 1.0))];
+    assert_eq!(select_order(&bad, SelectionRule::default()), None);
+    // Strictly best quartic.
+    let q = [(1u8, acc(0.95, 0.1, 0.2, 0.1)), (4, acc(0.999, 0.01, 0.05, 0.01))];
+    assert_eq!(select_order(&q, SelectionRule::default()), Some(4));
+}
