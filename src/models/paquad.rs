@@ -1,0 +1,134 @@
+//! The PaQuad PM as a study model: the natural frequencies f1..fN (Hz) at one or more poses as
+//! a function of design parameters of the paper's Table 3.
+//!
+//! The study's parameter vector holds a subset of the 20 Table 3 parameters (in the study's
+//! order); the adapter fills the other ones with their nominal values
+//! ([`crate::mechanism::params::TABLE3`] means, or values given in the study file) and hands
+//! the full set of 20 named values to the mechanism builder.
+//!
+//! The mechanism builder and modal solver are written on another branch; until the lead links
+//! them, [`PaquadModel::evaluate`] returns [`EvalError::NotLinked`].
+
+use crate::mechanism::params::TABLE3;
+
+use super::{EvalError, Model};
+
+/// A pose of the moving platform: `z` in m, `alpha`, `beta`, `gamma` in rad (the paper's
+/// Table 2 uses (z, alpha, beta, gamma); pose I is (1, 0, 0, 0)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// Height of the platform, m.
+    pub z: f64,
+    /// Rotation about x, rad.
+    pub alpha: f64,
+    /// Rotation about y, rad.
+    pub beta: f64,
+    /// Rotation of the articulated plate's out-part, rad.
+    pub gamma: f64,
+}
+
+/// Configuration of the PaQuad model of a study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PaquadConfig {
+    /// The poses at which the frequencies are computed.
+    pub poses: Vec<Pose>,
+    /// Frequency indices (1-based: 1 is the lowest natural frequency) reported at every pose.
+    pub frequencies: Vec<usize>,
+    /// For each position of the study's parameter vector, the index into [`TABLE3`].
+    pub varied: Vec<usize>,
+    /// Values of all 20 Table 3 parameters (m) used for those not varied.
+    pub base: [f64; 20],
+}
+
+impl PaquadConfig {
+    /// Nominal values of all 20 parameters: the Table 3 means.
+    pub fn table3_means() -> [f64; 20] {
+        let mut v = [0.0; 20];
+        for (i, p) in TABLE3.iter().enumerate() {
+            v[i] = p.mean;
+        }
+        v
+    }
+
+    /// The full vector of 20 named design parameters for a study parameter vector `x`.
+    pub fn full_parameters(&self, x: &[f64]) -> Result<[f64; 20], EvalError> {
+        if x.len() != self.varied.len() {
+            return Err(EvalError::Dimension { expected: self.varied.len(), got: x.len() });
+        }
+        let mut full = self.base;
+        for (&j, &v) in self.varied.iter().zip(x) {
+            full[j] = v;
+        }
+        Ok(full)
+    }
+}
+
+/// The PaQuad PM model: responses `f{k}` for one pose, `f{k}@{p}` (p = 1-based pose number)
+/// for several poses.
+#[derive(Debug, Clone)]
+pub struct PaquadModel {
+    config: PaquadConfig,
+}
+
+impl PaquadModel {
+    /// A model for this configuration.
+    pub fn new(config: PaquadConfig) -> Self {
+        PaquadModel { config }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &PaquadConfig {
+        &self.config
+    }
+}
+
+/// Response names of a PaQuad model with `n_poses` poses and these frequency indices.
+pub fn response_names(n_poses: usize, frequencies: &[usize]) -> Vec<String> {
+    let mut out = Vec::new();
+    for p in 0..n_poses {
+        for f in frequencies {
+            if n_poses == 1 {
+                out.push(format!("f{f}"));
+            } else {
+                out.push(format!("f{f}@{}", p + 1));
+            }
+        }
+    }
+    out
+}
+
+impl Model for PaquadModel {
+    fn response_names(&self) -> Vec<String> {
+        response_names(self.config.poses.len(), &self.config.frequencies)
+    }
+
+    fn evaluate(&self, x: &[f64]) -> Result<Vec<f64>, EvalError> {
+        let _full = self.config.full_parameters(x)?;
+        Err(EvalError::NotLinked(
+            "the PaQuad mechanism model is not linked into this build yet (models::paquad)".into(),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_and_parameter_mapping() {
+        assert_eq!(response_names(1, &[1, 2]), vec!["f1", "f2"]);
+        assert_eq!(response_names(2, &[1]), vec!["f1@1", "f1@2"]);
+        let cfg = PaquadConfig {
+            poses: vec![Pose { z: 1.0, alpha: 0.0, beta: 0.0, gamma: 0.0 }],
+            frequencies: vec![1],
+            varied: vec![16, 0],
+            base: PaquadConfig::table3_means(),
+        };
+        let full = cfg.full_parameters(&[0.5, 0.03]).unwrap();
+        assert_eq!(full[16], 0.5);
+        assert_eq!(full[0], 0.03);
+        assert_eq!(full[1], TABLE3[1].mean);
+        let m = PaquadModel::new(cfg);
+        assert!(matches!(m.evaluate(&[0.5, 0.03]), Err(EvalError::NotLinked(_))));
+    }
+}

@@ -1,0 +1,923 @@
+//! Study files (TOML): the raw serde form, its validation into a [`StudyConfig`], and errors
+//! that name the file, the line and the field (`studies/x.toml:12: [design] train_factor: must
+//! be > 0, got -1`). The fields are documented with their units in `docs/study-file.md`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::mechanism::params::{design_parameter, TABLE3};
+use crate::models::expression::ExpressionModel;
+use crate::models::paquad::{response_names as paquad_response_names, Pose};
+
+// ---------------------------------------------------------------------------------------------
+// Errors
+// ---------------------------------------------------------------------------------------------
+
+/// A study-file error: where it is and what is wrong. Displayed on one line as
+/// `FILE:LINE: [SECTION] FIELD: MESSAGE`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}:{line}: {location}{message}")]
+pub struct ConfigError {
+    /// The study file as given.
+    pub file: String,
+    /// 1-based line number (0 when the file could not be read).
+    pub line: usize,
+    /// `[section] field: ` (or empty).
+    pub location: String,
+    /// What is wrong, with the offending value.
+    pub message: String,
+}
+
+/// Finds the line of a section/key in the study text (for validation errors, which happen after
+/// serde has dropped the spans).
+struct Locator<'a> {
+    file: String,
+    text: &'a str,
+}
+
+fn header_of(line: &str) -> Option<String> {
+    let t = line.trim();
+    if t.starts_with('[') {
+        let inner = t.trim_start_matches('[');
+        let end = inner.find(']')?;
+        Some(inner[..end].trim().replace(['"', '\'', ' '], ""))
+    } else {
+        None
+    }
+}
+
+fn key_of(line: &str) -> Option<String> {
+    let t = line.trim();
+    if t.starts_with('#') || t.starts_with('[') {
+        return None;
+    }
+    let eq = t.find('=')?;
+    Some(t[..eq].trim().replace(['"', '\'', ' '], ""))
+}
+
+impl<'a> Locator<'a> {
+    fn line_of(&self, section: &str, key: Option<&str>) -> usize {
+        let mut current = String::new();
+        let mut header_line = None;
+        for (i, l) in self.text.lines().enumerate() {
+            if let Some(h) = header_of(l) {
+                current = h;
+                if current == section && header_line.is_none() {
+                    header_line = Some(i + 1);
+                }
+                continue;
+            }
+            if let (Some(k), Some(want)) = (key_of(l), key) {
+                // `key = ..` inside its section, or a dotted `sub.key = ..` in a parent section.
+                let full = if current.is_empty() { k.clone() } else { format!("{current}.{k}") };
+                if full == format!("{section}.{want}") || (current == section && k == want) {
+                    return i + 1;
+                }
+            }
+        }
+        if let Some(h) = header_line {
+            return h;
+        }
+        // An inline table or dotted key: the line of the parent's key.
+        if let Some((parent, last)) = section.rsplit_once('.') {
+            return self.line_of(parent, Some(last));
+        }
+        1
+    }
+
+    fn err(&self, section: &str, key: &str, message: impl Into<String>) -> ConfigError {
+        let line = self.line_of(section, if key.is_empty() { None } else { Some(key) });
+        let field = key.rsplit('.').next().unwrap_or(key);
+        ConfigError {
+            file: self.file.clone(),
+            line,
+            location: if field.is_empty() {
+                format!("[{section}] ")
+            } else {
+                format!("[{section}] {field}: ")
+            },
+            message: message.into(),
+        }
+    }
+
+    /// An error from the TOML parser or serde: its span gives the line; the section and key are
+    /// read from the text.
+    fn from_toml(&self, e: &toml::de::Error) -> ConfigError {
+        let offset = e.span().map(|s| s.start).unwrap_or(0).min(self.text.len());
+        let line = self.text[..offset].matches('\n').count() + 1;
+        let mut section = String::new();
+        for l in self.text.lines().take(line) {
+            if let Some(h) = header_of(l) {
+                section = h;
+            }
+        }
+        let key = self.text.lines().nth(line - 1).and_then(key_of);
+        let location = match (section.is_empty(), key) {
+            (true, Some(k)) => format!("{k}: "),
+            (true, None) => String::new(),
+            (false, Some(k)) => format!("[{section}] {k}: "),
+            (false, None) => format!("[{section}] "),
+        };
+        ConfigError {
+            file: self.file.clone(),
+            line,
+            location,
+            message: e.message().replace('\n', " ").trim().to_string(),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Raw (serde) form
+// ---------------------------------------------------------------------------------------------
+
+/// The study file as serde reads it (before validation).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStudyFile {
+    /// `[study]`.
+    pub study: RawStudy,
+    /// `[model]`.
+    pub model: RawModel,
+    /// `[parameters]`.
+    #[serde(default)]
+    pub parameters: RawParameters,
+    /// `[design]`.
+    #[serde(default)]
+    pub design: RawDesign,
+    /// `[surrogate]`.
+    #[serde(default)]
+    pub surrogate: RawSurrogate,
+    /// `[reliability]` (optional: no sensitivity without it).
+    pub reliability: Option<RawReliability>,
+    /// `[export]`.
+    #[serde(default)]
+    pub export: RawExport,
+}
+
+/// `[study]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStudy {
+    /// Study name (names the default results directory).
+    pub name: String,
+    /// Master seed of every random stream of the study.
+    pub seed: u64,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+}
+
+/// `[model]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawModel {
+    /// `"paquad"` or `"expression"`.
+    pub kind: String,
+    /// PaQuad: poses `[z, alpha, beta, gamma]` in m and rad.
+    pub poses: Option<Vec<Vec<f64>>>,
+    /// PaQuad: list of responses `["f1", "f2", ..]`; expression: table `name = "formula"`.
+    pub responses: Option<toml::Value>,
+}
+
+/// `[parameters]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawParameters {
+    /// Half-width of the default uniform range relative to the nominal value (0.1 = +-10 %).
+    pub relative_range: Option<f64>,
+    /// The parameters varied, in this order (PaQuad default: all 20 of Table 3).
+    pub include: Option<Vec<String>>,
+    /// Per-parameter settings, by name.
+    #[serde(default)]
+    pub overrides: BTreeMap<String, RawParameter>,
+}
+
+/// `[parameters.overrides.NAME]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawParameter {
+    /// `"uniform"` (default) or `"normal"`.
+    pub distribution: Option<String>,
+    /// Nominal value (PaQuad default: the Table 3 mean).
+    pub nominal: Option<f64>,
+    /// Uniform lower bound.
+    pub lower: Option<f64>,
+    /// Uniform upper bound.
+    pub upper: Option<f64>,
+    /// Relative half-width of a uniform range around the nominal value.
+    pub relative_range: Option<f64>,
+    /// Normal mean (default: the nominal value).
+    pub mean: Option<f64>,
+    /// Normal standard deviation.
+    pub std_dev: Option<f64>,
+    /// Unit (PaQuad default: m).
+    pub unit: Option<String>,
+}
+
+/// `[design]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDesign {
+    /// `"lhs"` (default), `"maximin"` or `"correlation"`.
+    pub sampler: Option<String>,
+    /// Optimization iterations of the maximin / correlation samplers.
+    pub iterations: Option<usize>,
+    /// Training points per order = ceil(train_factor * terms) (default 2).
+    pub train_factor: Option<f64>,
+    /// Validation points per order = ceil(validation_factor * terms) (default 1).
+    pub validation_factor: Option<f64>,
+    /// Explicit training sizes, one per order of `[surrogate] orders`.
+    pub train_size: Option<Vec<usize>>,
+    /// Explicit validation sizes, one per order of `[surrogate] orders`.
+    pub validation_size: Option<Vec<usize>>,
+}
+
+/// `[surrogate]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSurrogate {
+    /// Polynomial orders to fit (subset of 1..4; default [1, 2]).
+    pub orders: Option<Vec<i64>>,
+    /// Order selection rule: `"paper"` (default) or `"rmse"`.
+    pub selection: Option<String>,
+    /// Use this order instead of the selected one.
+    pub order: Option<i64>,
+}
+
+/// `[reliability]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawReliability {
+    /// The response f of g(x) = f(x) - f_allow.
+    pub response: String,
+    /// f_allow, in the unit of the response.
+    pub allowable: f64,
+    /// `"distribution"` (default) or `"table3"`.
+    pub moments: Option<String>,
+    /// `"exact"` (default) or `"fosm"`: which moments rank and export.
+    pub method: Option<String>,
+    /// Monte Carlo check size (0: none; default 100000).
+    pub monte_carlo: Option<usize>,
+}
+
+/// `[export]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawExport {
+    /// Export the N highest-ranked parameters.
+    pub top: Option<usize>,
+    /// Export the parameters whose index is at least this.
+    pub min_index: Option<f64>,
+    /// `"global"` (eq. (46) as printed), `"mean"` (default, the paper's Table 5) or `"variance"`.
+    pub ranking: Option<String>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Validated form
+// ---------------------------------------------------------------------------------------------
+
+/// The distribution of one parameter (physical units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DistributionSpec {
+    /// Uniform on [lower, upper].
+    Uniform {
+        /// Lower bound.
+        lower: f64,
+        /// Upper bound.
+        upper: f64,
+    },
+    /// Normal with this mean and standard deviation.
+    Normal {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation.
+        std_dev: f64,
+    },
+}
+
+/// One varied parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParameterSpec {
+    /// Name (a Table 3 name for PaQuad; a formula variable for expression models).
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// Nominal value.
+    pub nominal: f64,
+    /// Distribution.
+    pub distribution: DistributionSpec,
+    /// Index into Table 3 (PaQuad parameters).
+    pub table3: Option<usize>,
+}
+
+/// The model of a study.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ModelSpec {
+    /// The PaQuad PM.
+    Paquad {
+        /// Poses.
+        poses: Vec<Pose>,
+        /// Frequency indices (1-based).
+        frequencies: Vec<usize>,
+    },
+    /// Closed-form formulas (name, formula), in alphabetical order of name.
+    Expression {
+        /// (name, formula).
+        responses: Vec<(String, String)>,
+    },
+}
+
+/// Which sampler builds each set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SamplerKind {
+    /// Plain LHS.
+    Lhs,
+    /// Maximin-optimized LHS.
+    Maximin,
+    /// Correlation-reduced LHS.
+    Correlation,
+}
+
+/// Order selection rule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SelectionKind {
+    /// The paper's rule (best overall accuracy with an acceptable worst error).
+    Paper,
+    /// The smallest validation RMSE.
+    Rmse,
+}
+
+/// Source of the input moments of the reliability analysis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MomentsSource {
+    /// Mean and variance of each parameter's distribution.
+    Distribution,
+    /// Mean = nominal, variance = the paper's Table 3 column (PaQuad parameters only).
+    Table3,
+}
+
+/// Moment method that ranks and exports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MethodKind {
+    /// Exact moments of the polynomial surrogate.
+    Exact,
+    /// First-order second-moment, eqs. (44)-(45).
+    Fosm,
+}
+
+/// Ranking index that orders the exported design variables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RankingKind {
+    /// Eq. (46) as printed.
+    Global,
+    /// |kappa| / max |kappa| (the paper's Table 5 epsilon column).
+    Mean,
+    /// |sigma| / max |sigma|.
+    Variance,
+}
+
+/// One set of design points: the training or the validation set of an order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SetSpec {
+    /// `train_2`, `val_2`, ...
+    pub name: String,
+    /// Order it belongs to.
+    pub order: u8,
+    /// True for a training set.
+    pub training: bool,
+    /// Number of points.
+    pub size: usize,
+}
+
+/// `[design]`, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignSpec {
+    /// Sampler.
+    pub sampler: SamplerKind,
+    /// Iterations of the optimizing samplers.
+    pub iterations: usize,
+    /// The sets, in design order (train then validation, by increasing order).
+    pub sets: Vec<SetSpec>,
+}
+
+/// `[surrogate]`, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurrogateSpec {
+    /// Orders, increasing.
+    pub orders: Vec<u8>,
+    /// Selection rule.
+    pub selection: SelectionKind,
+    /// Override of the selected order.
+    pub order: Option<u8>,
+}
+
+/// `[reliability]`, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReliabilitySpec {
+    /// Response name.
+    pub response: String,
+    /// Its position in the model's responses.
+    pub response_index: usize,
+    /// f_allow.
+    pub allowable: f64,
+    /// Moments source.
+    pub moments: MomentsSource,
+    /// Method used for ranking and export.
+    pub method: MethodKind,
+    /// Monte Carlo size (0 = none).
+    pub monte_carlo: usize,
+}
+
+/// `[export]`, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportSpec {
+    /// Top N.
+    pub top: Option<usize>,
+    /// Minimum index.
+    pub min_index: Option<f64>,
+    /// Ranking.
+    pub ranking: RankingKind,
+}
+
+/// A validated study file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyConfig {
+    /// The file it came from.
+    pub path: PathBuf,
+    /// Its text (copied into the results directory).
+    pub text: String,
+    /// Study name.
+    pub name: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Description.
+    pub description: String,
+    /// Model.
+    pub model: ModelSpec,
+    /// Response names of the model.
+    pub responses: Vec<String>,
+    /// Varied parameters, in design order.
+    pub parameters: Vec<ParameterSpec>,
+    /// Design.
+    pub design: DesignSpec,
+    /// Surrogates.
+    pub surrogate: SurrogateSpec,
+    /// Reliability and sensitivity (absent: none).
+    pub reliability: Option<ReliabilitySpec>,
+    /// Export.
+    pub export: ExportSpec,
+}
+
+/// Number of terms of the response surface of `order` in `dim` variables (paper eqs.
+/// (36)-(39): 21/231/251/271 for 20 variables).
+pub fn n_terms(order: u8, dim: usize) -> usize {
+    match order {
+        1 => 1 + dim,
+        2 => 1 + 2 * dim + dim * (dim.saturating_sub(1)) / 2,
+        3 => 1 + 3 * dim + dim * (dim.saturating_sub(1)) / 2,
+        _ => 1 + 4 * dim + dim * (dim.saturating_sub(1)) / 2,
+    }
+}
+
+impl StudyConfig {
+    /// Read and validate a study file.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+            file: path.display().to_string(),
+            line: 0,
+            location: String::new(),
+            message: format!("cannot read the study file: {e}"),
+        })?;
+        Self::parse(path, &text)
+    }
+
+    /// Validate a study file's text (`path` names it in errors).
+    pub fn parse(path: &Path, text: &str) -> Result<Self, ConfigError> {
+        let loc = Locator { file: path.display().to_string(), text };
+        let raw: RawStudyFile = toml::from_str(text).map_err(|e| loc.from_toml(&e))?;
+        validate(path, text, &loc, raw)
+    }
+
+    /// Number of varied parameters.
+    pub fn dim(&self) -> usize {
+        self.parameters.len()
+    }
+
+    /// Total number of design points.
+    pub fn n_points(&self) -> usize {
+        self.design.sets.iter().map(|s| s.size).sum()
+    }
+}
+
+fn positive(loc: &Locator, section: &str, key: &str, v: f64) -> Result<f64, ConfigError> {
+    if !(v.is_finite() && v > 0.0) {
+        return Err(loc.err(section, key, format!("must be > 0, got {v}")));
+    }
+    Ok(v)
+}
+
+fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result<StudyConfig, ConfigError> {
+    // [study]
+    let name = raw.study.name.trim().to_string();
+    if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
+        return Err(loc.err("study", "name", format!("must be a non-empty name without slashes, got {:?}", raw.study.name)));
+    }
+
+    // [model]
+    let model = match raw.model.kind.as_str() {
+        "paquad" => {
+            let poses_raw = raw.model.poses.clone().unwrap_or_else(|| vec![vec![1.0, 0.0, 0.0, 0.0]]);
+            if poses_raw.is_empty() {
+                return Err(loc.err("model", "poses", "needs at least one pose [z, alpha, beta, gamma]"));
+            }
+            let mut poses = Vec::new();
+            for p in &poses_raw {
+                if p.len() != 4 || p.iter().any(|v| !v.is_finite()) {
+                    return Err(loc.err("model", "poses", format!("each pose is [z, alpha, beta, gamma] (m, rad), 4 finite numbers, got {p:?}")));
+                }
+                if p[0] <= 0.0 {
+                    return Err(loc.err("model", "poses", format!("z must be > 0 m, got {}", p[0])));
+                }
+                poses.push(Pose { z: p[0], alpha: p[1], beta: p[2], gamma: p[3] });
+            }
+            let list = match &raw.model.responses {
+                None => vec!["f1".to_string()],
+                Some(toml::Value::Array(a)) => {
+                    let mut v = Vec::new();
+                    for item in a {
+                        match item.as_str() {
+                            Some(s) => v.push(s.to_string()),
+                            None => return Err(loc.err("model", "responses", format!("expected names like \"f1\", got {item}"))),
+                        }
+                    }
+                    v
+                }
+                Some(other) => {
+                    return Err(loc.err("model", "responses", format!("a paquad model takes a list of frequencies like [\"f1\", \"f2\"], got {}", other.type_str())))
+                }
+            };
+            let mut frequencies = Vec::new();
+            for s in &list {
+                let k = s.strip_prefix('f').and_then(|n| n.parse::<usize>().ok()).filter(|&k| (1..=256).contains(&k));
+                match k {
+                    Some(k) if !frequencies.contains(&k) => frequencies.push(k),
+                    Some(_) => return Err(loc.err("model", "responses", format!("duplicate response {s:?}"))),
+                    None => return Err(loc.err("model", "responses", format!("unknown response {s:?} (expected f1, f2, ...)"))),
+                }
+            }
+            if frequencies.is_empty() {
+                return Err(loc.err("model", "responses", "needs at least one response"));
+            }
+            ModelSpec::Paquad { poses, frequencies }
+        }
+        "expression" => {
+            if raw.model.poses.is_some() {
+                return Err(loc.err("model", "poses", "an expression model has no poses"));
+            }
+            let table = match &raw.model.responses {
+                Some(toml::Value::Table(t)) => t.clone(),
+                Some(other) => return Err(loc.err("model", "responses", format!("an expression model takes a table name = \"formula\", got {}", other.type_str()))),
+                None => return Err(loc.err("model", "responses", "an expression model needs responses = { name = \"formula\" }")),
+            };
+            let mut responses = Vec::new();
+            for (k, v) in &table {
+                match v.as_str() {
+                    Some(f) => responses.push((k.clone(), f.to_string())),
+                    None => return Err(loc.err("model.responses", k, format!("formula must be a string, got {}", v.type_str()))),
+                }
+            }
+            if responses.is_empty() {
+                return Err(loc.err("model", "responses", "needs at least one response"));
+            }
+            ModelSpec::Expression { responses }
+        }
+        other => return Err(loc.err("model", "kind", format!("must be \"paquad\" or \"expression\", got {other:?}"))),
+    };
+
+    // [parameters]
+    let rp = &raw.parameters;
+    let rel = match rp.relative_range {
+        Some(r) => {
+            if !(r.is_finite() && r > 0.0 && r < 1.0) {
+                return Err(loc.err("parameters", "relative_range", format!("must be in (0, 1), got {r}")));
+            }
+            r
+        }
+        None => 0.1,
+    };
+    let is_paquad = matches!(model, ModelSpec::Paquad { .. });
+    let names: Vec<String> = match (&rp.include, is_paquad) {
+        (Some(list), _) => list.clone(),
+        (None, true) => TABLE3.iter().map(|p| p.name.to_string()).collect(),
+        (None, false) => rp.overrides.keys().cloned().collect(),
+    };
+    if names.is_empty() {
+        return Err(loc.err("parameters", "include", "needs at least one parameter"));
+    }
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(loc.err("parameters", "include", format!("duplicate parameter {n:?}")));
+        }
+        if is_paquad && design_parameter(n).is_none() {
+            return Err(loc.err("parameters", "include", format!("unknown parameter {n:?} (the Table 3 names are {})", TABLE3.iter().map(|p| p.name).collect::<Vec<_>>().join(", "))));
+        }
+    }
+    for k in rp.overrides.keys() {
+        if !names.contains(k) {
+            let why = if is_paquad && design_parameter(k).is_none() { "unknown parameter" } else { "parameter not in `include`" };
+            return Err(loc.err(&format!("parameters.overrides.{k}"), "", format!("{why} {k:?}")));
+        }
+    }
+    let mut parameters = Vec::new();
+    for n in &names {
+        let section = format!("parameters.overrides.{n}");
+        let o = rp.overrides.get(n).cloned().unwrap_or_default();
+        let t3 = TABLE3.iter().position(|p| p.name == n);
+        let t3 = if is_paquad { t3 } else { None };
+        for (k, v) in [("nominal", o.nominal), ("lower", o.lower), ("upper", o.upper), ("mean", o.mean), ("std_dev", o.std_dev), ("relative_range", o.relative_range)] {
+            if let Some(v) = v {
+                if !v.is_finite() {
+                    return Err(loc.err(&section, k, format!("must be finite, got {v}")));
+                }
+            }
+        }
+        let kind = o.distribution.clone().unwrap_or_else(|| "uniform".into());
+        let table_nominal = t3.map(|i| TABLE3[i].mean);
+        let (nominal, distribution) = match kind.as_str() {
+            "uniform" => {
+                if o.mean.is_some() || o.std_dev.is_some() {
+                    return Err(loc.err(&section, if o.mean.is_some() { "mean" } else { "std_dev" }, "a uniform parameter takes lower/upper or relative_range, not mean/std_dev"));
+                }
+                match (o.lower, o.upper) {
+                    (Some(lo), Some(hi)) => {
+                        if o.relative_range.is_some() {
+                            return Err(loc.err(&section, "relative_range", "give either lower/upper or relative_range, not both"));
+                        }
+                        if lo >= hi {
+                            return Err(loc.err(&section, "lower", format!("lower must be < upper, got lower {lo} >= upper {hi}")));
+                        }
+                        let nom = o.nominal.or(table_nominal).unwrap_or(0.5 * (lo + hi));
+                        (nom, DistributionSpec::Uniform { lower: lo, upper: hi })
+                    }
+                    (Some(_), None) => return Err(loc.err(&section, "upper", "missing (lower is given)")),
+                    (None, Some(_)) => return Err(loc.err(&section, "lower", "missing (upper is given)")),
+                    (None, None) => {
+                        let nom = match o.nominal.or(table_nominal) {
+                            Some(v) => v,
+                            None => return Err(loc.err(&section, "nominal", format!("parameter {n:?} needs lower/upper, or a nominal value with a relative range"))),
+                        };
+                        let r = match o.relative_range {
+                            Some(r) if !(r > 0.0 && r < 1.0) => return Err(loc.err(&section, "relative_range", format!("must be in (0, 1), got {r}"))),
+                            Some(r) => r,
+                            None => rel,
+                        };
+                        if nom == 0.0 {
+                            return Err(loc.err(&section, "nominal", "a relative range around a nominal value of 0 is empty: give lower/upper"));
+                        }
+                        let (a, b) = (nom * (1.0 - r), nom * (1.0 + r));
+                        (nom, DistributionSpec::Uniform { lower: a.min(b), upper: a.max(b) })
+                    }
+                }
+            }
+            "normal" => {
+                if o.lower.is_some() || o.upper.is_some() || o.relative_range.is_some() {
+                    return Err(loc.err(&section, if o.lower.is_some() { "lower" } else if o.upper.is_some() { "upper" } else { "relative_range" }, "a normal parameter takes mean/std_dev, not bounds"));
+                }
+                let mean = match o.mean.or(o.nominal).or(table_nominal) {
+                    Some(m) => m,
+                    None => return Err(loc.err(&section, "mean", "missing")),
+                };
+                let sd = match o.std_dev {
+                    Some(s) => positive(loc, &section, "std_dev", s)?,
+                    None => return Err(loc.err(&section, "std_dev", "missing (a normal parameter needs std_dev)")),
+                };
+                (o.nominal.unwrap_or(mean), DistributionSpec::Normal { mean, std_dev: sd })
+            }
+            other => return Err(loc.err(&section, "distribution", format!("must be \"uniform\" or \"normal\", got {other:?}"))),
+        };
+        let unit = o.unit.clone().unwrap_or_else(|| t3.map(|i| TABLE3[i].unit.to_string()).unwrap_or_default());
+        parameters.push(ParameterSpec { name: n.clone(), unit, nominal, distribution, table3: t3 });
+    }
+
+    // The responses, and the formulas' variables.
+    let responses = match &model {
+        ModelSpec::Paquad { poses, frequencies } => paquad_response_names(poses.len(), frequencies),
+        ModelSpec::Expression { responses } => {
+            if let Err(e) = ExpressionModel::new(&names, responses) {
+                let key = match &e {
+                    crate::models::expression::ExpressionError::Parse { response, .. }
+                    | crate::models::expression::ExpressionError::UnknownVariable { response, .. } => response.clone(),
+                    _ => String::new(),
+                };
+                return Err(loc.err("model.responses", &key, e.to_string()));
+            }
+            responses.iter().map(|(n, _)| n.clone()).collect()
+        }
+    };
+
+    // [surrogate]
+    let rs = &raw.surrogate;
+    let mut orders: Vec<u8> = Vec::new();
+    for &o in rs.orders.as_deref().unwrap_or(&[1, 2]) {
+        if !(1..=4).contains(&o) {
+            return Err(loc.err("surrogate", "orders", format!("orders are 1 to 4 (paper eqs. (36)-(39)), got {o}")));
+        }
+        if orders.contains(&(o as u8)) {
+            return Err(loc.err("surrogate", "orders", format!("duplicate order {o}")));
+        }
+        orders.push(o as u8);
+    }
+    if orders.is_empty() {
+        return Err(loc.err("surrogate", "orders", "needs at least one order"));
+    }
+    let given_orders = orders.clone();
+    orders.sort_unstable();
+    let selection = match rs.selection.as_deref().unwrap_or("paper") {
+        "paper" => SelectionKind::Paper,
+        "rmse" => SelectionKind::Rmse,
+        other => return Err(loc.err("surrogate", "selection", format!("must be \"paper\" or \"rmse\", got {other:?}"))),
+    };
+    let order = match rs.order {
+        None => None,
+        Some(o) if o >= 1 && o <= 4 && orders.contains(&(o as u8)) => Some(o as u8),
+        Some(o) => return Err(loc.err("surrogate", "order", format!("must be one of the fitted orders {orders:?}, got {o}"))),
+    };
+
+    // [design]
+    let rd = &raw.design;
+    let sampler = match rd.sampler.as_deref().unwrap_or("lhs") {
+        "lhs" => SamplerKind::Lhs,
+        "maximin" => SamplerKind::Maximin,
+        "correlation" => SamplerKind::Correlation,
+        other => return Err(loc.err("design", "sampler", format!("must be \"lhs\", \"maximin\" or \"correlation\", got {other:?}"))),
+    };
+    let iterations = rd.iterations.unwrap_or(1000);
+    if iterations == 0 && sampler != SamplerKind::Lhs {
+        return Err(loc.err("design", "iterations", "must be > 0, got 0"));
+    }
+    let tf = positive(loc, "design", "train_factor", rd.train_factor.unwrap_or(2.0))?;
+    let vf = positive(loc, "design", "validation_factor", rd.validation_factor.unwrap_or(1.0))?;
+    let dim = parameters.len();
+    let sizes = |key: &str, given: &Option<Vec<usize>>, factor: f64| -> Result<Vec<usize>, ConfigError> {
+        match given {
+            Some(v) => {
+                if v.len() != given_orders.len() {
+                    return Err(loc.err("design", key, format!("needs one size per order of [surrogate] orders ({}), got {}", given_orders.len(), v.len())));
+                }
+                if let Some(z) = v.iter().find(|&&n| n == 0) {
+                    return Err(loc.err("design", key, format!("sizes must be > 0, got {z}")));
+                }
+                // Re-order to the sorted orders.
+                Ok(orders.iter().map(|o| v[given_orders.iter().position(|g| g == o).unwrap()]).collect())
+            }
+            None => Ok(orders.iter().map(|&o| ((factor * n_terms(o, dim) as f64).ceil() as usize).max(1)).collect()),
+        }
+    };
+    let ntrain = sizes("train_size", &rd.train_size, tf)?;
+    let nval = sizes("validation_size", &rd.validation_size, vf)?;
+    let mut sets = Vec::new();
+    for (k, &o) in orders.iter().enumerate() {
+        sets.push(SetSpec { name: format!("train_{o}"), order: o, training: true, size: ntrain[k] });
+        sets.push(SetSpec { name: format!("val_{o}"), order: o, training: false, size: nval[k] });
+    }
+    let total: usize = sets.iter().map(|s| s.size).sum();
+    if total > 100_000_000 {
+        return Err(loc.err("design", "train_size", format!("the design has {total} points; at most 100000000")));
+    }
+
+    // [reliability]
+    let reliability = match &raw.reliability {
+        None => None,
+        Some(r) => {
+            let idx = match responses.iter().position(|n| *n == r.response) {
+                Some(i) => i,
+                None => return Err(loc.err("reliability", "response", format!("unknown response {:?} (the model's responses are {})", r.response, responses.join(", ")))),
+            };
+            if !r.allowable.is_finite() {
+                return Err(loc.err("reliability", "allowable", format!("must be finite, got {}", r.allowable)));
+            }
+            let moments = match r.moments.as_deref().unwrap_or("distribution") {
+                "distribution" => MomentsSource::Distribution,
+                "table3" => {
+                    if let Some(p) = parameters.iter().find(|p| p.table3.is_none()) {
+                        return Err(loc.err("reliability", "moments", format!("\"table3\" needs Table 3 parameters, but {:?} is not one", p.name)));
+                    }
+                    MomentsSource::Table3
+                }
+                other => return Err(loc.err("reliability", "moments", format!("must be \"distribution\" or \"table3\", got {other:?}"))),
+            };
+            let method = match r.method.as_deref().unwrap_or("exact") {
+                "exact" => MethodKind::Exact,
+                "fosm" => MethodKind::Fosm,
+                other => return Err(loc.err("reliability", "method", format!("must be \"exact\" or \"fosm\", got {other:?}"))),
+            };
+            let mc = r.monte_carlo.unwrap_or(100_000);
+            if mc > 100_000_000 {
+                return Err(loc.err("reliability", "monte_carlo", format!("at most 100000000, got {mc}")));
+            }
+            Some(ReliabilitySpec { response: r.response.clone(), response_index: idx, allowable: r.allowable, moments, method, monte_carlo: mc })
+        }
+    };
+
+    // [export]
+    let re = &raw.export;
+    if re.top.is_some() && re.min_index.is_some() {
+        return Err(loc.err("export", "min_index", "give either top or min_index, not both"));
+    }
+    if re.top == Some(0) {
+        return Err(loc.err("export", "top", "must be > 0, got 0"));
+    }
+    if let Some(m) = re.min_index {
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(loc.err("export", "min_index", format!("must be >= 0, got {m}")));
+        }
+    }
+    let ranking = match re.ranking.as_deref().unwrap_or("mean") {
+        "global" => RankingKind::Global,
+        "mean" => RankingKind::Mean,
+        "variance" => RankingKind::Variance,
+        other => return Err(loc.err("export", "ranking", format!("must be \"global\", \"mean\" or \"variance\", got {other:?}"))),
+    };
+
+    Ok(StudyConfig {
+        path: path.to_path_buf(),
+        text: text.to_string(),
+        name,
+        seed: raw.study.seed,
+        description: raw.study.description.clone(),
+        model,
+        responses,
+        parameters,
+        design: DesignSpec { sampler, iterations, sets },
+        surrogate: SurrogateSpec { orders, selection, order },
+        reliability,
+        export: ExportSpec { top: re.top, min_index: re.min_index, ranking },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<StudyConfig, ConfigError> {
+        StudyConfig::parse(Path::new("s.toml"), text)
+    }
+
+    const BASE: &str = "[study]\nname = \"t\"\nseed = 1\n\n[model]\nkind = \"paquad\"\n";
+
+    #[test]
+    fn defaults_are_the_paper_setup() {
+        let c = parse(BASE).unwrap();
+        assert_eq!(c.dim(), 20);
+        assert_eq!(c.surrogate.orders, vec![1, 2]);
+        assert_eq!(c.design.sets[0].size, 42);
+        assert_eq!(c.design.sets[1].size, 21);
+        assert_eq!(c.design.sets[2].size, 462);
+        assert_eq!(c.design.sets[3].size, 231);
+        // +-10 % uniform around the Table 3 mean.
+        let p = &c.parameters[0];
+        assert_eq!(p.name, "d_sc");
+        match p.distribution {
+            DistributionSpec::Uniform { lower, upper } => {
+                assert!((lower - 0.0225).abs() < 1e-15 && (upper - 0.0275).abs() < 1e-15)
+            }
+            _ => panic!(),
+        }
+        assert_eq!([n_terms(1, 20), n_terms(2, 20), n_terms(3, 20), n_terms(4, 20)], [21, 231, 251, 271]);
+    }
+
+    #[test]
+    fn errors_name_file_line_field() {
+        let e = parse(&format!("{BASE}\n[design]\ntrain_factor = -1\n")).unwrap_err();
+        assert_eq!(e.to_string(), "s.toml:9: [design] train_factor: must be > 0, got -1");
+        let e = parse(&format!("{BASE}\n[design]\nbogus = 3\n")).unwrap_err();
+        assert_eq!(e.line, 9);
+        assert!(e.to_string().contains("bogus"), "{e}");
+        let e = parse(&format!("{BASE}\n[design]\ntrain_factor = \"x\"\n")).unwrap_err();
+        assert_eq!(e.line, 9);
+        assert!(e.to_string().contains("train_factor"), "{e}");
+        let e = parse(&format!("{BASE}\n[parameters]\ninclude = [\"d_sc\", \"nope\"]\n")).unwrap_err();
+        assert_eq!(e.line, 9);
+        assert!(e.to_string().contains("nope"), "{e}");
+        let e = parse(&format!("{BASE}\n[parameters.overrides.l_b]\nlower = 2.0\nupper = 1.0\n")).unwrap_err();
+        assert_eq!(e.line, 9);
+        assert!(e.to_string().contains("[parameters.overrides.l_b] lower"), "{e}");
+    }
+
+    #[test]
+    fn expression_model() {
+        let t = "[study]\nname = \"e\"\nseed = 3\n[model]\nkind = \"expression\"\nresponses = { y = \"a + 2*b\" }\n\
+                 [parameters]\ninclude = [\"b\", \"a\"]\n[parameters.overrides.a]\nlower = 0\nupper = 1\n\
+                 [parameters.overrides.b]\ndistribution = \"normal\"\nmean = 2\nstd_dev = 0.5\n";
+        let c = parse(t).unwrap();
+        assert_eq!(c.parameters[0].name, "b");
+        assert_eq!(c.parameters[0].distribution, DistributionSpec::Normal { mean: 2.0, std_dev: 0.5 });
+        assert_eq!(c.responses, vec!["y"]);
+        let bad = t.replace("a + 2*b", "a + 2*c");
+        let e = parse(&bad).unwrap_err();
+        assert_eq!(e.line, 6, "{e}");
+    }
+}

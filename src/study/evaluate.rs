@@ -1,0 +1,121 @@
+//! Parallel evaluation of design points, streamed to a records file as they finish.
+//!
+//! One level of parallelism: rayon over design points in a pool of `threads` threads; the
+//! model runs sequentially inside each call. Each finished sample is appended to the records
+//! file at once (nothing accumulates in memory); the results do not depend on the thread count,
+//! since every sample depends only on its design point and the tables are built in design order
+//! from the records.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::io::progress::Progress;
+use crate::models::{EvalError, Model};
+
+use super::design::StudyDesign;
+use super::records::{Record, RecordsWriter, Status};
+
+/// Failure of the evaluation stage as a whole (single samples failing are recorded, not errors).
+#[derive(Debug, thiserror::Error)]
+pub enum EvaluateError {
+    /// The thread pool could not be built.
+    #[error("cannot start {threads} threads: {message}")]
+    Threads {
+        /// Threads asked for.
+        threads: usize,
+        /// Why.
+        message: String,
+    },
+    /// Writing the records file failed.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The records file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A global index outside the design.
+    #[error("design point {0} does not exist")]
+    BadIndex(usize),
+    /// Stopped by the caller's flag.
+    #[error("interrupted after {done} samples")]
+    Interrupted {
+        /// Samples recorded before the stop.
+        done: usize,
+    },
+}
+
+/// What the evaluation stage did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EvalSummary {
+    /// Samples evaluated now.
+    pub evaluated: usize,
+    /// Of those, failed.
+    pub failed: usize,
+    /// Wall time, s.
+    pub seconds: f64,
+}
+
+/// Evaluate one point, turning a panic of the model into a failed sample.
+pub fn evaluate_point(model: &dyn Model, x: &[f64]) -> Result<Vec<f64>, EvalError> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| model.evaluate(x))) {
+        Ok(r) => r,
+        Err(p) => {
+            let msg = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(EvalError::Model(format!("model panicked: {msg}")))
+        }
+    }
+}
+
+/// Evaluate the design points `todo` (global indices) with `threads` threads, appending each
+/// record to `writer` as it finishes. `stop` ends the loop early (samples in flight finish).
+pub fn evaluate(
+    design: &StudyDesign,
+    model: &dyn Model,
+    todo: &[usize],
+    writer: &RecordsWriter,
+    threads: usize,
+    progress: &dyn Progress,
+    stop: &AtomicBool,
+) -> Result<EvalSummary, EvaluateError> {
+    let t0 = Instant::now();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| EvaluateError::Threads { threads, message: e.to_string() })?;
+    let failed = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let res: Result<(), EvaluateError> = pool.install(|| {
+        todo.par_iter().with_max_len(1).try_for_each(|&i| {
+            if stop.load(Ordering::Relaxed) {
+                return Err(EvaluateError::Interrupted { done: done.load(Ordering::Relaxed) });
+            }
+            let (set, x) = design.point(i).ok_or(EvaluateError::BadIndex(i))?;
+            let rec = match evaluate_point(model, x) {
+                Ok(y) => Record { index: i, set: set.spec.name.clone(), x: x.to_vec(), status: Status::Ok, y, error: None },
+                Err(e) => {
+                    failed.fetch_add(1, Ordering::Relaxed);
+                    Record { index: i, set: set.spec.name.clone(), x: x.to_vec(), status: Status::Failed, y: vec![], error: Some(e.to_string()) }
+                }
+            };
+            writer
+                .append(&rec)
+                .map_err(|e| EvaluateError::Write { path: writer.path().display().to_string(), source: e })?;
+            done.fetch_add(1, Ordering::Relaxed);
+            progress.advance(1);
+            Ok(())
+        })
+    });
+    res?;
+    Ok(EvalSummary {
+        evaluated: done.load(Ordering::Relaxed),
+        failed: failed.load(Ordering::Relaxed),
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}

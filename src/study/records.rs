@@ -1,0 +1,226 @@
+//! The append-only records files of a results directory: one JSON line per evaluated sample,
+//! written as samples finish (completion order), each line complete or absent.
+//!
+//! A line is `{"index":..,"set":"train_2","x":[..],"status":"ok"|"failed","y":[..],
+//! "error":null|"msg","check":"<hex>"}` where `check` is the first 16 hex digits of the SHA-256
+//! of the line's text before `,"check"` with a closing `}`. When read back, a last line without
+//! its newline (a torn write), a line that is not JSON, or one whose check does not match is
+//! dropped and counted; the writer cuts a torn tail off before appending (resume).
+//!
+//! The file name is `records/part-K-of-N.jsonl` for shard K of N (0 of 1 unsharded), so that
+//! shards never write the same file.
+
+use std::fs::{File, OpenOptions};
+use std::io::{Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+/// Outcome of one evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// The model returned finite responses.
+    Ok,
+    /// The model returned an error (recorded in `error`).
+    Failed,
+}
+
+/// One evaluated design point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Record {
+    /// Global index of the design point.
+    pub index: usize,
+    /// Its set (`train_2`, `val_2`, ...).
+    pub set: String,
+    /// Parameter values (physical units).
+    pub x: Vec<f64>,
+    /// Outcome.
+    pub status: Status,
+    /// Responses (empty when failed).
+    pub y: Vec<f64>,
+    /// Error message when failed.
+    pub error: Option<String>,
+}
+
+/// Path of shard `k` of `n`'s records file inside a results directory.
+pub fn part_path(dir: &Path, k: usize, n: usize) -> PathBuf {
+    dir.join("records").join(format!("part-{k}-of-{n}.jsonl"))
+}
+
+fn check_of(body: &str) -> String {
+    let h = Sha256::digest(body.as_bytes());
+    h.iter().take(8).map(|b| format!("{b:02x}")).collect()
+}
+
+/// The line (with its newline) for a record.
+pub fn encode(r: &Record) -> String {
+    let body = serde_json::to_string(r).expect("a record always serializes");
+    let check = check_of(&body);
+    format!("{},\"check\":\"{check}\"}}\n", &body[..body.len() - 1])
+}
+
+/// Parse one line (without its newline): `None` when it is not a valid record.
+pub fn decode(line: &str) -> Option<Record> {
+    const KEY: &str = ",\"check\":\"";
+    let pos = line.rfind(KEY)?;
+    let rest = &line[pos + KEY.len()..];
+    let check = rest.strip_suffix("\"}")?;
+    let body = format!("{}}}", &line[..pos]);
+    if check_of(&body) != check {
+        return None;
+    }
+    serde_json::from_str(&body).ok()
+}
+
+/// What reading a records file found.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ReadReport {
+    /// Valid records.
+    pub records: Vec<Record>,
+    /// Complete lines that were not valid records (bad JSON, bad check).
+    pub corrupt_lines: usize,
+    /// True when the file ended with a partial line (no newline), which was dropped.
+    pub torn_tail: bool,
+    /// Length in bytes of the file up to its last newline.
+    pub complete_len: u64,
+}
+
+/// Read a records file (a missing file reads as empty).
+pub fn read(path: &Path) -> std::io::Result<ReadReport> {
+    let mut bytes = Vec::new();
+    match File::open(path) {
+        Ok(mut f) => {
+            f.read_to_end(&mut bytes)?;
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(ReadReport::default()),
+        Err(e) => return Err(e),
+    }
+    let mut rep = ReadReport::default();
+    let mut start = 0;
+    while start < bytes.len() {
+        match bytes[start..].iter().position(|&b| b == b'\n') {
+            Some(len) => {
+                let line = &bytes[start..start + len];
+                match std::str::from_utf8(line).ok().and_then(decode) {
+                    Some(r) => rep.records.push(r),
+                    None => rep.corrupt_lines += 1,
+                }
+                start += len + 1;
+                rep.complete_len = start as u64;
+            }
+            None => {
+                rep.torn_tail = true;
+                break;
+            }
+        }
+    }
+    Ok(rep)
+}
+
+/// Appends records to one records file from many threads; each record is one `write` of a
+/// whole line (no buffering in the process, so a line reaches the OS as soon as it is done).
+#[derive(Debug)]
+pub struct RecordsWriter {
+    file: Mutex<File>,
+    path: PathBuf,
+}
+
+impl RecordsWriter {
+    /// Open (create) the records file for appending; a torn last line is cut off first so the
+    /// next record starts on a fresh line.
+    pub fn open(path: &Path) -> std::io::Result<Self> {
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent)?;
+        }
+        let rep = read(path)?;
+        let mut file = OpenOptions::new().create(true).read(true).write(true).truncate(false).open(path)?;
+        if rep.torn_tail {
+            file.set_len(rep.complete_len)?;
+        }
+        file.seek(SeekFrom::End(0))?;
+        Ok(RecordsWriter { file: Mutex::new(file), path: path.to_path_buf() })
+    }
+
+    /// Append one record.
+    pub fn append(&self, r: &Record) -> std::io::Result<()> {
+        let line = encode(r);
+        let mut f = self.file.lock().unwrap_or_else(|p| p.into_inner());
+        f.write_all(line.as_bytes())
+    }
+
+    /// Flush to the OS and sync to disk.
+    pub fn sync(&self) -> std::io::Result<()> {
+        let f = self.file.lock().unwrap_or_else(|p| p.into_inner());
+        f.sync_all()
+    }
+
+    /// The file written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rec(i: usize) -> Record {
+        Record {
+            index: i,
+            set: "train_1".into(),
+            x: vec![0.1 * i as f64, -3.25e-7],
+            status: if i % 3 == 2 { Status::Failed } else { Status::Ok },
+            y: if i % 3 == 2 { vec![] } else { vec![1.0 / (i as f64 + 1.0)] },
+            error: if i % 3 == 2 { Some("boom \"quoted\"".into()) } else { None },
+        }
+    }
+
+    #[test]
+    fn round_trip_and_check() {
+        let r = rec(5);
+        let line = encode(&r);
+        assert!(line.ends_with("\"}\n"));
+        assert_eq!(decode(line.trim_end()).unwrap(), r);
+        // A flipped digit breaks the check.
+        let bad = line.trim_end().replacen("0.5", "0.6", 1);
+        assert!(decode(&bad).is_none());
+    }
+
+    #[test]
+    fn torn_and_corrupt_lines_are_dropped_and_cut_before_append() {
+        let dir = std::env::temp_dir().join(format!("paquad-records-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let path = part_path(&dir, 0, 1);
+        {
+            let w = RecordsWriter::open(&path).unwrap();
+            for i in 0..4 {
+                w.append(&rec(i)).unwrap();
+            }
+        }
+        // Corrupt line 2 (a complete line with a bad check) and tear a fifth line.
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        lines[1] = lines[1].replace("train_1", "train_2");
+        let torn = encode(&rec(4));
+        let new = format!("{}\n{}", lines.join("\n"), &torn[..torn.len() / 2]);
+        std::fs::write(&path, new).unwrap();
+        let rep = read(&path).unwrap();
+        assert_eq!(rep.records.iter().map(|r| r.index).collect::<Vec<_>>(), vec![0, 2, 3]);
+        assert_eq!(rep.corrupt_lines, 1);
+        assert!(rep.torn_tail);
+        // Appending after a torn tail starts on a fresh line.
+        {
+            let w = RecordsWriter::open(&path).unwrap();
+            w.append(&rec(4)).unwrap();
+        }
+        let rep = read(&path).unwrap();
+        assert_eq!(rep.records.iter().map(|r| r.index).collect::<Vec<_>>(), vec![0, 2, 3, 4]);
+        assert!(!rep.torn_tail);
+        assert_eq!(rep.records[3], rec(4));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
