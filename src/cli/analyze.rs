@@ -1,14 +1,36 @@
-//! `paquad analyze` (not built yet).
+//! `paquad analyze DIR [--study FILE] [--quiet]`: fit, score and rank again from the records of
+//! a results directory, without evaluating the model. `--study` overrides the `[surrogate]`,
+//! `[reliability]` and `[export]` settings (not the design). Combines all shards' records.
 
+use std::path::PathBuf;
+
+use super::run::cli_error;
 use super::{CliError, CliResult};
+use crate::study::config::StudyConfig;
+use crate::study::results::reanalyze;
 
+/// Arguments of `paquad analyze`.
 #[derive(Debug, clap::Args)]
 pub struct AnalyzeArgs {
+    /// The results directory.
+    pub dir: PathBuf,
+    /// A study file whose [surrogate], [reliability] and [export] settings replace the run's.
+    #[arg(long)]
+    pub study: Option<PathBuf>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
 }
 
-pub fn run(_args: AnalyzeArgs) -> CliResult {
-    Err(CliError::failure("`paquad analyze` is not implemented yet"))
+/// Run the command.
+pub fn run(args: AnalyzeArgs) -> CliResult {
+    let over = match &args.study {
+        Some(p) => Some(StudyConfig::load(p).map_err(|e| CliError::input(e.to_string()))?),
+        None => None,
+    };
+    let m = reanalyze(&args.dir, over.as_ref()).map_err(cli_error)?;
+    if !args.quiet {
+        eprintln!("paquad: analyzed {} samples of study {} ({} failed); results in {}", m.n_points, m.study, m.n_failed, args.dir.display());
+    }
+    Ok(())
 }

@@ -1,14 +1,97 @@
-//! `paquad run` (not built yet).
+//! `paquad run STUDY.toml [--out DIR] [--threads N] [--quiet] [--force] [--resume]
+//! [--shard K/N]`: the whole study pipeline into a results directory.
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
 
 use super::{CliError, CliResult};
+use crate::io::progress::progress_for;
+use crate::study::config::StudyConfig;
+use crate::study::results::{run as run_study, RunOptions, StudyError};
 
+/// Arguments of `paquad run`.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
+    /// The study file (TOML; see docs/study-file.md).
+    pub study: PathBuf,
+    /// Results directory (default: results/<study name>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Evaluation threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Overwrite an existing results directory.
+    #[arg(long, conflicts_with = "resume")]
+    pub force: bool,
+    /// Continue an interrupted run from its records (evaluates only what is missing).
+    #[arg(long)]
+    pub resume: bool,
+    /// Evaluate only shard K of N (K from 0), e.g. `--shard 1/4`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
 }
 
-pub fn run(_args: RunArgs) -> CliResult {
-    Err(CliError::failure("`paquad run` is not implemented yet"))
+/// Map a study error onto the CLI's exit codes.
+pub fn cli_error(e: StudyError) -> CliError {
+    match e {
+        StudyError::Input(m) => CliError::input(m),
+        StudyError::Failure(m) => CliError::failure(m),
+        StudyError::Interrupted(m) => CliError::interrupted(m),
+    }
+}
+
+/// Parse `K/N`.
+pub fn parse_shard(s: &str) -> CliResult<(usize, usize)> {
+    let bad = || CliError::input(format!("--shard {s:?}: expected K/N with 0 <= K < N, e.g. 0/4"));
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n) = (k.trim().parse::<usize>().map_err(|_| bad())?, n.trim().parse::<usize>().map_err(|_| bad())?);
+    if n == 0 || k >= n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+/// Run the command.
+pub fn run(args: RunArgs) -> CliResult {
+    let cfg = StudyConfig::load(&args.study).map_err(|e| CliError::input(e.to_string()))?;
+    let threads = match args.threads {
+        Some(0) => return Err(CliError::input("--threads: must be at least 1, got 0")),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+    };
+    let shard = match &args.shard {
+        Some(s) => parse_shard(s)?,
+        None => (0, 1),
+    };
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
+    let opts = RunOptions { out: out.clone(), threads, force: args.force, resume: args.resume, shard };
+    let progress = progress_for(args.quiet);
+    let stop = AtomicBool::new(false);
+    let m = run_study(&cfg, &opts, progress.as_ref(), &stop).map_err(cli_error)?;
+    if !args.quiet {
+        if m.complete {
+            eprintln!(
+                "paquad: study {} done: {} samples ({} failed) in {:.2} s ({} threads); results in {}",
+                m.study,
+                m.n_points,
+                m.n_failed,
+                m.timings.total,
+                m.threads,
+                out.display()
+            );
+        } else {
+            eprintln!(
+                "paquad: shard {}/{} of study {} done ({} samples still missing from other shards); combine with `paquad analyze {}`",
+                shard.0,
+                shard.1,
+                m.study,
+                m.n_missing,
+                out.display()
+            );
+        }
+    }
+    Ok(())
 }

@@ -1,1 +1,184 @@
-//! (not built yet)
+//! SVG plots of a study (plotters): accuracy by order, predicted versus actual on the
+//! validation set, and sensitivity bars like the paper's Fig. 9. Each file is drawn into a
+//! string and written atomically.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::io::tables::atomic_write_bytes;
+use crate::study::analysis::{Analysis, AnalysisDetail};
+
+fn file_name(s: &str) -> String {
+    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect()
+}
+
+fn save(path: &Path, svg: String) -> Result<(), String> {
+    atomic_write_bytes(path, svg.as_bytes()).map_err(|e| e.to_string())
+}
+
+fn err(e: impl std::fmt::Display) -> String {
+    format!("plot: {e}")
+}
+
+/// Accuracy metrics (RS, RAAE, RMAE, RMSE) of each order of one response.
+pub fn accuracy_by_order(path: &Path, response: &str, rows: &[(u8, [f64; 4])]) -> Result<(), String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let ymax = rows.iter().flat_map(|r| r.1).filter(|v| v.is_finite()).fold(1.0f64, f64::max) * 1.05;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("Accuracy by order: {response}"), ("sans-serif", 20))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.5f64..4.5f64, 0.0f64..ymax)
+            .map_err(err)?;
+        chart.configure_mesh().x_desc("order").y_desc("metric").x_labels(4).draw().map_err(err)?;
+        let names = ["RS", "RAAE", "RMAE", "RMSE"];
+        let colors = [BLUE, RED, GREEN, MAGENTA];
+        for k in 0..4 {
+            let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.1[k].is_finite()).map(|r| (r.0 as f64, r.1[k])).collect();
+            let c = colors[k];
+            chart
+                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
+                .map_err(err)?
+                .label(names[k])
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(err)?;
+        }
+        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    save(path, svg)
+}
+
+/// Predicted versus actual values on the validation set, with the diagonal.
+pub fn predicted_vs_actual(path: &Path, title: &str, pairs: &[(f64, f64)]) -> Result<(), String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (520, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for &(a, p) in pairs {
+            for v in [a, p] {
+                if v.is_finite() {
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+            }
+        }
+        if !lo.is_finite() {
+            lo = 0.0;
+            hi = 1.0;
+        }
+        let pad = ((hi - lo) * 0.05).max(1e-12 * hi.abs().max(1.0));
+        let (lo, hi) = (lo - pad, hi + pad);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(60)
+            .build_cartesian_2d(lo..hi, lo..hi)
+            .map_err(err)?;
+        chart.configure_mesh().x_desc("actual").y_desc("predicted").draw().map_err(err)?;
+        chart.draw_series(LineSeries::new(vec![(lo, lo), (hi, hi)], BLACK.stroke_width(1))).map_err(err)?;
+        chart
+            .draw_series(pairs.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).map(|&(a, p)| Circle::new((a, p), 3, BLUE.filled())))
+            .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    save(path, svg)
+}
+
+/// Sensitivity bars like the paper's Fig. 9: eq. (46) epsilon, |kappa|/max and |sigma|/max per
+/// parameter.
+pub fn sensitivity_bars(path: &Path, title: &str, names: &[String], series: &[(&str, Vec<f64>)]) -> Result<(), String> {
+    let mut svg = String::new();
+    {
+        let w = (140 + 40 * names.len()).max(600) as u32;
+        let root = SVGBackend::with_string(&mut svg, (w, 440)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let ymax = series.iter().flat_map(|s| s.1.iter()).copied().filter(|v| v.is_finite()).fold(1.0f64, f64::max) * 1.1;
+        let n = names.len();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(50)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0f64..n as f64, 0f64..ymax)
+            .map_err(err)?;
+        let labels = names.to_vec();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(n.max(1) * 2 + 1)
+            .x_label_formatter(&move |x| {
+                let i = x.floor() as usize;
+                if (x - i as f64 - 0.5).abs() < 0.26 && i < labels.len() {
+                    labels[i].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc("normalized index")
+            .draw()
+            .map_err(err)?;
+        let colors = [BLUE, RED, GREEN];
+        let m = series.len().max(1) as f64;
+        for (k, (label, vals)) in series.iter().enumerate() {
+            let c = colors[k % 3];
+            let width = 0.8 / m;
+            chart
+                .draw_series(vals.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(i, &v)| {
+                    let x0 = i as f64 + 0.1 + k as f64 * width;
+                    Rectangle::new([(x0, 0.0), (x0 + width, v)], c.filled())
+                }))
+                .map_err(err)?
+                .label(*label)
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
+        }
+        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    save(path, svg)
+}
+
+/// All plots of an analysis into `dir` (created): `accuracy_<response>.svg`,
+/// `predicted_<response>.svg` (selected order), `sensitivity_<response>.svg`.
+pub fn write_plots(dir: &Path, a: &Analysis, d: &AnalysisDetail) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    for (resp, sel) in &a.selected {
+        let rows: Vec<(u8, [f64; 4])> = a
+            .fits
+            .iter()
+            .filter(|f| &f.response == resp)
+            .filter_map(|f| f.accuracy.map(|x| (f.order, [x.rs, x.raae, x.rmae, x.rmse])))
+            .collect();
+        accuracy_by_order(&dir.join(format!("accuracy_{}.svg", file_name(resp))), resp, &rows)?;
+        if let Some(o) = sel {
+            if let Some(k) = a.fits.iter().position(|f| &f.response == resp && f.order == *o) {
+                predicted_vs_actual(
+                    &dir.join(format!("predicted_{}.svg", file_name(resp))),
+                    &format!("{resp}, order {o}: validation set"),
+                    &d.validation[k],
+                )?;
+            }
+        }
+    }
+    if let Some(s) = &a.sensitivity {
+        let names: Vec<String> = s.rows.iter().map(|r| r.parameter.clone()).collect();
+        sensitivity_bars(
+            &dir.join(format!("sensitivity_{}.svg", file_name(&s.response))),
+            &format!("Sensitivity of {} ({} moments)", s.response, s.method),
+            &names,
+            &[
+                ("epsilon, eq. (46)", s.rows.iter().map(|r| r.epsilon).collect()),
+                ("|kappa| / max", s.rows.iter().map(|r| r.epsilon_mean).collect()),
+                ("|sigma| / max", s.rows.iter().map(|r| r.epsilon_variance).collect()),
+            ],
+        )?;
+    }
+    Ok(())
+}

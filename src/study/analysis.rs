@@ -1,0 +1,399 @@
+//! The analysis of evaluated samples: fits of every order for every response, accuracy on the
+//! validation sets, the order selection, reliability and sensitivity, and the ranking. Pure
+//! computation on the design and the records (no I/O), in design order, so its results are
+//! identical for any thread count and between runs.
+
+use serde::{Deserialize, Serialize};
+
+use crate::doe::{
+    accuracy, monte_carlo, rank, reliability, select, select_order, stream_seed, Accuracy, DesignSpace,
+    InputMoments, MomentMethod, MonteCarlo, PolynomialBasis, RankBy, RankedVariable, Reliability,
+    ResponseSurface, Selection, SelectionRule, Thresholds,
+};
+use crate::mechanism::params::TABLE3;
+
+use super::config::{MethodKind, MomentsSource, RankingKind, SelectionKind, StudyConfig};
+use super::design::StudyDesign;
+use super::records::{Record, Status};
+
+/// Stream of the Monte Carlo check's seed.
+pub const MONTE_CARLO_STREAM: u64 = 1_000_003;
+
+/// One (response, order) fit.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FitSummary {
+    /// Response.
+    pub response: String,
+    /// Order.
+    pub order: u8,
+    /// Number of terms.
+    pub n_terms: usize,
+    /// Training points used (status ok).
+    pub n_train: usize,
+    /// Validation points used (status ok).
+    pub n_validation: usize,
+    /// Failed training points (excluded).
+    pub failed_train: usize,
+    /// Failed validation points (excluded).
+    pub failed_validation: usize,
+    /// Validation accuracy (absent when skipped or without validation points).
+    pub accuracy: Option<Accuracy>,
+    /// Condition number of the regression matrix.
+    pub condition_number: Option<f64>,
+    /// Leave-one-out PRESS.
+    pub press: Option<f64>,
+    /// Leave-one-out Q^2.
+    pub q2: Option<f64>,
+    /// Training RMSE.
+    pub train_rmse: Option<f64>,
+    /// True for the order selected for this response.
+    pub selected: bool,
+    /// Why the order was skipped (too few points, rank deficient).
+    pub skipped: Option<String>,
+}
+
+/// Reliability of one moment method.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ReliabilitySummary {
+    /// `exact` or `fosm`.
+    pub method: String,
+    /// mu_g.
+    pub mu_g: f64,
+    /// sigma_g.
+    pub sigma_g: f64,
+    /// beta = mu_g / sigma_g.
+    pub beta: f64,
+    /// R_p = Phi(beta).
+    pub rp: f64,
+}
+
+/// One row of the sensitivity table.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SensitivityRow {
+    /// Parameter.
+    pub parameter: String,
+    /// kappa_j of the chosen method.
+    pub kappa: f64,
+    /// sigma_j of the chosen method.
+    pub sigma: f64,
+    /// Eq. (46) as printed, chosen method.
+    pub epsilon: f64,
+    /// |kappa| / max |kappa|, chosen method.
+    pub epsilon_mean: f64,
+    /// |sigma| / max |sigma|, chosen method.
+    pub epsilon_variance: f64,
+    /// Rank by the exported ranking.
+    pub rank: usize,
+    /// kappa, sigma, epsilon by FOSM.
+    pub kappa_fosm: f64,
+    /// sigma by FOSM.
+    pub sigma_fosm: f64,
+    /// epsilon by FOSM.
+    pub epsilon_fosm: f64,
+    /// kappa by exact moments.
+    pub kappa_exact: f64,
+    /// sigma by exact moments.
+    pub sigma_exact: f64,
+    /// epsilon by exact moments.
+    pub epsilon_exact: f64,
+    /// Input mean used.
+    pub input_mean: f64,
+    /// Input variance used.
+    pub input_variance: f64,
+}
+
+/// The reliability and sensitivity analysis.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SensitivitySummary {
+    /// Response.
+    pub response: String,
+    /// Order of the surrogate used.
+    pub order: u8,
+    /// f_allow.
+    pub allowable: f64,
+    /// Method that ranks (`exact` / `fosm`).
+    pub method: String,
+    /// Ranking exported (`global` / `mean` / `variance`).
+    pub ranking: String,
+    /// Moments source.
+    pub moments: String,
+    /// Exact moments.
+    pub exact: ReliabilitySummary,
+    /// FOSM.
+    pub fosm: ReliabilitySummary,
+    /// Monte Carlo check on the surrogate.
+    pub monte_carlo: Option<MonteCarlo>,
+    /// Per parameter, in design order.
+    pub rows: Vec<SensitivityRow>,
+    /// Ranked variables (rank order).
+    pub ranked: Vec<RankedVariable>,
+    /// Names selected for export.
+    pub exported: Vec<String>,
+}
+
+/// Everything the analysis found (also written as `analysis.json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Analysis {
+    /// Study name.
+    pub study: String,
+    /// Parameter names.
+    pub parameters: Vec<String>,
+    /// Response names.
+    pub responses: Vec<String>,
+    /// All fits, by response then order.
+    pub fits: Vec<FitSummary>,
+    /// Selected order per response (None: no order could be fitted).
+    pub selected: Vec<(String, Option<u8>)>,
+    /// Notes (fallbacks, skipped analyses).
+    pub notes: Vec<String>,
+    /// Reliability and sensitivity.
+    pub sensitivity: Option<SensitivitySummary>,
+}
+
+/// Things the tables and plots need beyond the summary.
+#[derive(Debug, Clone)]
+pub struct AnalysisDetail {
+    /// Surfaces, parallel to `Analysis::fits` (None when skipped).
+    pub surfaces: Vec<Option<ResponseSurface>>,
+    /// Validation (actual, predicted) pairs, parallel to `Analysis::fits`.
+    pub validation: Vec<Vec<(f64, f64)>>,
+}
+
+/// The input moments of the reliability analysis.
+pub fn input_moments(cfg: &StudyConfig, space: &DesignSpace) -> InputMoments {
+    match cfg.reliability.as_ref().map(|r| r.moments) {
+        Some(MomentsSource::Table3) => InputMoments {
+            mean: cfg.parameters.iter().map(|p| p.nominal).collect(),
+            variance: cfg
+                .parameters
+                .iter()
+                .map(|p| p.table3.map(|i| TABLE3[i].table3_variance).unwrap_or(0.0))
+                .collect(),
+        },
+        _ => space.moments(),
+    }
+}
+
+fn summary(method: &str, r: &Reliability) -> ReliabilitySummary {
+    ReliabilitySummary { method: method.into(), mu_g: r.mu_g, sigma_g: r.sigma_g, beta: r.beta, rp: r.rp }
+}
+
+/// Run the analysis. `records[i]` is the record of design point `i`.
+pub fn analyze(cfg: &StudyConfig, design: &StudyDesign, records: &[Record]) -> Result<(Analysis, AnalysisDetail), String> {
+    let space = &design.space;
+    let dim = space.dim();
+    let mut fits = Vec::new();
+    let mut surfaces = Vec::new();
+    let mut validation = Vec::new();
+    let mut notes = Vec::new();
+    let mut selected = Vec::new();
+    // Coded points of every ok sample, computed once.
+    let coded: Vec<Option<Vec<f64>>> = records
+        .iter()
+        .map(|r| if r.status == Status::Ok { design.point(r.index).map(|(_, x)| space.code(x)) } else { None })
+        .collect();
+    for (ri, response) in cfg.responses.iter().enumerate() {
+        let first_fit = fits.len();
+        for &order in &cfg.surrogate.orders {
+            let (train, val) = match (design.set(&format!("train_{order}")), design.set(&format!("val_{order}"))) {
+                (Some(t), Some(v)) => (t, v),
+                _ => return Err(format!("order {order} has no design sets in this results directory")),
+            };
+            let pick = |set: &super::design::DesignSet| {
+                let mut xs = Vec::new();
+                let mut ys = Vec::new();
+                for i in set.first_index..set.first_index + set.spec.size {
+                    if let Some(c) = &coded[i] {
+                        xs.push(c.clone());
+                        ys.push(records[i].y[ri]);
+                    }
+                }
+                (xs, ys)
+            };
+            let (xt, yt) = pick(train);
+            let (xv, yv) = pick(val);
+            let n_terms = PolynomialBasis::n_terms_for(order, dim);
+            let mut f = FitSummary {
+                response: response.clone(),
+                order,
+                n_terms,
+                n_train: xt.len(),
+                n_validation: xv.len(),
+                failed_train: train.spec.size - xt.len(),
+                failed_validation: val.spec.size - xv.len(),
+                accuracy: None,
+                condition_number: None,
+                press: None,
+                q2: None,
+                train_rmse: None,
+                selected: false,
+                skipped: None,
+            };
+            let basis = PolynomialBasis::new(order, dim).map_err(|e| e.to_string())?;
+            match crate::doe::fit(basis, &xt, &yt) {
+                Ok(s) => {
+                    let pairs: Vec<(f64, f64)> = xv.iter().zip(&yv).map(|(x, &y)| (y, s.predict(x))).collect();
+                    if !pairs.is_empty() {
+                        let (a, b): (Vec<f64>, Vec<f64>) = pairs.iter().copied().unzip();
+                        f.accuracy = Some(accuracy(&a, &b));
+                    }
+                    f.condition_number = Some(s.condition_number);
+                    f.press = Some(s.press);
+                    f.q2 = Some(s.q2);
+                    f.train_rmse = Some(s.train_rmse);
+                    surfaces.push(Some(s));
+                    validation.push(pairs);
+                }
+                Err(e) => {
+                    let msg = format!(
+                        "order {order} skipped for {response}: {e} ({} of {} training points usable, {} failed)",
+                        xt.len(),
+                        train.spec.size,
+                        train.spec.size - xt.len()
+                    );
+                    notes.push(msg.clone());
+                    f.skipped = Some(msg);
+                    surfaces.push(None);
+                    validation.push(Vec::new());
+                }
+            }
+            fits.push(f);
+        }
+        // Selection.
+        let cands: Vec<(u8, Accuracy)> =
+            fits[first_fit..].iter().filter_map(|f| f.accuracy.map(|a| (f.order, a))).collect();
+        let fitted: Vec<u8> = fits[first_fit..].iter().filter(|f| f.skipped.is_none()).map(|f| f.order).collect();
+        let by_rmse = |c: &[(u8, Accuracy)]| {
+            c.iter()
+                .filter(|c| c.1.rmse.is_finite())
+                .min_by(|a, b| a.1.rmse.total_cmp(&b.1.rmse).then(a.0.cmp(&b.0)))
+                .map(|c| c.0)
+        };
+        let choice = if let Some(o) = cfg.surrogate.order {
+            let s = select_order(&cands, SelectionRule::Fixed { order: o }).or(fitted.contains(&o).then_some(o));
+            if s.is_none() {
+                notes.push(format!("{response}: the requested order {o} could not be fitted"));
+            }
+            s
+        } else {
+            match cfg.surrogate.selection {
+                SelectionKind::Paper => match select_order(&cands, SelectionRule::Paper { thresholds: Thresholds::default() }) {
+                    Some(o) => Some(o),
+                    None => {
+                        let o = by_rmse(&cands).or(fitted.last().copied());
+                        if let Some(o) = o {
+                            notes.push(format!(
+                                "{response}: no order meets all Table 4 thresholds; order {o} (smallest validation RMSE) is used"
+                            ));
+                        }
+                        o
+                    }
+                },
+                SelectionKind::Rmse => by_rmse(&cands).or(fitted.last().copied()),
+            }
+        };
+        if let Some(o) = choice {
+            for f in fits[first_fit..].iter_mut() {
+                f.selected = f.order == o;
+            }
+        }
+        selected.push((response.clone(), choice));
+    }
+
+    // Reliability and sensitivity.
+    let mut sensitivity = None;
+    if let Some(rel) = &cfg.reliability {
+        let order = selected[rel.response_index].1;
+        let k = order.and_then(|o| fits.iter().position(|f| f.response == rel.response && f.order == o));
+        match k.and_then(|k| surfaces[k].as_ref()) {
+            None => notes.push(format!("no surrogate of {} could be fitted: no sensitivity analysis", rel.response)),
+            Some(surface) => {
+                let moments = input_moments(cfg, space);
+                let exact = reliability(surface, space, rel.allowable, &moments, MomentMethod::Exact);
+                let fosm = reliability(surface, space, rel.allowable, &moments, MomentMethod::Fosm);
+                match (exact, fosm) {
+                    (Ok(exact), Ok(fosm)) => {
+                        let chosen = match rel.method {
+                            MethodKind::Exact => &exact,
+                            MethodKind::Fosm => &fosm,
+                        };
+                        let by = match cfg.export.ranking {
+                            RankingKind::Global => RankBy::Global,
+                            RankingKind::Mean => RankBy::Mean,
+                            RankingKind::Variance => RankBy::Variance,
+                        };
+                        let ranked = rank(space, chosen, by);
+                        let exported: Vec<String> = match (cfg.export.top, cfg.export.min_index) {
+                            (Some(n), _) => select(&ranked, Selection::Top(n)),
+                            (None, Some(x)) => select(&ranked, Selection::MinIndex(x)),
+                            (None, None) => ranked.clone(),
+                        }
+                        .into_iter()
+                        .map(|r| r.name)
+                        .collect();
+                        let mc = (rel.monte_carlo > 0).then(|| {
+                            monte_carlo(surface, space, rel.allowable, &moments, rel.monte_carlo, stream_seed(cfg.seed, MONTE_CARLO_STREAM))
+                        });
+                        let rows = (0..dim)
+                            .map(|j| SensitivityRow {
+                                parameter: space.parameters[j].name.clone(),
+                                kappa: chosen.kappa[j],
+                                sigma: chosen.sigma[j],
+                                epsilon: chosen.epsilon[j],
+                                epsilon_mean: chosen.epsilon_mean[j],
+                                epsilon_variance: chosen.epsilon_variance[j],
+                                rank: ranked.iter().find(|r| r.name == space.parameters[j].name).map(|r| r.rank).unwrap_or(0),
+                                kappa_fosm: fosm.kappa[j],
+                                sigma_fosm: fosm.sigma[j],
+                                epsilon_fosm: fosm.epsilon[j],
+                                kappa_exact: exact.kappa[j],
+                                sigma_exact: exact.sigma[j],
+                                epsilon_exact: exact.epsilon[j],
+                                input_mean: moments.mean[j],
+                                input_variance: moments.variance[j],
+                            })
+                            .collect();
+                        sensitivity = Some(SensitivitySummary {
+                            response: rel.response.clone(),
+                            order: order.unwrap_or(0),
+                            allowable: rel.allowable,
+                            method: match rel.method {
+                                MethodKind::Exact => "exact".into(),
+                                MethodKind::Fosm => "fosm".into(),
+                            },
+                            ranking: match cfg.export.ranking {
+                                RankingKind::Global => "global".into(),
+                                RankingKind::Mean => "mean".into(),
+                                RankingKind::Variance => "variance".into(),
+                            },
+                            moments: match rel.moments {
+                                MomentsSource::Distribution => "distribution".into(),
+                                MomentsSource::Table3 => "table3".into(),
+                            },
+                            exact: summary("exact", &exact),
+                            fosm: summary("fosm", &fosm),
+                            monte_carlo: mc,
+                            rows,
+                            ranked,
+                            exported,
+                        });
+                    }
+                    (Err(e), _) | (_, Err(e)) => notes.push(format!("reliability of {}: {e}", rel.response)),
+                }
+            }
+        }
+    }
+
+    Ok((
+        Analysis {
+            study: cfg.name.clone(),
+            parameters: cfg.parameters.iter().map(|p| p.name.clone()).collect(),
+            responses: cfg.responses.clone(),
+            fits,
+            selected,
+            notes,
+            sensitivity,
+        },
+        AnalysisDetail { surfaces, validation },
+    ))
+}

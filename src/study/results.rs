@@ -1,0 +1,678 @@
+//! The results directory of a study: run (evaluate what is missing, streaming records), collect
+//! the records back in design order, analyze, and write every final file atomically.
+//!
+//! Layout of `DIR` (default `results/<study name>/`):
+//!
+//! * `study.toml`: a copy of the study file; `manifest.json`: hashes, seed, version, counts,
+//!   failed samples, timings, threads (the only file with timings);
+//! * `records/part-K-of-N.jsonl`: the append-only records of shard K of N (0 of 1 unsharded);
+//! * `samples.parquet`, `samples.csv`, `coefficients.csv`, `accuracy.csv`, `sensitivity.csv`,
+//!   `design_variables.csv`, `analysis.json`, `report.md`, `plots/*.svg`.
+//!
+//! Every table lists rows in design order and depends only on the study file and the records,
+//! so it is bit-identical for any thread count.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::doe::Criterion;
+use crate::io::progress::Progress;
+use crate::io::tables::{atomic_write_bytes, Table};
+use crate::models::expression::ExpressionModel;
+use crate::models::paquad::{PaquadConfig, PaquadModel};
+use crate::models::Model;
+
+use super::analysis::{analyze, Analysis, AnalysisDetail};
+use super::config::{ModelSpec, StudyConfig};
+use super::design::StudyDesign;
+use super::evaluate::{evaluate, EvaluateError};
+use super::records::{self, part_path, Record, RecordsWriter, Status};
+
+/// Errors of the study pipeline: bad input (exit code 2) or a failure (exit code 1).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StudyError {
+    /// Bad input: a file, directory or setting the user gave.
+    #[error("{0}")]
+    Input(String),
+    /// Internal or numerical failure, or I/O on the results.
+    #[error("{0}")]
+    Failure(String),
+    /// Stopped before the end; the message says how to resume.
+    #[error("{0}")]
+    Interrupted(String),
+}
+
+/// Options of `paquad run`.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Results directory.
+    pub out: PathBuf,
+    /// Evaluation threads.
+    pub threads: usize,
+    /// Overwrite an existing results directory.
+    pub force: bool,
+    /// Continue from the records.
+    pub resume: bool,
+    /// Shard K of N (0 of 1 unsharded).
+    pub shard: (usize, usize),
+}
+
+/// Counts of one set in the manifest.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct SetManifest {
+    /// Name.
+    pub name: String,
+    /// Order.
+    pub order: u8,
+    /// Points.
+    pub size: usize,
+    /// Seed of its design.
+    pub seed: u64,
+    /// Evaluated ok.
+    pub ok: usize,
+    /// Failed.
+    pub failed: usize,
+    /// Sampler criterion.
+    pub criterion: Option<Criterion>,
+}
+
+/// One failed sample in the manifest.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct FailedSample {
+    /// Global index.
+    pub index: usize,
+    /// Set.
+    pub set: String,
+    /// Error message.
+    pub error: String,
+}
+
+/// Timings per stage, s.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct Timings {
+    /// Drawing the design.
+    pub design: f64,
+    /// Evaluating the model (this invocation).
+    pub evaluation: f64,
+    /// Fits, accuracy, selection.
+    pub fitting: f64,
+    /// Reliability, sensitivity, Monte Carlo.
+    pub sensitivity: f64,
+    /// Writing tables, report and plots.
+    pub writing: f64,
+    /// Total of this invocation.
+    pub total: f64,
+}
+
+/// `manifest.json`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Manifest {
+    /// paquad version.
+    pub paquad_version: String,
+    /// Study name.
+    pub study: String,
+    /// The study file as given.
+    pub study_file: String,
+    /// SHA-256 of the study file's text.
+    pub study_sha256: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Evaluation threads of the last run.
+    pub threads: usize,
+    /// Shards (N).
+    pub shards: usize,
+    /// Parameters (design order).
+    pub parameters: Vec<String>,
+    /// Responses.
+    pub responses: Vec<String>,
+    /// Sets.
+    pub sets: Vec<SetManifest>,
+    /// Total points.
+    pub n_points: usize,
+    /// Evaluated ok.
+    pub n_ok: usize,
+    /// Failed.
+    pub n_failed: usize,
+    /// Not evaluated yet.
+    pub n_missing: usize,
+    /// Failed samples with their messages (the first 1000).
+    pub failed_samples: Vec<FailedSample>,
+    /// Records lines dropped when read (torn or corrupt).
+    pub dropped_records: usize,
+    /// Timings of the last invocation.
+    pub timings: Timings,
+    /// True once the analysis files are written.
+    pub complete: bool,
+}
+
+/// SHA-256 (hex) of a text.
+pub fn sha256_hex(text: &str) -> String {
+    Sha256::digest(text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The model of a study.
+pub fn build_model(cfg: &StudyConfig) -> Result<Box<dyn Model>, StudyError> {
+    match &cfg.model {
+        ModelSpec::Expression { responses } => {
+            let names: Vec<String> = cfg.parameters.iter().map(|p| p.name.clone()).collect();
+            Ok(Box::new(ExpressionModel::new(&names, responses).map_err(|e| StudyError::Input(e.to_string()))?))
+        }
+        ModelSpec::Paquad { poses, frequencies } => {
+            let varied = cfg.parameters.iter().map(|p| p.table3.expect("validated Table 3 name")).collect();
+            Ok(Box::new(PaquadModel::new(PaquadConfig {
+                poses: poses.clone(),
+                frequencies: frequencies.clone(),
+                varied,
+                base: PaquadConfig::table3_means(),
+            })))
+        }
+    }
+}
+
+fn io_fail(path: &Path, e: impl std::fmt::Display) -> StudyError {
+    StudyError::Failure(format!("{}: {e}", path.display()))
+}
+
+/// Read `manifest.json` of a results directory.
+pub fn read_manifest(dir: &Path) -> Result<Manifest, StudyError> {
+    let p = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&p)
+        .map_err(|e| StudyError::Input(format!("{}: not a results directory ({e})", p.display())))?;
+    serde_json::from_str(&text).map_err(|e| StudyError::Input(format!("{}: invalid manifest: {e}", p.display())))
+}
+
+fn write_manifest(dir: &Path, m: &Manifest) -> Result<(), StudyError> {
+    let p = dir.join("manifest.json");
+    let mut text = serde_json::to_string_pretty(m).map_err(|e| io_fail(&p, e))?;
+    text.push('\n');
+    atomic_write_bytes(&p, text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))
+}
+
+/// All records of a results directory (every `records/part-*.jsonl`), one per design point in
+/// design order (`None`: not evaluated), and the number of lines dropped.
+pub fn collect_records(dir: &Path, design: &StudyDesign, n_responses: usize) -> Result<(Vec<Option<Record>>, usize), StudyError> {
+    let rdir = dir.join("records");
+    let mut files: Vec<PathBuf> = match std::fs::read_dir(&rdir) {
+        Ok(rd) => rd
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| {
+                let n = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+                n.starts_with("part-") && n.ends_with(".jsonl")
+            })
+            .collect(),
+        Err(_) => Vec::new(),
+    };
+    files.sort();
+    let mut out: Vec<Option<Record>> = vec![None; design.len()];
+    let mut dropped = 0;
+    for f in &files {
+        let rep = records::read(f).map_err(|e| io_fail(f, e))?;
+        dropped += rep.corrupt_lines + rep.torn_tail as usize;
+        for r in rep.records {
+            let (set, x) = design.point(r.index).ok_or_else(|| {
+                StudyError::Input(format!("{}: record {} is outside the design of this study", f.display(), r.index))
+            })?;
+            let same = set.spec.name == r.set
+                && r.x.len() == x.len()
+                && r.x.iter().zip(x).all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs().max(1e-300));
+            if !same {
+                return Err(StudyError::Input(format!(
+                    "{}: record {} does not match the design of this study file and seed",
+                    f.display(),
+                    r.index
+                )));
+            }
+            if r.status == Status::Ok && r.y.len() != n_responses {
+                return Err(StudyError::Input(format!(
+                    "{}: record {} has {} responses, the study has {n_responses}",
+                    f.display(),
+                    r.index,
+                    r.y.len()
+                )));
+            }
+            let slot = &mut out[r.index];
+            if slot.is_none() {
+                *slot = Some(r);
+            }
+        }
+    }
+    Ok((out, dropped))
+}
+
+fn manifest_for(
+    cfg: &StudyConfig,
+    design: &StudyDesign,
+    recs: &[Option<Record>],
+    threads: usize,
+    shards: usize,
+    dropped: usize,
+    timings: Timings,
+    complete: bool,
+) -> Manifest {
+    let mut sets = Vec::new();
+    for s in &design.sets {
+        let r = &recs[s.first_index..s.first_index + s.spec.size];
+        sets.push(SetManifest {
+            name: s.spec.name.clone(),
+            order: s.spec.order,
+            size: s.spec.size,
+            seed: s.seed,
+            ok: r.iter().flatten().filter(|r| r.status == Status::Ok).count(),
+            failed: r.iter().flatten().filter(|r| r.status == Status::Failed).count(),
+            criterion: s.criterion.clone(),
+        });
+    }
+    let failed_samples: Vec<FailedSample> = recs
+        .iter()
+        .flatten()
+        .filter(|r| r.status == Status::Failed)
+        .take(1000)
+        .map(|r| FailedSample { index: r.index, set: r.set.clone(), error: r.error.clone().unwrap_or_default() })
+        .collect();
+    let n_ok = sets.iter().map(|s| s.ok).sum();
+    let n_failed = sets.iter().map(|s| s.failed).sum();
+    Manifest {
+        paquad_version: env!("CARGO_PKG_VERSION").to_string(),
+        study: cfg.name.clone(),
+        study_file: cfg.path.display().to_string(),
+        study_sha256: sha256_hex(&cfg.text),
+        seed: cfg.seed,
+        threads,
+        shards,
+        parameters: cfg.parameters.iter().map(|p| p.name.clone()).collect(),
+        responses: cfg.responses.clone(),
+        sets,
+        n_points: design.len(),
+        n_ok,
+        n_failed,
+        n_missing: recs.iter().filter(|r| r.is_none()).count(),
+        failed_samples,
+        dropped_records: dropped,
+        timings,
+        complete,
+    }
+}
+
+/// Files of ours a results directory may hold (what `--force` removes).
+const OUTPUTS: &[&str] = &[
+    "manifest.json",
+    "study.toml",
+    "samples.parquet",
+    "samples.csv",
+    "coefficients.csv",
+    "accuracy.csv",
+    "sensitivity.csv",
+    "design_variables.csv",
+    "analysis.json",
+    "report.md",
+    "compare.csv",
+];
+
+fn is_empty_dir(dir: &Path) -> bool {
+    match std::fs::read_dir(dir) {
+        Ok(mut rd) => rd.next().is_none(),
+        Err(_) => true,
+    }
+}
+
+fn clear_outputs(dir: &Path) -> Result<(), StudyError> {
+    for f in OUTPUTS {
+        let p = dir.join(f);
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(|e| io_fail(&p, e))?;
+        }
+    }
+    for sub in ["records", "plots"] {
+        let p = dir.join(sub);
+        if p.is_dir() {
+            std::fs::remove_dir_all(&p).map_err(|e| io_fail(&p, e))?;
+        }
+    }
+    Ok(())
+}
+
+/// `paquad run`: evaluate what is missing of the study into `opts.out`, then analyze.
+pub fn run(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop: &AtomicBool) -> Result<Manifest, StudyError> {
+    let t_all = Instant::now();
+    let dir = &opts.out;
+    let (k, n) = opts.shard;
+    if n == 0 || k >= n {
+        return Err(StudyError::Input(format!("--shard {k}/{n}: K must be in 0..N")));
+    }
+    let exists_nonempty = dir.exists() && !is_empty_dir(dir);
+    if dir.exists() && !dir.is_dir() {
+        return Err(StudyError::Input(format!("{}: exists and is not a directory", dir.display())));
+    }
+    if exists_nonempty {
+        if opts.resume {
+            match read_manifest(dir) {
+                Ok(m) => {
+                    if m.study_sha256 != sha256_hex(&cfg.text) || m.seed != cfg.seed {
+                        return Err(StudyError::Input(format!(
+                            "{}: made by another study file or seed (manifest {} seed {}, this study {} seed {}); not resuming",
+                            dir.display(),
+                            &m.study_sha256[..12.min(m.study_sha256.len())],
+                            m.seed,
+                            &sha256_hex(&cfg.text)[..12],
+                            cfg.seed
+                        )));
+                    }
+                }
+                Err(_) => {
+                    return Err(StudyError::Input(format!(
+                        "{}: not empty and has no manifest.json: not a results directory of this study; not resuming",
+                        dir.display()
+                    )))
+                }
+            }
+        } else if opts.force {
+            if !dir.join("manifest.json").exists() && !dir.join("records").exists() {
+                return Err(StudyError::Input(format!(
+                    "{}: not empty and not a paquad results directory; refusing to clear it even with --force",
+                    dir.display()
+                )));
+            }
+            clear_outputs(dir)?;
+        } else {
+            return Err(StudyError::Input(format!(
+                "{}: results directory exists and is not empty (use --force to overwrite, --resume to continue)",
+                dir.display()
+            )));
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|e| StudyError::Input(format!("{}: cannot create the results directory: {e}", dir.display())))?;
+
+    let t = Instant::now();
+    let design = StudyDesign::build(cfg).map_err(|e| StudyError::Input(format!("{}: {e}", cfg.path.display())))?;
+    let mut timings = Timings { design: t.elapsed().as_secs_f64(), ..Default::default() };
+    let model = build_model(cfg)?;
+
+    // The study copy and a first manifest before any sample, so that even a run killed at
+    // once can be resumed (and refused for another study).
+    atomic_write_bytes(&dir.join("study.toml"), cfg.text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))?;
+    let (recs, dropped) = collect_records(dir, &design, cfg.responses.len())?;
+    if !dir.join("manifest.json").exists() {
+        write_manifest(dir, &manifest_for(cfg, &design, &recs, opts.threads, n, dropped, timings.clone(), false))?;
+    }
+
+    // Evaluate what is missing of this shard (global index i belongs to shard i mod N).
+    let todo: Vec<usize> = (0..design.len()).filter(|i| i % n == k && recs[*i].is_none()).collect();
+    let mine = (0..design.len()).filter(|i| i % n == k).count();
+    let writer = RecordsWriter::open(&part_path(dir, k, n)).map_err(|e| io_fail(&part_path(dir, k, n), e))?;
+    progress.start("evaluating", mine as u64, (mine - todo.len()) as u64);
+    let res = evaluate(&design, model.as_ref(), &todo, &writer, opts.threads, progress, stop);
+    progress.finish();
+    let _ = writer.sync();
+    match res {
+        Ok(s) => timings.evaluation = s.seconds,
+        Err(EvaluateError::Interrupted { done }) => {
+            return Err(StudyError::Interrupted(format!(
+                "interrupted after {done} new samples; continue with `paquad run {} --out {} --resume`",
+                cfg.path.display(),
+                dir.display()
+            )))
+        }
+        Err(e) => return Err(StudyError::Failure(e.to_string())),
+    }
+
+    let (recs, dropped) = collect_records(dir, &design, cfg.responses.len())?;
+    let missing = recs.iter().filter(|r| r.is_none()).count();
+    if missing > 0 {
+        // A shard: the others are not done (analyze combines them).
+        let mut m = manifest_for(cfg, &design, &recs, opts.threads, n, dropped, timings.clone(), false);
+        m.timings.total = t_all.elapsed().as_secs_f64();
+        write_manifest(dir, &m)?;
+        return Ok(m);
+    }
+    let recs: Vec<Record> = recs.into_iter().map(|r| r.expect("complete")).collect();
+    let m = finish(cfg, &design, &recs, dir, opts.threads, n, dropped, timings, t_all)?;
+    Ok(m)
+}
+
+/// Analyze and write every final file, then the manifest.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    cfg: &StudyConfig,
+    design: &StudyDesign,
+    recs: &[Record],
+    dir: &Path,
+    threads: usize,
+    shards: usize,
+    dropped: usize,
+    mut timings: Timings,
+    t_all: Instant,
+) -> Result<Manifest, StudyError> {
+    let t = Instant::now();
+    let (analysis, detail) = analyze(cfg, design, recs).map_err(StudyError::Input)?;
+    let dt = t.elapsed().as_secs_f64();
+    // The split between fitting and sensitivity is not measured separately inside `analyze`.
+    timings.fitting = dt;
+    let t = Instant::now();
+    write_outputs(cfg, design, recs, &analysis, &detail, dir)?;
+    timings.writing = t.elapsed().as_secs_f64();
+    timings.total = t_all.elapsed().as_secs_f64();
+    let opt: Vec<Option<Record>> = recs.iter().cloned().map(Some).collect();
+    let m = manifest_for(cfg, design, &opt, threads, shards, dropped, timings, true);
+    write_manifest(dir, &m)?;
+    Ok(m)
+}
+
+/// `paquad analyze`: fit, score and rank again from the records of `dir`. `override_cfg`
+/// replaces the surrogate, reliability and export settings (not the design).
+pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>) -> Result<Manifest, StudyError> {
+    let t_all = Instant::now();
+    let manifest = read_manifest(dir)?;
+    let study_path = dir.join("study.toml");
+    let mut cfg = StudyConfig::load(&study_path).map_err(|e| StudyError::Input(e.to_string()))?;
+    if sha256_hex(&cfg.text) != manifest.study_sha256 {
+        return Err(StudyError::Input(format!("{}: does not match the hash in manifest.json", study_path.display())));
+    }
+    let design = StudyDesign::build(&cfg).map_err(|e| StudyError::Input(e.to_string()))?;
+    if let Some(o) = override_cfg {
+        for order in &o.surrogate.orders {
+            if !cfg.surrogate.orders.contains(order) {
+                return Err(StudyError::Input(format!(
+                    "{}: [surrogate] orders: order {order} was not evaluated in {} (evaluated: {:?})",
+                    o.path.display(),
+                    dir.display(),
+                    cfg.surrogate.orders
+                )));
+            }
+        }
+        if o.responses != cfg.responses || o.parameters != cfg.parameters {
+            return Err(StudyError::Input(format!(
+                "{}: its model or parameters differ from the study in {}; --study may change only [surrogate], [reliability] and [export]",
+                o.path.display(),
+                dir.display()
+            )));
+        }
+        cfg.surrogate = o.surrogate.clone();
+        cfg.reliability = o.reliability.clone();
+        cfg.export = o.export.clone();
+    }
+    let (recs, dropped) = collect_records(dir, &design, cfg.responses.len())?;
+    let missing: Vec<usize> = recs.iter().enumerate().filter(|(_, r)| r.is_none()).map(|(i, _)| i).collect();
+    if !missing.is_empty() {
+        return Err(StudyError::Input(format!(
+            "{}: {} of {} samples are missing (first: {}); finish the run with --resume",
+            dir.display(),
+            missing.len(),
+            recs.len(),
+            missing[0]
+        )));
+    }
+    let recs: Vec<Record> = recs.into_iter().map(|r| r.expect("complete")).collect();
+    let timings = Timings { evaluation: 0.0, ..Default::default() };
+    finish(&cfg, &design, &recs, dir, manifest.threads, manifest.shards, dropped, timings, t_all)
+}
+
+/// Read `analysis.json` of a results directory.
+pub fn read_analysis(dir: &Path) -> Result<Analysis, StudyError> {
+    let p = dir.join("analysis.json");
+    let text = std::fs::read_to_string(&p)
+        .map_err(|e| StudyError::Input(format!("{}: no analysis in this directory ({e}); run `paquad analyze` first", p.display())))?;
+    serde_json::from_str(&text).map_err(|e| StudyError::Input(format!("{}: invalid analysis: {e}", p.display())))
+}
+
+fn tw(e: crate::io::tables::TableError) -> StudyError {
+    StudyError::Failure(e.to_string())
+}
+
+/// Write the tables, the analysis, the report and the plots.
+pub fn write_outputs(
+    cfg: &StudyConfig,
+    design: &StudyDesign,
+    recs: &[Record],
+    analysis: &Analysis,
+    detail: &AnalysisDetail,
+    dir: &Path,
+) -> Result<(), StudyError> {
+    // samples
+    let mut t = Table::new("samples")
+        .u64("index", recs.iter().map(|r| r.index as u64).collect())
+        .str("set", recs.iter().map(|r| r.set.clone()).collect());
+    for (j, p) in cfg.parameters.iter().enumerate() {
+        t = t.f64(&p.name, recs.iter().map(|r| design.point(r.index).expect("in design").1[j]).collect());
+    }
+    for (k, name) in cfg.responses.iter().enumerate() {
+        t = t.opt_f64(name, recs.iter().map(|r| if r.status == Status::Ok { Some(r.y[k]) } else { None }).collect());
+    }
+    t = t
+        .str("status", recs.iter().map(|r| if r.status == Status::Ok { "ok".to_string() } else { "failed".to_string() }).collect())
+        .opt_str("error", recs.iter().map(|r| r.error.clone()).collect());
+    t.write_parquet(&dir.join("samples.parquet")).map_err(tw)?;
+    t.write_csv(&dir.join("samples.csv")).map_err(tw)?;
+
+    // coefficients
+    let names: Vec<&str> = cfg.parameters.iter().map(|p| p.name.as_str()).collect();
+    let (mut cr, mut co, mut ct, mut cc) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (f, s) in analysis.fits.iter().zip(&detail.surfaces) {
+        if let Some(s) = s {
+            for (term, c) in s.basis.term_names(&names).into_iter().zip(&s.coefficients) {
+                cr.push(f.response.clone());
+                co.push(f.order as u64);
+                ct.push(term);
+                cc.push(*c);
+            }
+        }
+    }
+    Table::new("coefficients")
+        .str("response", cr)
+        .u64("order", co)
+        .str("term", ct)
+        .f64("coefficient", cc)
+        .write_csv(&dir.join("coefficients.csv"))
+        .map_err(tw)?;
+
+    // accuracy
+    let fits = &analysis.fits;
+    let acc = |g: fn(&crate::doe::Accuracy) -> f64| fits.iter().map(|f| f.accuracy.as_ref().map(g)).collect::<Vec<_>>();
+    let th = crate::doe::Thresholds::default();
+    let flag = |g: fn(&crate::doe::AccuracyFlags) -> bool| {
+        fits.iter().map(|f| f.accuracy.as_ref().map(|a| if g(&a.flags(&th)) { "ok".to_string() } else { "fail".to_string() })).collect::<Vec<_>>()
+    };
+    Table::new("accuracy")
+        .str("response", fits.iter().map(|f| f.response.clone()).collect())
+        .u64("order", fits.iter().map(|f| f.order as u64).collect())
+        .u64("n_terms", fits.iter().map(|f| f.n_terms as u64).collect())
+        .u64("n_train", fits.iter().map(|f| f.n_train as u64).collect())
+        .u64("n_validation", fits.iter().map(|f| f.n_validation as u64).collect())
+        .opt_f64("RS", acc(|a| a.rs))
+        .opt_f64("RAAE", acc(|a| a.raae))
+        .opt_f64("RMAE", acc(|a| a.rmae))
+        .opt_f64("RMSE", acc(|a| a.rmse))
+        .opt_f64("condition_number", fits.iter().map(|f| f.condition_number).collect())
+        .opt_f64("PRESS", fits.iter().map(|f| f.press).collect())
+        .opt_f64("Q2", fits.iter().map(|f| f.q2).collect())
+        .opt_f64("train_RMSE", fits.iter().map(|f| f.train_rmse).collect())
+        .opt_str("RS_flag", flag(|a| a.rs))
+        .opt_str("RAAE_flag", flag(|a| a.raae))
+        .opt_str("RMAE_flag", flag(|a| a.rmae))
+        .opt_str("RMSE_flag", flag(|a| a.rmse))
+        .u64("failed_train", fits.iter().map(|f| f.failed_train as u64).collect())
+        .u64("failed_validation", fits.iter().map(|f| f.failed_validation as u64).collect())
+        .bool("selected", fits.iter().map(|f| f.selected).collect())
+        .opt_str("skipped", fits.iter().map(|f| f.skipped.clone()).collect())
+        .write_csv(&dir.join("accuracy.csv"))
+        .map_err(tw)?;
+
+    // sensitivity and design variables
+    let sens_path = dir.join("sensitivity.csv");
+    let dv_path = dir.join("design_variables.csv");
+    match &analysis.sensitivity {
+        Some(s) => {
+            let rows = &s.rows;
+            let n = rows.len();
+            let col = |g: fn(&super::analysis::SensitivityRow) -> f64| rows.iter().map(g).collect::<Vec<_>>();
+            let mc = s.monte_carlo;
+            Table::new("sensitivity")
+                .str("response", vec![s.response.clone(); n])
+                .str("parameter", rows.iter().map(|r| r.parameter.clone()).collect())
+                .f64("kappa", col(|r| r.kappa))
+                .f64("sigma", col(|r| r.sigma))
+                .f64("epsilon", col(|r| r.epsilon))
+                .u64("rank", rows.iter().map(|r| r.rank as u64).collect())
+                .f64("epsilon_mean", col(|r| r.epsilon_mean))
+                .f64("epsilon_variance", col(|r| r.epsilon_variance))
+                .f64("kappa_fosm", col(|r| r.kappa_fosm))
+                .f64("sigma_fosm", col(|r| r.sigma_fosm))
+                .f64("epsilon_fosm", col(|r| r.epsilon_fosm))
+                .f64("kappa_exact", col(|r| r.kappa_exact))
+                .f64("sigma_exact", col(|r| r.sigma_exact))
+                .f64("epsilon_exact", col(|r| r.epsilon_exact))
+                .f64("input_mean", col(|r| r.input_mean))
+                .f64("input_variance", col(|r| r.input_variance))
+                .u64("order", vec![s.order as u64; n])
+                .str("method", vec![s.method.clone(); n])
+                .str("ranking", vec![s.ranking.clone(); n])
+                .f64("allowable", vec![s.allowable; n])
+                .f64("beta_exact", vec![s.exact.beta; n])
+                .f64("Rp_exact", vec![s.exact.rp; n])
+                .f64("beta_fosm", vec![s.fosm.beta; n])
+                .f64("Rp_fosm", vec![s.fosm.rp; n])
+                .opt_f64("Rp_mc", vec![mc.map(|m| m.rp); n])
+                .opt_f64("Rp_mc_low", vec![mc.map(|m| m.ci_low); n])
+                .opt_f64("Rp_mc_high", vec![mc.map(|m| m.ci_high); n])
+                .opt_u64("mc_n", vec![mc.map(|m| m.n as u64); n])
+                .write_csv(&sens_path)
+                .map_err(tw)?;
+            let r = &s.ranked;
+            let unit = |name: &str| cfg.parameters.iter().find(|p| p.name == name).map(|p| p.unit.clone()).unwrap_or_default();
+            Table::new("design_variables")
+                .u64("rank", r.iter().map(|v| v.rank as u64).collect())
+                .str("parameter", r.iter().map(|v| v.name.clone()).collect())
+                .str("unit", r.iter().map(|v| unit(&v.name)).collect())
+                .f64("nominal", r.iter().map(|v| v.nominal).collect())
+                .f64("lower", r.iter().map(|v| v.lower).collect())
+                .f64("upper", r.iter().map(|v| v.upper).collect())
+                .f64("index", r.iter().map(|v| v.index).collect())
+                .f64("kappa", r.iter().map(|v| v.kappa).collect())
+                .f64("sigma", r.iter().map(|v| v.sigma).collect())
+                .f64("epsilon", r.iter().map(|v| v.epsilon).collect())
+                .str("ranking", vec![s.ranking.clone(); r.len()])
+                .bool("exported", r.iter().map(|v| s.exported.contains(&v.name)).collect())
+                .write_csv(&dv_path)
+                .map_err(tw)?;
+        }
+        None => {
+            for p in [&sens_path, &dv_path] {
+                if p.exists() {
+                    std::fs::remove_file(p).map_err(|e| io_fail(p, e))?;
+                }
+            }
+        }
+    }
+
+    // analysis.json, report, plots
+    let mut json = serde_json::to_string_pretty(analysis).map_err(|e| StudyError::Failure(e.to_string()))?;
+    json.push('\n');
+    atomic_write_bytes(&dir.join("analysis.json"), json.as_bytes()).map_err(tw)?;
+    let report = super::report::report(cfg, design, recs, analysis);
+    atomic_write_bytes(&dir.join("report.md"), report.as_bytes()).map_err(tw)?;
+    crate::io::plots::write_plots(&dir.join("plots"), analysis, detail).map_err(StudyError::Failure)?;
+    Ok(())
+}
