@@ -1,14 +1,109 @@
-//! `paquad freq` (not built yet).
+//! `paquad freq --pose Z,ALPHA,BETA,GAMMA [--modes N] [--set NAME=VALUE ...] [--json]
+//! [--mechanism FILE] [--export DIR] [--quiet]`: actuator travels and the lowest natural
+//! frequencies of the PaQuad PM at a pose (paper eq. (35)).
 
+use super::ik::{load_mechanism, parse_number, parse_pose};
 use super::{CliError, CliResult};
+use crate::mechanism::{evaluate_with, reduced_system, EvalOptions, Mechanism, MechanismError};
+use crate::modal::Method;
+use std::path::PathBuf;
 
+/// Arguments of `paquad freq`.
 #[derive(Debug, clap::Args)]
 pub struct FreqArgs {
+    /// Pose `Z,ALPHA,BETA,GAMMA`: z of O' in m, Euler angles in rad (`pi/12` style allowed).
+    #[arg(long, allow_hyphen_values = true)]
+    pub pose: String,
+    /// Number of modes.
+    #[arg(long, default_value_t = 6)]
+    pub modes: usize,
+    /// Override a Table 3 design parameter, `NAME=VALUE` (m); repeatable.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Print JSON (the default output is also JSON; kept for scripts that pass it).
+    #[arg(long)]
+    pub json: bool,
+    /// Mechanism file (default: the embedded mechanisms/paquad.toml).
+    #[arg(long)]
+    pub mechanism: Option<PathBuf>,
+    /// Write the reduced M and K as Matrix Market files into this directory.
+    #[arg(long)]
+    pub export: Option<PathBuf>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
 }
 
-pub fn run(_args: FreqArgs) -> CliResult {
-    Err(CliError::failure("`paquad freq` is not implemented yet"))
+/// Parse `--set NAME=VALUE` items (names checked against Table 3).
+pub fn parse_sets(sets: &[String]) -> CliResult<Vec<(String, f64)>> {
+    sets.iter()
+        .map(|s| {
+            let (n, v) = s.split_once('=').ok_or_else(|| CliError::input(format!("--set `{s}`: expected NAME=VALUE")))?;
+            let n = n.trim();
+            if crate::mechanism::params::design_parameter(n).is_none() {
+                return Err(CliError::input(format!("--set: unknown design parameter `{n}` (use a Table 3 name such as h_ip2)")));
+            }
+            let v = parse_number(v).filter(|x| x.is_finite()).ok_or_else(|| CliError::input(format!("--set {n}: `{v}` is not a finite number")))?;
+            Ok((n.to_string(), v))
+        })
+        .collect()
+}
+
+/// Map a mechanism error to a CLI error (bad input -> exit 2, numerical failure -> exit 1).
+pub fn mech_error(e: MechanismError) -> CliError {
+    match e {
+        MechanismError::Modal(_) => CliError::failure(e.to_string()),
+        _ => CliError::input(e.to_string()),
+    }
+}
+
+/// Run `paquad freq`.
+pub fn run(args: FreqArgs) -> CliResult {
+    let pose = parse_pose(&args.pose)?;
+    if args.modes == 0 {
+        return Err(CliError::input("--modes must be at least 1"));
+    }
+    let sets = parse_sets(&args.set)?;
+    let base = load_mechanism(&args.mechanism)?;
+    let refs: Vec<(&str, f64)> = sets.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+    let mech: Mechanism = base.with_design(&refs).map_err(|e| CliError::input(e.to_string()))?;
+    let ev = evaluate_with(&mech, &[], pose, EvalOptions { n_modes: args.modes, want_shapes: false, method: Method::Auto }).map_err(mech_error)?;
+    if let Some(dir) = &args.export {
+        let sys = reduced_system(&mech, pose).map_err(mech_error)?;
+        std::fs::create_dir_all(dir).map_err(|e| CliError::input(format!("--export {}: {e}", dir.display())))?;
+        write_mm(&dir.join("M.mtx"), &sys.m).map_err(|e| CliError::input(format!("--export: {e}")))?;
+        write_mm(&dir.join("K.mtx"), &sys.k).map_err(|e| CliError::input(format!("--export: {e}")))?;
+    }
+    if args.quiet {
+        return Ok(());
+    }
+    let out = serde_json::json!({
+        "pose": {"z": pose.z, "alpha": pose.alpha, "beta": pose.beta, "gamma": pose.gamma},
+        "actuators_m": ev.actuators_m,
+        "frequencies_hz": ev.frequencies_hz,
+        "n_free_dofs": ev.n_free_dofs,
+        "h_joint": mech.options.h_joint,
+        "design": sets.iter().map(|(n, v)| (n.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+    });
+    println!("{}", serde_json::to_string_pretty(&out).map_err(|e| CliError::failure(e.to_string()))?);
+    Ok(())
+}
+
+/// Write a sparse matrix as Matrix Market `coordinate real general` (1-based).
+/// (Local until the FE helper's `io::matrix_market` writer is merged.)
+fn write_mm(path: &std::path::Path, a: &faer::sparse::SparseColMat<usize, f64>) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let (nr, nc) = (a.nrows(), a.ncols());
+    let cp = a.symbolic().col_ptr();
+    let ri = a.symbolic().row_idx();
+    let v = a.val();
+    writeln!(out, "%%MatrixMarket matrix coordinate real general")?;
+    writeln!(out, "{} {} {}", nr, nc, v.len())?;
+    for j in 0..nc {
+        for p in cp[j]..cp[j + 1] {
+            writeln!(out, "{} {} {:.17e}", ri[p] + 1, j + 1, v[p])?;
+        }
+    }
+    Ok(())
 }

@@ -1,4 +1,16 @@
-//! The PaQuad PM mechanism builder (paper Section 3): parameters, substructures and the
-//! mechanism assembly, producing a generic [`crate::fe::FrameModel`].
+//! The PaQuad PM mechanism builder (paper Section 3), one module per level: [`translation`]
+//! (Fig. 3), [`bar`] (Fig. 4), [`atp`] (Fig. 5) and the [`assembly`] of the whole mechanism
+//! (eqs. (31)-(35)), producing a generic [`crate::fe::FrameModel`] that [`crate::modal`] solves.
+//! [`file`] reads the mechanism parameter file; [`params`] holds Table 3.
 
+pub mod assembly;
+pub mod atp;
+pub mod bar;
+pub mod builder;
+pub mod file;
 pub mod params;
+pub mod translation;
+
+pub use assembly::{build, evaluate, evaluate_with, reduced_system, BuiltMechanism, EvalOptions, Evaluation, MechanismError};
+pub use file::{ColumnTop, Design, FileError, HJointMode, Mechanism};
+pub use crate::kinematics::Pose;
