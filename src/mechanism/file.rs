@@ -348,8 +348,8 @@ impl Mechanism {
         if g.hub_radius_ip2 >= d.l_ip2 / 2.0 {
             return Err(bad("geometry.hub_radius_ip2", g.hub_radius_ip2, "must be below l_ip2 / 2"));
         }
-        if d.l_hj <= g.d0 + g.e0 + g.p_hc.abs() {
-            return Err(bad("design.l_hj", d.l_hj, "the central screw must reach in-part 1 (l_hj > d0 + e0 + p_hc)"));
+        if d.l_hj <= g.d0 + g.e0 + 0.5 * g.p_hc.abs() {
+            return Err(bad("design.l_hj", d.l_hj, "the central screw must reach in-part 1 for |gamma| <= pi (l_hj > d0 + e0 + p_hc / 2)"));
         }
         Ok(())
     }

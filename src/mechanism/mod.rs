@@ -8,6 +8,7 @@ pub mod atp;
 pub mod bar;
 pub mod builder;
 pub mod file;
+pub mod paper;
 pub mod params;
 pub mod translation;
 

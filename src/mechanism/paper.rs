@@ -1,0 +1,140 @@
+//! The paper's Table 2: eight poses and the first six natural frequencies (Hz) of the
+//! analytical model, the SAMCEF simulation and the experiment.
+
+use crate::kinematics::Pose;
+use std::f64::consts::PI;
+
+/// One pose row of Table 2.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Table2Row {
+    /// Roman numeral of the pose.
+    pub name: &'static str,
+    /// (z, alpha, beta, gamma), m and rad.
+    pub pose: Pose,
+    /// Analytical model, Hz.
+    pub analytical: [f64; 6],
+    /// FE simulation, Hz.
+    pub simulation: [f64; 6],
+    /// Experiment, Hz.
+    pub experiment: [f64; 6],
+}
+
+const fn row(name: &'static str, z: f64, a: f64, b: f64, g: f64, an: [f64; 6], si: [f64; 6], ex: [f64; 6]) -> Table2Row {
+    Table2Row { name, pose: Pose { z, alpha: a, beta: b, gamma: g }, analytical: an, simulation: si, experiment: ex }
+}
+
+/// Table 2 of the paper, poses I..VIII.
+pub const TABLE2: [Table2Row; 8] = [
+    row("I", 1.0, 0.0, 0.0, 0.0,
+        [41.9304, 44.1657, 82.4025, 94.6113, 92.7057, 143.2316],
+        [35.5523, 36.1542, 64.9501, 81.9512, 87.3907, 129.2675],
+        [32.4898, 34.2315, 60.6773, 72.7372, 71.3741, 108.8969]),
+    row("II", 1.0, 0.0, 0.0, PI,
+        [41.4272, 44.3282, 83.1551, 94.6537, 93.8977, 142.4961],
+        [35.3664, 37.7455, 71.5466, 80.0202, 78.9961, 115.8921],
+        [32.6736, 33.6141, 65.0023, 73.2241, 71.5970, 104.9939]),
+    row("III", 1.0, 0.0, PI / 12.0, 0.0,
+        [40.3680, 43.5945, 82.3984, 93.9079, 96.2659, 150.3307],
+        [35.4754, 37.3910, 68.9345, 80.0847, 82.1822, 127.9465],
+        [30.0822, 34.1650, 60.3733, 69.8487, 71.1116, 112.1317]),
+    row("IV", 1.0, PI / 12.0, 0.0, 0.0,
+        [40.9937, 43.2746, 81.9762, 93.9391, 96.3282, 140.0827],
+        [35.0209, 37.7225, 69.9667, 81.2197, 83.2854, 119.3925],
+        [32.7171, 33.6979, 63.0069, 70.2946, 72.5737, 106.6450]),
+    row("V", 0.85, 0.0, 0.0, 0.0,
+        [42.1163, 58.0972, 108.4610, 128.3735, 125.8064, 152.1344],
+        [36.1695, 49.3942, 93.1355, 108.5654, 110.0303, 129.8467],
+        [31.8357, 43.7879, 84.8382, 98.7064, 95.1600, 114.4203]),
+    row("VI", 0.85, 0.0, 0.0, PI,
+        [41.6071, 58.0864, 112.5567, 128.4408, 132.8896, 151.5208],
+        [34.8418, 51.7550, 95.0654, 111.1527, 113.2618, 128.4896],
+        [32.3661, 46.0683, 88.1770, 97.4737, 104.1190, 115.6255]),
+    row("VII", 0.85, 0.0, PI / 12.0, 0.0,
+        [40.5888, 52.7093, 105.8559, 124.5424, 138.7063, 158.1596],
+        [34.8171, 45.8676, 90.7503, 107.7790, 119.9393, 135.6851],
+        [30.9002, 41.3979, 81.7419, 93.8178, 105.2365, 116.5478]),
+    row("VIII", 0.85, PI / 12.0, 0.0, 0.0,
+        [41.1648, 51.9080, 105.5830, 124.5799, 135.0210, 152.9583],
+        [35.1259, 44.2516, 93.4832, 107.4254, 115.0919, 130.8864],
+        [31.5693, 40.9191, 81.3306, 94.2945, 105.6809, 118.6038]),
+];
+
+/// Indices of the calibration poses (I, III, V, VII) in [`TABLE2`].
+pub const CALIBRATION_POSES: [usize; 4] = [0, 2, 4, 6];
+/// Indices of the held-out poses (II, IV, VI, VIII).
+pub const HELD_OUT_POSES: [usize; 4] = [1, 3, 5, 7];
+
+/// Our frequencies at the Table 2 poses beside the paper's, with summary metrics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table2Comparison {
+    /// Our first six frequencies per pose (Hz), `None` where the evaluation failed.
+    pub ours: Vec<Result<[f64; 6], String>>,
+    /// Mean absolute relative error against the analytical column, poses I, III, V, VII.
+    pub mean_err_calibration: f64,
+    /// Mean absolute relative error against the analytical column, poses II, IV, VI, VIII.
+    pub mean_err_held_out: f64,
+    /// Largest absolute relative error of one mode on the held-out poses.
+    pub max_err_held_out: f64,
+    /// Largest absolute relative error of one mode over all eight poses.
+    pub max_err_all: f64,
+    /// Ratio f(V)/f(I) for modes 1..6 (the paper's: 1.00, 1.32, 1.32, 1.36, 1.36, 1.06).
+    pub ratio_v_over_i: [f64; 6],
+    /// Spread of mode 1 over the eight poses, (max - min) / mean (the paper's: 4 %).
+    pub mode1_spread: f64,
+}
+
+/// Relative error (ours - reference) / reference.
+pub fn rel_err(ours: f64, reference: f64) -> f64 {
+    (ours - reference) / reference
+}
+
+/// Evaluate a mechanism at the eight Table 2 poses and compare with the analytical column.
+pub fn compare(mech: &super::Mechanism) -> Table2Comparison {
+    let ours: Vec<Result<[f64; 6], String>> = TABLE2
+        .iter()
+        .map(|r| {
+            super::evaluate(mech, &[], r.pose, 6).map_err(|e| e.to_string()).and_then(|ev| {
+                if ev.frequencies_hz.len() < 6 {
+                    Err("fewer than 6 modes".to_string())
+                } else {
+                    Ok(std::array::from_fn(|i| ev.frequencies_hz[i]))
+                }
+            })
+        })
+        .collect();
+    let errs = |idx: &[usize]| -> (f64, f64) {
+        let mut s = 0.0;
+        let mut n = 0usize;
+        let mut mx: f64 = 0.0;
+        for &p in idx {
+            match &ours[p] {
+                Ok(f) => {
+                    for m in 0..6 {
+                        let e = rel_err(f[m], TABLE2[p].analytical[m]).abs();
+                        s += e;
+                        n += 1;
+                        mx = mx.max(e);
+                    }
+                }
+                Err(_) => return (f64::INFINITY, f64::INFINITY),
+            }
+        }
+        (s / n as f64, mx)
+    };
+    let (mc, _) = errs(&CALIBRATION_POSES);
+    let (mh, xh) = errs(&HELD_OUT_POSES);
+    let (_, xa) = errs(&[0, 1, 2, 3, 4, 5, 6, 7]);
+    let ratio_v_over_i = match (&ours[4], &ours[0]) {
+        (Ok(v), Ok(i)) => std::array::from_fn(|m| v[m] / i[m]),
+        _ => [f64::NAN; 6],
+    };
+    let m1: Vec<f64> = ours.iter().filter_map(|r| r.as_ref().ok().map(|f| f[0])).collect();
+    let mode1_spread = if m1.len() == 8 {
+        let mx = m1.iter().cloned().fold(f64::MIN, f64::max);
+        let mn = m1.iter().cloned().fold(f64::MAX, f64::min);
+        (mx - mn) / (m1.iter().sum::<f64>() / 8.0)
+    } else {
+        f64::NAN
+    };
+    Table2Comparison { ours, mean_err_calibration: mc, mean_err_held_out: mh, max_err_held_out: xh, max_err_all: xa, ratio_v_over_i, mode1_spread }
+}
