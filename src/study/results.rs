@@ -430,6 +430,14 @@ pub fn run(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop: 
     }
     let recs: Vec<Record> = recs.into_iter().map(|r| r.expect("complete")).collect();
     let m = finish(cfg, &design, &recs, dir, opts.threads, n, dropped, timings, t_all)?;
+    if m.n_ok == 0 && m.n_points > 0 {
+        return Err(StudyError::Failure(format!(
+            "all {} samples failed (first error: {}); the results in {} hold the failures only",
+            m.n_points,
+            m.failed_samples.first().map(|f| f.error.as_str()).unwrap_or("?"),
+            dir.display()
+        )));
+    }
     Ok(m)
 }
 

@@ -1,0 +1,70 @@
+//! The shipped study files validate, with the sizes the paper's Section 5 implies.
+
+use std::path::PathBuf;
+
+use paquad::study::config::{n_terms, DistributionSpec, MomentsSource, StudyConfig};
+use paquad::study::design::StudyDesign;
+
+fn load(rel: &str) -> StudyConfig {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel);
+    StudyConfig::load(&p).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn paper_study_is_section_5() {
+    let c = load("studies/paper.toml");
+    assert_eq!(c.dim(), 20);
+    assert_eq!(c.surrogate.orders, vec![1, 2, 3, 4]);
+    let sizes: Vec<usize> = c.design.sets.iter().map(|s| s.size).collect();
+    assert_eq!(sizes, vec![42, 21, 462, 231, 502, 251, 542, 271]);
+    assert_eq!(c.responses, vec!["f1", "f2", "f3", "f4", "f5", "f6"]);
+    let r = c.reliability.as_ref().unwrap();
+    assert_eq!(r.response, "f1");
+    assert_eq!(r.moments, MomentsSource::Table3);
+    // +-10 % uniform around the Table 3 means.
+    for (p, t) in c.parameters.iter().zip(paquad::mechanism::params::TABLE3.iter()) {
+        assert_eq!(p.name, t.name);
+        match p.distribution {
+            DistributionSpec::Uniform { lower, upper } => {
+                assert!((lower - 0.9 * t.mean).abs() < 1e-15 && (upper - 1.1 * t.mean).abs() < 1e-15)
+            }
+            _ => panic!("{} not uniform", p.name),
+        }
+    }
+}
+
+#[test]
+fn term_counts_match_the_basis() {
+    for d in [1, 2, 3, 7, 20] {
+        for o in 1..=4u8 {
+            assert_eq!(n_terms(o, d), paquad::doe::PolynomialBasis::n_terms_for(o, d), "order {o} dim {d}");
+        }
+    }
+}
+
+#[test]
+fn every_shipped_study_validates_and_its_design_is_deterministic() {
+    let mut files = vec!["studies/paper.toml".to_string(), "studies/smoke.toml".to_string()];
+    for e in std::fs::read_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("studies/analytic")).unwrap() {
+        let p = e.unwrap().path();
+        files.push(format!("studies/analytic/{}", p.file_name().unwrap().to_string_lossy()));
+    }
+    assert!(files.len() >= 6);
+    for f in &files {
+        let c = load(f);
+        if c.n_points() > 5000 {
+            continue; // the 100k memory study
+        }
+        let a = StudyDesign::build(&c).unwrap();
+        let b = StudyDesign::build(&c).unwrap();
+        assert_eq!(a.len(), c.n_points());
+        for (x, y) in a.sets.iter().zip(&b.sets) {
+            assert_eq!(x.points, y.points, "{f}: {}", x.spec.name);
+        }
+        // Sets are independent streams: no two sets share a seed.
+        let mut seeds: Vec<u64> = a.sets.iter().map(|s| s.seed).collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        assert_eq!(seeds.len(), a.sets.len(), "{f}");
+    }
+}
