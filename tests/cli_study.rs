@@ -389,3 +389,27 @@ fn study_file_errors_exit_2_naming_file_line_field() {
     assert_eq!(run_study("studies/none.toml", &dir.join("x"), &[]).status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn smoke_study_runs_or_reports_the_unlinked_model() {
+    // studies/smoke.toml uses the PaQuad model. Until the mechanism model is linked every
+    // sample fails with a clear message, the run says so (exit 1) and the failures are recorded;
+    // once linked, the run succeeds and writes every table.
+    let out = tmp("smoke");
+    let o = run_study("studies/smoke.toml", &out, &["--threads", "2"]);
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["n_points"], 60);
+    if o.status.success() {
+        for f in ["samples.csv", "accuracy.csv", "sensitivity.csv", "design_variables.csv", "report.md"] {
+            assert!(out.join(f).is_file(), "missing {f}");
+        }
+        assert_eq!(m["n_failed"], 0);
+    } else {
+        assert_eq!(o.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("not linked"), "{err}");
+        assert_eq!(m["n_failed"], 60);
+        assert!(out.join("samples.csv").is_file());
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

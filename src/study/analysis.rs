@@ -157,6 +157,10 @@ pub struct AnalysisDetail {
     pub surfaces: Vec<Option<ResponseSurface>>,
     /// Validation (actual, predicted) pairs, parallel to `Analysis::fits`.
     pub validation: Vec<Vec<(f64, f64)>>,
+    /// Wall time of the fits, accuracy and selection, s (for the manifest only).
+    pub fit_seconds: f64,
+    /// Wall time of reliability, sensitivity and Monte Carlo, s (for the manifest only).
+    pub sensitivity_seconds: f64,
 }
 
 /// The input moments of the reliability analysis.
@@ -180,6 +184,7 @@ fn summary(method: &str, r: &Reliability) -> ReliabilitySummary {
 
 /// Run the analysis. `records[i]` is the record of design point `i`.
 pub fn analyze(cfg: &StudyConfig, design: &StudyDesign, records: &[Record]) -> Result<(Analysis, AnalysisDetail), String> {
+    let t0 = std::time::Instant::now();
     let space = &design.space;
     let dim = space.dim();
     let mut fits = Vec::new();
@@ -301,6 +306,8 @@ pub fn analyze(cfg: &StudyConfig, design: &StudyDesign, records: &[Record]) -> R
     }
 
     // Reliability and sensitivity.
+    let fit_seconds = t0.elapsed().as_secs_f64();
+    let t1 = std::time::Instant::now();
     let mut sensitivity = None;
     if let Some(rel) = &cfg.reliability {
         let order = selected[rel.response_index].1;
@@ -394,6 +401,6 @@ pub fn analyze(cfg: &StudyConfig, design: &StudyDesign, records: &[Record]) -> R
             notes,
             sensitivity,
         },
-        AnalysisDetail { surfaces, validation },
+        AnalysisDetail { surfaces, validation, fit_seconds, sensitivity_seconds: t1.elapsed().as_secs_f64() },
     ))
 }

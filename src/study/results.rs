@@ -454,11 +454,9 @@ fn finish(
     mut timings: Timings,
     t_all: Instant,
 ) -> Result<Manifest, StudyError> {
-    let t = Instant::now();
     let (analysis, detail) = analyze(cfg, design, recs).map_err(StudyError::Input)?;
-    let dt = t.elapsed().as_secs_f64();
-    // The split between fitting and sensitivity is not measured separately inside `analyze`.
-    timings.fitting = dt;
+    timings.fitting = detail.fit_seconds;
+    timings.sensitivity = detail.sensitivity_seconds;
     let t = Instant::now();
     write_outputs(cfg, design, recs, &analysis, &detail, dir)?;
     timings.writing = t.elapsed().as_secs_f64();
