@@ -413,3 +413,43 @@ fn smoke_study_runs_or_reports_the_unlinked_model() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn sharded_runs_combine_into_the_unsharded_tables() {
+    let full = tmp("shard-full");
+    ok(&run_study("studies/analytic/quadratic.toml", &full, &[]));
+    for n in [2usize, 3] {
+        let dir = tmp(&format!("shard-{n}"));
+        // The shards run at the same time into one directory.
+        let children: Vec<_> = (0..n)
+            .map(|k| {
+                Command::new(BIN)
+                    .args(["run", "studies/analytic/quadratic.toml", "--out", dir.to_str().unwrap(), "--quiet", "--threads", "1"])
+                    .args(["--shard", &format!("{k}/{n}")])
+                    .current_dir(root())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for mut c in children {
+            assert!(c.wait().unwrap().success());
+        }
+        for k in 0..n {
+            assert!(dir.join(format!("records/part-{k}-of-{n}.jsonl")).is_file());
+        }
+        ok(&paquad(&["analyze", dir.to_str().unwrap(), "--quiet"]));
+        same_tables(&full, &dir, TABLES);
+        // A missing part is named; parts of another sharding are refused.
+        std::fs::remove_file(dir.join(format!("records/manifest-1-of-{n}.json"))).unwrap();
+        let o = paquad(&["analyze", dir.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&o.stderr).contains(&format!("part-1-of-{n}")));
+        let o = run_study("studies/analytic/quadratic.toml", &dir, &["--shard", "0/5"]);
+        assert_eq!(o.status.code(), Some(2));
+        // A shard of another study into the same directory is refused.
+        let o = run_study("studies/analytic/oracle.toml", &dir, &["--shard", &format!("1/{n}")]);
+        assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let _ = std::fs::remove_dir_all(&full);
+}

@@ -82,15 +82,18 @@ pub fn run(args: RunArgs) -> CliResult {
                 m.threads,
                 out.display()
             );
-        } else {
+        } else if shard.1 > 1 {
             eprintln!(
-                "paquad: shard {}/{} of study {} done ({} samples still missing from other shards); combine with `paquad analyze {}`",
+                "paquad: shard {}/{} of study {} done ({} failed, {} missing); combine the shards with `paquad analyze {}`",
                 shard.0,
                 shard.1,
                 m.study,
+                m.n_failed,
                 m.n_missing,
                 out.display()
             );
+        } else {
+            eprintln!("paquad: study {}: {} samples missing; continue with --resume", m.study, m.n_missing);
         }
     }
     Ok(())

@@ -123,8 +123,11 @@ pub struct Manifest {
     pub seed: u64,
     /// Evaluation threads of the last run.
     pub threads: usize,
-    /// Shards (N).
+    /// Shards (N; 1 unsharded).
     pub shards: usize,
+    /// This shard (K) of a shard manifest; 0 for the directory's manifest.
+    #[serde(default)]
+    pub shard: usize,
     /// Parameters (design order).
     pub parameters: Vec<String>,
     /// Responses.
@@ -195,21 +198,36 @@ fn write_manifest(dir: &Path, m: &Manifest) -> Result<(), StudyError> {
 /// All records of a results directory (every `records/part-*.jsonl`), one per design point in
 /// design order (`None`: not evaluated), and the number of lines dropped.
 pub fn collect_records(dir: &Path, design: &StudyDesign, n_responses: usize) -> Result<(Vec<Option<Record>>, usize), StudyError> {
-    let rdir = dir.join("records");
-    let mut files: Vec<PathBuf> = match std::fs::read_dir(&rdir) {
-        Ok(rd) => rd
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| {
-                let n = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-                n.starts_with("part-") && n.ends_with(".jsonl")
-            })
-            .collect(),
-        Err(_) => Vec::new(),
-    };
-    files.sort();
+    let files: Vec<PathBuf> = list_records(dir, "part-", ".jsonl").into_iter().map(|(p, _, _)| p).collect();
+    read_records(&files, design, n_responses)
+}
+
+/// Files `records/{prefix}K-of-N{suffix}` of a results directory, sorted, with (K, N).
+pub fn list_records(dir: &Path, prefix: &str, suffix: &str) -> Vec<(PathBuf, usize, usize)> {
+    let mut out = Vec::new();
+    if let Ok(rd) = std::fs::read_dir(dir.join("records")) {
+        for e in rd.flatten() {
+            let p = e.path();
+            let name = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+            if let Some(kn) = name.strip_prefix(prefix).and_then(|r| r.strip_suffix(suffix)) {
+                if let Some((k, n)) = kn.split_once("-of-") {
+                    if let (Ok(k), Ok(n)) = (k.parse::<usize>(), n.parse::<usize>()) {
+                        out.push((p, k, n));
+                    }
+                }
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// The records of these files, one slot per design point (first valid record wins), and the
+/// number of dropped lines.
+pub fn read_records(files: &[PathBuf], design: &StudyDesign, n_responses: usize) -> Result<(Vec<Option<Record>>, usize), StudyError> {
     let mut out: Vec<Option<Record>> = vec![None; design.len()];
     let mut dropped = 0;
-    for f in &files {
+    for f in files {
         let rep = records::read(f).map_err(|e| io_fail(f, e))?;
         dropped += rep.corrupt_lines + rep.torn_tail as usize;
         for r in rep.records {
@@ -283,6 +301,7 @@ fn manifest_for(
         seed: cfg.seed,
         threads,
         shards,
+        shard: 0,
         parameters: cfg.parameters.iter().map(|p| p.name.clone()).collect(),
         responses: cfg.responses.clone(),
         sets,
@@ -343,10 +362,13 @@ pub fn run(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop: 
     if n == 0 || k >= n {
         return Err(StudyError::Input(format!("--shard {k}/{n}: K must be in 0..N")));
     }
-    let exists_nonempty = dir.exists() && !is_empty_dir(dir);
     if dir.exists() && !dir.is_dir() {
         return Err(StudyError::Input(format!("{}: exists and is not a directory", dir.display())));
     }
+    if n > 1 {
+        return run_shard(cfg, opts, progress, stop);
+    }
+    let exists_nonempty = dir.exists() && !is_empty_dir(dir);
     if exists_nonempty {
         if opts.resume {
             match read_manifest(dir) {
@@ -471,12 +493,20 @@ fn finish(
 /// replaces the surrogate, reliability and export settings (not the design).
 pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>) -> Result<Manifest, StudyError> {
     let t_all = Instant::now();
-    let manifest = read_manifest(dir)?;
+    let sharded = combine_shards(dir)?;
     let study_path = dir.join("study.toml");
+    let (threads, shards) = match sharded {
+        Some(n) => (0, n),
+        None => {
+            let manifest = read_manifest(dir)?;
+            let text = std::fs::read_to_string(&study_path).map_err(|e| StudyError::Input(format!("{}: {e}", study_path.display())))?;
+            if sha256_hex(&text) != manifest.study_sha256 {
+                return Err(StudyError::Input(format!("{}: does not match the hash in manifest.json", study_path.display())));
+            }
+            (manifest.threads, manifest.shards)
+        }
+    };
     let mut cfg = StudyConfig::load(&study_path).map_err(|e| StudyError::Input(e.to_string()))?;
-    if sha256_hex(&cfg.text) != manifest.study_sha256 {
-        return Err(StudyError::Input(format!("{}: does not match the hash in manifest.json", study_path.display())));
-    }
     let design = StudyDesign::build(&cfg).map_err(|e| StudyError::Input(e.to_string()))?;
     if let Some(o) = override_cfg {
         for order in &o.surrogate.orders {
@@ -504,16 +534,166 @@ pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>) -> Result<Manif
     let missing: Vec<usize> = recs.iter().enumerate().filter(|(_, r)| r.is_none()).map(|(i, _)| i).collect();
     if !missing.is_empty() {
         return Err(StudyError::Input(format!(
-            "{}: {} of {} samples are missing (first: {}); finish the run with --resume",
+            "{}: {} of {} samples are missing (first: {}{}); finish the run with --resume",
             dir.display(),
             missing.len(),
             recs.len(),
-            missing[0]
+            missing[0],
+            match sharded {
+                Some(n) => format!(", of part-{}-of-{n}", missing[0] % n),
+                None => String::new(),
+            }
         )));
     }
     let recs: Vec<Record> = recs.into_iter().map(|r| r.expect("complete")).collect();
     let timings = Timings { evaluation: 0.0, ..Default::default() };
-    finish(&cfg, &design, &recs, dir, manifest.threads, manifest.shards, dropped, timings, t_all)
+    finish(&cfg, &design, &recs, dir, threads, shards, dropped, timings, t_all)
+}
+
+fn shard_manifest_path(dir: &Path, k: usize, n: usize) -> PathBuf {
+    dir.join("records").join(format!("manifest-{k}-of-{n}.json"))
+}
+
+fn shard_study_path(dir: &Path, k: usize, n: usize) -> PathBuf {
+    dir.join("records").join(format!("study-{k}-of-{n}.toml"))
+}
+
+fn write_json(p: &Path, m: &Manifest) -> Result<(), StudyError> {
+    let mut text = serde_json::to_string_pretty(m).map_err(|e| io_fail(p, e))?;
+    text.push('\n');
+    atomic_write_bytes(p, text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))
+}
+
+/// Shard K of N (N > 1): evaluates the design points i with i mod N = K into
+/// `records/part-K-of-N.jsonl`, with its own `records/manifest-K-of-N.json` and
+/// `records/study-K-of-N.toml`: no two shards write the same file. `paquad analyze` combines
+/// the parts and writes the directory's tables, `study.toml` and `manifest.json`.
+fn run_shard(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop: &AtomicBool) -> Result<Manifest, StudyError> {
+    let t_all = Instant::now();
+    let dir = &opts.out;
+    let (k, n) = opts.shard;
+    let sha = sha256_hex(&cfg.text);
+    // Everything already in the directory must come from this study, seed and sharding.
+    if let Ok(m) = read_manifest(dir) {
+        if m.study_sha256 != sha || m.seed != cfg.seed {
+            return Err(StudyError::Input(format!("{}: made by another study file or seed; not adding a shard", dir.display())));
+        }
+    }
+    for (p, _, pn) in list_records(dir, "manifest-", ".json") {
+        let text = std::fs::read_to_string(&p).map_err(|e| io_fail(&p, e))?;
+        let m: Manifest = serde_json::from_str(&text).map_err(|e| StudyError::Input(format!("{}: invalid shard manifest: {e}", p.display())))?;
+        if m.study_sha256 != sha || m.seed != cfg.seed {
+            return Err(StudyError::Input(format!("{}: a shard of another study file or seed", p.display())));
+        }
+        if pn != n {
+            return Err(StudyError::Input(format!("{}: a shard of another sharding (N = {pn}, not {n})", p.display())));
+        }
+    }
+    for (p, _, pn) in list_records(dir, "part-", ".jsonl") {
+        if pn != n {
+            return Err(StudyError::Input(format!("{}: records of another sharding (N = {pn}, not {n})", p.display())));
+        }
+    }
+    let own = part_path(dir, k, n);
+    let own_manifest = shard_manifest_path(dir, k, n);
+    let own_study = shard_study_path(dir, k, n);
+    if own.exists() || own_manifest.exists() {
+        if opts.force {
+            for p in [&own, &own_manifest, &own_study] {
+                if p.exists() {
+                    std::fs::remove_file(p).map_err(|e| io_fail(p, e))?;
+                }
+            }
+        } else if !opts.resume {
+            return Err(StudyError::Input(format!(
+                "{}: shard {k}/{n} exists (use --resume to continue it, --force to redo it)",
+                own.display()
+            )));
+        }
+    }
+    std::fs::create_dir_all(dir.join("records"))
+        .map_err(|e| StudyError::Input(format!("{}: cannot create the results directory: {e}", dir.display())))?;
+    let t = Instant::now();
+    let design = StudyDesign::build(cfg).map_err(|e| StudyError::Input(format!("{}: {e}", cfg.path.display())))?;
+    let mut timings = Timings { design: t.elapsed().as_secs_f64(), ..Default::default() };
+    let model = build_model(cfg)?;
+    atomic_write_bytes(&own_study, cfg.text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))?;
+    let (recs, dropped) = read_records(std::slice::from_ref(&own), &design, cfg.responses.len())?;
+    let shard_manifest = |recs: &[Option<Record>], dropped, timings: Timings| {
+        let mut m = manifest_for(cfg, &design, recs, opts.threads, n, dropped, timings, false);
+        m.shard = k;
+        m.n_missing = (0..design.len()).filter(|i| i % n == k && recs[*i].is_none()).count();
+        m
+    };
+    write_json(&own_manifest, &shard_manifest(&recs, dropped, timings.clone()))?;
+    let todo: Vec<usize> = (0..design.len()).filter(|i| i % n == k && recs[*i].is_none()).collect();
+    let mine = (0..design.len()).filter(|i| i % n == k).count();
+    let writer = RecordsWriter::open(&own).map_err(|e| io_fail(&own, e))?;
+    progress.start(&format!("shard {k}/{n}"), mine as u64, (mine - todo.len()) as u64);
+    let res = evaluate(&design, model.as_ref(), &todo, &writer, opts.threads, progress, stop);
+    progress.finish();
+    let _ = writer.sync();
+    match res {
+        Ok(s) => timings.evaluation = s.seconds,
+        Err(EvaluateError::Interrupted { done }) => {
+            return Err(StudyError::Interrupted(format!(
+                "interrupted after {done} new samples; continue with `paquad run {} --out {} --shard {k}/{n} --resume`",
+                cfg.path.display(),
+                dir.display()
+            )))
+        }
+        Err(e) => return Err(StudyError::Failure(e.to_string())),
+    }
+    let (recs, dropped) = read_records(std::slice::from_ref(&own), &design, cfg.responses.len())?;
+    timings.total = t_all.elapsed().as_secs_f64();
+    let m = shard_manifest(&recs, dropped, timings);
+    write_json(&own_manifest, &m)?;
+    Ok(m)
+}
+
+/// For a sharded directory: check that the parts 0..N are all present, of one study file and
+/// seed, and complete; write the directory's `study.toml`. Returns N (None: not sharded).
+fn combine_shards(dir: &Path) -> Result<Option<usize>, StudyError> {
+    let manifests = list_records(dir, "manifest-", ".json");
+    if manifests.is_empty() {
+        return Ok(None);
+    }
+    let ns: std::collections::BTreeSet<usize> = manifests.iter().map(|m| m.2).collect();
+    if ns.len() > 1 {
+        return Err(StudyError::Input(format!("{}: parts of different shardings (N = {ns:?})", dir.display())));
+    }
+    let n = *ns.iter().next().expect("non-empty");
+    let have: Vec<usize> = manifests.iter().map(|m| m.1).collect();
+    let missing: Vec<String> = (0..n).filter(|k| !have.contains(k)).map(|k| format!("part-{k}-of-{n}")).collect();
+    if !missing.is_empty() {
+        return Err(StudyError::Input(format!("{}: missing parts: {}", dir.display(), missing.join(", "))));
+    }
+    let extra: Vec<String> = have.iter().filter(|&&k| k >= n).map(|k| format!("part-{k}-of-{n}")).collect();
+    if !extra.is_empty() {
+        return Err(StudyError::Input(format!("{}: parts outside 0..{n}: {}", dir.display(), extra.join(", "))));
+    }
+    let mut first: Option<(String, u64)> = None;
+    for (p, k, _) in &manifests {
+        let text = std::fs::read_to_string(p).map_err(|e| io_fail(p, e))?;
+        let m: Manifest = serde_json::from_str(&text).map_err(|e| StudyError::Input(format!("{}: invalid shard manifest: {e}", p.display())))?;
+        match &first {
+            None => first = Some((m.study_sha256.clone(), m.seed)),
+            Some((sha, seed)) => {
+                if &m.study_sha256 != sha || m.seed != *seed {
+                    return Err(StudyError::Input(format!("{}: part {k} of another study file or seed", p.display())));
+                }
+            }
+        }
+        let st = shard_study_path(dir, *k, n);
+        let text = std::fs::read_to_string(&st).map_err(|e| StudyError::Input(format!("{}: {e}", st.display())))?;
+        if sha256_hex(&text) != m.study_sha256 {
+            return Err(StudyError::Input(format!("{}: does not match its shard manifest", st.display())));
+        }
+        if *k == 0 {
+            atomic_write_bytes(&dir.join("study.toml"), text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))?;
+        }
+    }
+    Ok(Some(n))
 }
 
 /// Read `analysis.json` of a results directory.
