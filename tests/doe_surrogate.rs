@@ -142,3 +142,23 @@ fn refuses_too_few_points_and_bad_data() {
     let same = vec![vec![0.1, 0.2]; 10];
     assert!(matches!(fit(PolynomialBasis::new(1, 2).unwrap(), &same, &[1.0; 10]), Err(DoeError::RankDeficient { .. })));
 }
+
+#[test]
+fn condition_estimate_agrees_with_the_svd() {
+    for (order, d, n, seed) in [(2u8, 5usize, 60usize, 1u64), (4, 3, 40, 2), (3, 8, 120, 3), (1, 20, 42, 4)] {
+        let b = PolynomialBasis::new(order, d).unwrap();
+        let x = coded_design(n, d, seed);
+        let y: Vec<f64> = x.iter().map(|v| v.iter().sum::<f64>()).collect();
+        let s = fit(b.clone(), &x, &y).unwrap();
+        let p = b.n_terms();
+        let mut row = vec![0.0; p];
+        let a = faer::Mat::<f64>::from_fn(n, p, |i, k| {
+            b.eval(&x[i], &mut row);
+            row[k]
+        });
+        let sv = a.singular_values().unwrap();
+        let exact = sv[0] / sv[p - 1];
+        let rel = (s.condition_number - exact).abs() / exact;
+        assert!(rel < 0.05 && s.condition_number <= exact * (1.0 + 1e-9), "order {order} d {d}: {} vs {exact}", s.condition_number);
+    }
+}

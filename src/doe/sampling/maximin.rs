@@ -40,9 +40,10 @@ fn dist2(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
 
-/// d^-p from d^2.
+/// d^-p from d^2 (p = 15: d^-15 = 1 / (d2^7 sqrt(d2)), cheaper than `powf`).
 fn term(d2: f64) -> f64 {
-    d2.max(1e-300).powf(-(PHI_P as f64) / 2.0)
+    let d2 = d2.max(1e-300);
+    1.0 / (d2.powi(PHI_P / 2) * d2.sqrt())
 }
 
 /// Simulated annealing on phi_p starting from an LHS `points`; `iterations` swap proposals.
