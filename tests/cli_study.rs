@@ -453,3 +453,44 @@ fn sharded_runs_combine_into_the_unsharded_tables() {
     }
     let _ = std::fs::remove_dir_all(&full);
 }
+
+/// A study slow enough (about 50 us per sample) that signals land mid-run.
+fn slow_study(dir: &Path) -> PathBuf {
+    let terms: Vec<String> = (1..=300).map(|k| format!("sin({k}*a + b)*cos(c - {k}*b)/{}", k + 1)).collect();
+    let text = std::fs::read_to_string(root().join("studies/analytic/heavy.toml"))
+        .unwrap()
+        .replace("train_size = [20000, 20000]", "train_size = [3000, 3000]")
+        .replace("validation_size = [5000, 5000]", "validation_size = [1000, 1000]");
+    assert!(text.contains(&terms.join(" + ")));
+    let p = dir.join("slow.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn interrupted_and_killed_runs_resume_to_the_same_tables() {
+    let dir = tmp("kill");
+    std::fs::create_dir_all(&dir).unwrap();
+    let study = slow_study(&dir);
+    let study = study.to_str().unwrap();
+    let full = dir.join("full");
+    ok(&run_study(study, &full, &["--threads", "2"]));
+    let out = dir.join("out");
+    let files = ["samples.csv", "samples.parquet", "coefficients.csv", "accuracy.csv", "analysis.json", "report.md"];
+    // Ctrl-C (SIGINT) then SIGKILL, at different moments; each time resume.
+    for (signal, delay_ms) in [("-INT", 150u64), ("-KILL", 80), ("-KILL", 5)] {
+        let mut args = vec!["run", study, "--out", out.to_str().unwrap(), "--quiet", "--threads", "2"];
+        if out.exists() {
+            args.push("--resume");
+        }
+        let mut child = Command::new(BIN).args(&args).current_dir(root()).spawn().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        let _ = Command::new("kill").args([signal, &child.id().to_string()]).status();
+        let st = child.wait().unwrap();
+        // Stopped by the signal (130 after Ctrl-C; killed by SIGKILL), or already done.
+        assert!(st.success() || st.code() == Some(130) || st.code().is_none(), "{signal}: {st:?}");
+    }
+    ok(&run_study(study, &out, &["--resume", "--threads", "1"]));
+    same_tables(&full, &out, &files);
+    let _ = std::fs::remove_dir_all(&dir);
+}

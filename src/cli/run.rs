@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 use super::{CliError, CliResult};
 use crate::io::progress::progress_for;
@@ -43,6 +44,19 @@ pub fn cli_error(e: StudyError) -> CliError {
     }
 }
 
+/// A flag set by the first Ctrl-C (SIGINT) or SIGTERM: the evaluation stops after the samples in
+/// flight, whose records are complete, and the command says how to resume (exit code 130). A
+/// second Ctrl-C exits at once (the records stay valid: each line is complete or dropped).
+pub fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        // Registration fails only on invalid signals; without it Ctrl-C kills as usual.
+        let _ = signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&flag));
+        let _ = signal_hook::flag::register(sig, Arc::clone(&flag));
+    }
+    flag
+}
+
 /// Parse `K/N`.
 pub fn parse_shard(s: &str) -> CliResult<(usize, usize)> {
     let bad = || CliError::input(format!("--shard {s:?}: expected K/N with 0 <= K < N, e.g. 0/4"));
@@ -69,7 +83,7 @@ pub fn run(args: RunArgs) -> CliResult {
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
     let opts = RunOptions { out: out.clone(), threads, force: args.force, resume: args.resume, shard };
     let progress = progress_for(args.quiet);
-    let stop = AtomicBool::new(false);
+    let stop = interrupt_flag();
     let m = run_study(&cfg, &opts, progress.as_ref(), &stop).map_err(cli_error)?;
     if !args.quiet {
         if m.complete {

@@ -331,9 +331,13 @@ const OUTPUTS: &[&str] = &[
     "compare.csv",
 ];
 
+/// True when `dir` holds nothing but temporary files of an interrupted atomic write.
 fn is_empty_dir(dir: &Path) -> bool {
     match std::fs::read_dir(dir) {
-        Ok(mut rd) => rd.next().is_none(),
+        Ok(rd) => rd.flatten().all(|e| {
+            let n = e.file_name().to_string_lossy().to_string();
+            n.starts_with('.') && n.contains(".tmp-")
+        }),
         Err(_) => true,
     }
 }
@@ -415,11 +419,12 @@ pub fn run(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop: 
 
     // The study copy and a first manifest before any sample, so that even a run killed at
     // once can be resumed (and refused for another study).
-    atomic_write_bytes(&dir.join("study.toml"), cfg.text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))?;
+    // The manifest comes first: a directory holding anything holds a manifest.
     let (recs, dropped) = collect_records(dir, &design, cfg.responses.len())?;
     if !dir.join("manifest.json").exists() {
         write_manifest(dir, &manifest_for(cfg, &design, &recs, opts.threads, n, dropped, timings.clone(), false))?;
     }
+    atomic_write_bytes(&dir.join("study.toml"), cfg.text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))?;
 
     // Evaluate what is missing of this shard (global index i belongs to shard i mod N).
     let todo: Vec<usize> = (0..design.len()).filter(|i| i % n == k && recs[*i].is_none()).collect();
