@@ -205,3 +205,31 @@ fn ranking_orders_by_the_chosen_index() {
     assert_eq!(by_mean[0].lower, 0.9);
     assert_eq!(by_mean[0].upper, 1.1);
 }
+
+#[test]
+fn fosm_equals_exact_for_a_linear_surface_in_20_variables() {
+    // Table 3-like space: 20 uniform parameters on +-10 %; a linear surface has exact first and
+    // second moments equal to the FOSM ones, whatever the input distributions.
+    let space = DesignSpace::new(
+        (0..20)
+            .map(|j| {
+                let mu = 0.05 + 0.01 * j as f64;
+                param(&format!("p{j}"), Distribution::Uniform { lower: 0.9 * mu, upper: 1.1 * mu })
+            })
+            .collect(),
+    )
+    .unwrap();
+    let w: Vec<f64> = (0..20).map(|j| ((j as f64) * 1.7).sin() * 100.0).collect();
+    let s = surface_of(&space, 1, |x| 50.0 + x.iter().zip(&w).map(|(a, b)| a * b).sum::<f64>(), 8);
+    let m = space.moments();
+    let allow = s.predict(&vec![0.0; 20]) - 0.2;
+    let a = reliability(&s, &space, allow, &m, MomentMethod::Fosm).unwrap();
+    let b = reliability(&s, &space, allow, &m, MomentMethod::Exact).unwrap();
+    assert!((a.beta - b.beta).abs() < 1e-9 * a.beta.abs());
+    for j in 0..20 {
+        assert!((a.kappa[j] - b.kappa[j]).abs() < 1e-8 * a.kappa[j].abs().max(1e-12), "kappa {j}");
+        assert!((a.sigma[j] - b.sigma[j]).abs() < 1e-8 * a.sigma[j].abs().max(1e-12), "sigma {j}");
+        // dg/dx_j = w_j recovered in physical units.
+        assert!((a.dbeta_dmu[j] * a.sigma_g - w[j]).abs() < 1e-6 * w[j].abs().max(1.0));
+    }
+}

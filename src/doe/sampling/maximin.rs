@@ -3,7 +3,8 @@
 //! Objective: the Morris-Mitchell criterion phi_p = (sum_{i<j} d_ij^-p)^(1/p) with p = 15,
 //! a smooth surrogate of 1 / min d_ij (Morris & Mitchell 1995). It is minimized by simulated
 //! annealing over swaps of two entries in one column (which keep the LHS property); one swap
-//! changes the distances of two rows only, so a proposal costs O(n d). The design with the largest
+//! changes the distances of two rows only, so a proposal costs O(n) (nearest-neighbour
+//! bookkeeping keeps the minimum distance current at O(n) per accepted swap). The design with the largest
 //! minimum distance seen (ties: smallest phi_p) is returned, so the reported minimum distance
 //! never falls below the initial one.
 
@@ -46,6 +47,17 @@ fn term(d2: f64) -> f64 {
     1.0 / (d2.powi(PHI_P / 2) * d2.sqrt())
 }
 
+/// Smallest squared distance from row i to another row, and that row.
+fn row_nearest(d2: &[f64], n: usize, i: usize) -> (f64, usize) {
+    let mut best = (f64::INFINITY, usize::MAX);
+    for m in 0..n {
+        if m != i && d2[i * n + m] < best.0 {
+            best = (d2[i * n + m], m);
+        }
+    }
+    best
+}
+
 /// Simulated annealing on phi_p starting from an LHS `points`; `iterations` swap proposals.
 pub fn optimize<R: rand::Rng>(mut points: Vec<Vec<f64>>, iterations: usize, rng: &mut R) -> Design {
     let n = points.len();
@@ -68,6 +80,7 @@ pub fn optimize<R: rand::Rng>(mut points: Vec<Vec<f64>>, iterations: usize, rng:
             sum += term(v);
         }
     }
+    let mut nn: Vec<(f64, usize)> = (0..n).map(|i| row_nearest(&d2, n, i)).collect();
     let mut best_points = points.clone();
     let mut best_min = initial;
     let mut best_sum = sum;
@@ -116,22 +129,27 @@ pub fn optimize<R: rand::Rng>(mut points: Vec<Vec<f64>>, iterations: usize, rng:
                 d2[m * n + b] = new_b[m];
             }
             sum += delta;
-            // The global minimum is at most the minimum over rows a and b (O(n)); only when
-            // that bound could beat the best is the full O(n^2) minimum computed.
-            let row_min = (0..n)
-                .filter(|&m| m != a)
-                .map(|m| d2[a * n + m])
-                .chain((0..n).filter(|&m| m != b).map(|m| d2[b * n + m]))
-                .fold(f64::INFINITY, f64::min)
-                .sqrt();
-            if delta < 0.0 && row_min >= best_min {
-                let mut mn = f64::INFINITY;
-                for i in 0..n {
-                    for j in i + 1..n {
-                        mn = mn.min(d2[i * n + j]);
+            // Nearest-neighbour bookkeeping: rows a and b changed entirely; another row m
+            // only needs a rescan when its nearest neighbour was a or b.
+            nn[a] = row_nearest(&d2, n, a);
+            nn[b] = row_nearest(&d2, n, b);
+            for m in 0..n {
+                if m == a || m == b {
+                    continue;
+                }
+                if nn[m].1 == a || nn[m].1 == b {
+                    nn[m] = row_nearest(&d2, n, m);
+                } else {
+                    if d2[m * n + a] < nn[m].0 {
+                        nn[m] = (d2[m * n + a], a);
+                    }
+                    if d2[m * n + b] < nn[m].0 {
+                        nn[m] = (d2[m * n + b], b);
                     }
                 }
-                let mn = mn.sqrt();
+            }
+            if delta < 0.0 {
+                let mn = nn.iter().map(|v| v.0).fold(f64::INFINITY, f64::min).sqrt();
                 if mn > best_min || (mn == best_min && sum < best_sum) {
                     best_min = mn;
                     best_sum = sum;
