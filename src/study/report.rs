@@ -88,11 +88,17 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
     for (resp, sel) in &a.selected {
         let fits: Vec<_> = a.fits.iter().filter(|f| &f.response == resp).collect();
         let _ = writeln!(s, "### {resp} (selected order: {})\n", sel.map(|o| o.to_string()).unwrap_or_else(|| "none".into()));
+        // The paper's Table 4 is for the first natural frequency (of the PaQuad model).
+        let paper = resp == "f1" && matches!(cfg.model, super::config::ModelSpec::Paquad { .. });
         let mut head = "| metric (accepted level) |".to_string();
         let mut sep = "|---|".to_string();
         for f in &fits {
-            let _ = write!(head, " order {} | paper |", f.order);
-            sep.push_str("---|---|");
+            let _ = write!(head, " order {} |", f.order);
+            sep.push_str("---|");
+            if paper {
+                head.push_str(" paper |");
+                sep.push_str("---|");
+            }
         }
         let _ = writeln!(s, "{head}\n{sep}");
         let rows: [(&str, fn(&crate::doe::Accuracy) -> f64); 4] =
@@ -100,19 +106,27 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         for (k, (label, get)) in rows.iter().enumerate() {
             let mut line = format!("| {label} |");
             for f in &fits {
-                let paper = PAPER_TABLE4[k][(f.order - 1) as usize];
-                let _ = write!(line, " {} | {paper} |", g(f.accuracy.as_ref().map(get)));
+                let _ = write!(line, " {} |", g(f.accuracy.as_ref().map(get)));
+                if paper {
+                    let _ = write!(line, " {} |", PAPER_TABLE4[k][(f.order - 1) as usize]);
+                }
             }
             let _ = writeln!(s, "{line}");
         }
         let mut line = "| points used (train / validation) |".to_string();
         for f in &fits {
-            let _ = write!(line, " {} / {} | {} / {} |", f.n_train, f.n_validation, 2 * f.n_terms, f.n_terms);
+            let _ = write!(line, " {} / {} |", f.n_train, f.n_validation);
+            if paper {
+                let _ = write!(line, " {} / {} |", 2 * f.n_terms, f.n_terms);
+            }
         }
         let _ = writeln!(s, "{line}");
         let mut line = "| condition number, Q2 |".to_string();
         for f in &fits {
-            let _ = write!(line, " {}, {} | |", g(f.condition_number), g(f.q2));
+            let _ = write!(line, " {}, {} |", g(f.condition_number), g(f.q2));
+            if paper {
+                line.push_str(" |");
+            }
         }
         let _ = writeln!(s, "{line}\n");
     }
@@ -144,7 +158,7 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         );
         let _ = writeln!(s, "| parameter | kappa | sigma (x 1e-3) | epsilon (46) | epsilon mean | rank | paper kappa | paper sigma (x 1e-3) | paper epsilon |\n|---|---|---|---|---|---|---|---|---|");
         for r in &sen.rows {
-            let paper = PAPER_TABLE5.iter().find(|p| p.0 == r.parameter);
+            let paper = PAPER_TABLE5.iter().find(|p| p.0 == r.parameter && sen.response == "f1");
             let (pk, ps, pe) = match paper {
                 Some(p) => (format!("{}", p.1), format!("{}", p.2), format!("{}", p.3)),
                 None => ("-".into(), "-".into(), "-".into()),

@@ -1,0 +1,59 @@
+//! Records files: every record survives the round trip exactly (floats bit for bit), and a
+//! damaged file loses only its damaged lines.
+
+use paquad::study::records::{decode, encode, read, Record, RecordsWriter, Status};
+use proptest::prelude::*;
+
+fn record() -> impl Strategy<Value = Record> {
+    (
+        0usize..1_000_000,
+        "[a-z_0-9]{1,10}",
+        prop::collection::vec(prop::num::f64::NORMAL | prop::num::f64::SUBNORMAL | prop::num::f64::ZERO, 0..6),
+        any::<bool>(),
+        prop::collection::vec(prop::num::f64::NORMAL, 0..4),
+        ".{0,40}",
+    )
+        .prop_map(|(index, set, x, ok, y, msg)| Record {
+            index,
+            set,
+            x,
+            status: if ok { Status::Ok } else { Status::Failed },
+            y: if ok { y } else { vec![] },
+            error: if ok { None } else { Some(msg) },
+        })
+}
+
+proptest! {
+    #[test]
+    fn round_trip_is_exact(r in record()) {
+        let line = encode(&r);
+        prop_assert!(line.ends_with('\n'));
+        prop_assert_eq!(line.matches('\n').count(), 1);
+        let back = decode(line.trim_end_matches('\n')).expect("valid line");
+        prop_assert_eq!(back.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), r.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        prop_assert_eq!(back.y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), r.y.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        prop_assert_eq!(back, r);
+    }
+
+    #[test]
+    fn any_cut_of_the_file_keeps_exactly_the_complete_lines(rs in prop::collection::vec(record(), 1..8), cut in 0.0f64..1.0) {
+        let dir = std::env::temp_dir().join(format!("paquad-study-records-{}-{}", std::process::id(), rs.len()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let path = dir.join("records/part-0-of-1.jsonl");
+        {
+            let w = RecordsWriter::open(&path).unwrap();
+            for r in &rs {
+                w.append(r).unwrap();
+            }
+        }
+        let bytes = std::fs::read(&path).unwrap();
+        let n = (cut * bytes.len() as f64) as usize;
+        std::fs::write(&path, &bytes[..n]).unwrap();
+        let complete = bytes[..n].iter().filter(|&&b| b == b'\n').count();
+        let rep = read(&path).unwrap();
+        prop_assert_eq!(&rep.records[..], &rs[..complete]);
+        prop_assert_eq!(rep.torn_tail, n > 0 && bytes[n - 1] != b'\n');
+        prop_assert_eq!(rep.corrupt_lines, 0);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
