@@ -233,3 +233,30 @@ fn fosm_equals_exact_for_a_linear_surface_in_20_variables() {
         assert!((a.dbeta_dmu[j] * a.sigma_g - w[j]).abs() < 1e-6 * w[j].abs().max(1.0));
     }
 }
+
+#[test]
+fn exact_variance_sensitivities_can_take_either_sign() {
+    // PAPER-NOTES item 4: f = 10 + x0 + x1 + 3 x0^2 - 3 x1^2, x ~ U(-1, 1). E[f] = 10 + 3 v0 - 3 v1,
+    // Var f = v0 + v1 + 9 * 0.8 (v0^2 + v1^2); with f_allow = 9.5 (mu_g = 0.5):
+    // dbeta/dv0 = 3/sigma - mu/(2 sigma^3) (1 + 14.4 v0) > 0 and dbeta/dv1 < 0.
+    let space = DesignSpace::new(vec![
+        param("a", Distribution::Uniform { lower: -1.0, upper: 1.0 }),
+        param("b", Distribution::Uniform { lower: -1.0, upper: 1.0 }),
+    ])
+    .unwrap();
+    let s = surface_of(&space, 2, |x| 10.0 + x[0] + x[1] + 3.0 * x[0] * x[0] - 3.0 * x[1] * x[1], 5);
+    let m = space.moments();
+    let ex = reliability(&s, &space, 9.5, &m, MomentMethod::Exact).unwrap();
+    let v: f64 = 1.0 / 3.0;
+    let var = 2.0 * v + 14.4 * v * v;
+    let sg = var.sqrt();
+    assert!((ex.mu_g - 0.5).abs() < 1e-10 && (ex.sigma_g - sg).abs() < 1e-10);
+    let expect0 = 3.0 / sg - 0.5 / (2.0 * sg.powi(3)) * (1.0 + 14.4 * v);
+    let expect1 = -3.0 / sg - 0.5 / (2.0 * sg.powi(3)) * (1.0 + 14.4 * v);
+    assert!((ex.dbeta_dvar[0] - expect0).abs() < 1e-9, "{} vs {expect0}", ex.dbeta_dvar[0]);
+    assert!((ex.dbeta_dvar[1] - expect1).abs() < 1e-9, "{} vs {expect1}", ex.dbeta_dvar[1]);
+    assert!(ex.sigma[0] > 0.0 && ex.sigma[1] < 0.0);
+    // FOSM: every variance sensitivity has the sign of -mu_g.
+    let fo = reliability(&s, &space, 9.5, &m, MomentMethod::Fosm).unwrap();
+    assert!(fo.mu_g > 0.0 && fo.sigma.iter().all(|&x| x < 0.0));
+}
