@@ -36,7 +36,9 @@ pub struct FitSummary {
     pub failed_train: usize,
     /// Failed validation points (excluded).
     pub failed_validation: usize,
-    /// Validation accuracy (absent when skipped or without validation points).
+    /// Validation accuracy (absent when skipped or without validation points). An undefined
+    /// metric (NaN, e.g. RS of a constant response) is written as null and read back as NaN.
+    #[serde(with = "accuracy_nan")]
     pub accuracy: Option<Accuracy>,
     /// Condition number of the regression matrix.
     pub condition_number: Option<f64>,
@@ -403,4 +405,33 @@ pub fn analyze(cfg: &StudyConfig, design: &StudyDesign, records: &[Record]) -> R
         },
         AnalysisDetail { surfaces, validation, fit_seconds, sensitivity_seconds: t1.elapsed().as_secs_f64() },
     ))
+}
+
+/// (De)serializes an optional [`Accuracy`] with NaN metrics as JSON null (serde_json writes NaN
+/// as null, which would not read back into an `f64`).
+mod accuracy_nan {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use crate::doe::Accuracy;
+
+    #[derive(Serialize, Deserialize)]
+    struct Raw {
+        rs: Option<f64>,
+        raae: Option<f64>,
+        rmae: Option<f64>,
+        rmse: Option<f64>,
+    }
+
+    fn some(v: f64) -> Option<f64> {
+        v.is_finite().then_some(v)
+    }
+
+    pub fn serialize<S: Serializer>(a: &Option<Accuracy>, s: S) -> Result<S::Ok, S::Error> {
+        a.map(|a| Raw { rs: some(a.rs), raae: some(a.raae), rmae: some(a.rmae), rmse: some(a.rmse) }).serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Accuracy>, D::Error> {
+        let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
+        Ok(Option::<Raw>::deserialize(d)?.map(|r| Accuracy { rs: nan(r.rs), raae: nan(r.raae), rmae: nan(r.rmae), rmse: nan(r.rmse) }))
+    }
 }
