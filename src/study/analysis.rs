@@ -36,7 +36,9 @@ pub struct FitSummary {
     pub failed_train: usize,
     /// Failed validation points (excluded).
     pub failed_validation: usize,
-    /// Validation accuracy (absent when skipped or without validation points).
+    /// Validation accuracy (absent when skipped or without validation points). An undefined
+    /// metric (NaN, e.g. RS of a constant response) is written as null and read back as NaN.
+    #[serde(with = "accuracy_nan")]
     pub accuracy: Option<Accuracy>,
     /// Condition number of the regression matrix.
     pub condition_number: Option<f64>,
@@ -157,6 +159,10 @@ pub struct AnalysisDetail {
     pub surfaces: Vec<Option<ResponseSurface>>,
     /// Validation (actual, predicted) pairs, parallel to `Analysis::fits`.
     pub validation: Vec<Vec<(f64, f64)>>,
+    /// Wall time of the fits, accuracy and selection, s (for the manifest only).
+    pub fit_seconds: f64,
+    /// Wall time of reliability, sensitivity and Monte Carlo, s (for the manifest only).
+    pub sensitivity_seconds: f64,
 }
 
 /// The input moments of the reliability analysis.
@@ -180,6 +186,7 @@ fn summary(method: &str, r: &Reliability) -> ReliabilitySummary {
 
 /// Run the analysis. `records[i]` is the record of design point `i`.
 pub fn analyze(cfg: &StudyConfig, design: &StudyDesign, records: &[Record]) -> Result<(Analysis, AnalysisDetail), String> {
+    let t0 = std::time::Instant::now();
     let space = &design.space;
     let dim = space.dim();
     let mut fits = Vec::new();
@@ -301,6 +308,8 @@ pub fn analyze(cfg: &StudyConfig, design: &StudyDesign, records: &[Record]) -> R
     }
 
     // Reliability and sensitivity.
+    let fit_seconds = t0.elapsed().as_secs_f64();
+    let t1 = std::time::Instant::now();
     let mut sensitivity = None;
     if let Some(rel) = &cfg.reliability {
         let order = selected[rel.response_index].1;
@@ -394,6 +403,35 @@ pub fn analyze(cfg: &StudyConfig, design: &StudyDesign, records: &[Record]) -> R
             notes,
             sensitivity,
         },
-        AnalysisDetail { surfaces, validation },
+        AnalysisDetail { surfaces, validation, fit_seconds, sensitivity_seconds: t1.elapsed().as_secs_f64() },
     ))
+}
+
+/// (De)serializes an optional [`Accuracy`] with NaN metrics as JSON null (serde_json writes NaN
+/// as null, which would not read back into an `f64`).
+mod accuracy_nan {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use crate::doe::Accuracy;
+
+    #[derive(Serialize, Deserialize)]
+    struct Raw {
+        rs: Option<f64>,
+        raae: Option<f64>,
+        rmae: Option<f64>,
+        rmse: Option<f64>,
+    }
+
+    fn some(v: f64) -> Option<f64> {
+        v.is_finite().then_some(v)
+    }
+
+    pub fn serialize<S: Serializer>(a: &Option<Accuracy>, s: S) -> Result<S::Ok, S::Error> {
+        a.map(|a| Raw { rs: some(a.rs), raae: some(a.raae), rmae: some(a.rmae), rmse: some(a.rmse) }).serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Accuracy>, D::Error> {
+        let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
+        Ok(Option::<Raw>::deserialize(d)?.map(|r| Accuracy { rs: nan(r.rs), raae: nan(r.raae), rmae: nan(r.rmae), rmse: nan(r.rmse) }))
+    }
 }
