@@ -6,9 +6,12 @@
 //! ([`crate::mechanism::params::TABLE3`] means, or values given in the study file) and hands
 //! the full set of 20 named values to the mechanism builder.
 //!
-//! The mechanism builder and modal solver are written on another branch; until the lead links
-//! them, [`PaquadModel::evaluate`] returns [`EvalError::NotLinked`].
+//! Each evaluation builds the mechanism's frame model at every pose
+//! ([`crate::mechanism::evaluate`]: inverse kinematics, assembly, constraint elimination, the
+//! lowest modes) and returns the requested frequencies. An unreachable pose or a failed eigen
+//! solve is an [`EvalError::Model`] with the mechanism's message, recorded with the sample.
 
+use crate::mechanism::file::{Design, Mechanism};
 use crate::mechanism::params::TABLE3;
 
 use super::{EvalError, Model};
@@ -38,6 +41,8 @@ pub struct PaquadConfig {
     pub varied: Vec<usize>,
     /// Values of all 20 Table 3 parameters (m) used for those not varied.
     pub base: [f64; 20],
+    /// The mechanism file (geometry, stiffnesses, options) the design parameters apply to.
+    pub mechanism: Mechanism,
 }
 
 impl PaquadConfig {
@@ -103,10 +108,20 @@ impl Model for PaquadModel {
     }
 
     fn evaluate(&self, x: &[f64]) -> Result<Vec<f64>, EvalError> {
-        let _full = self.config.full_parameters(x)?;
-        Err(EvalError::NotLinked(
-            "the PaQuad mechanism model is not linked into this build yet (models::paquad)".into(),
-        ))
+        let full = self.config.full_parameters(x)?;
+        let mut mech = self.config.mechanism.clone();
+        mech.design = Design::from_array(full);
+        let n_modes = self.config.frequencies.iter().copied().max().unwrap_or(1);
+        let mut out = Vec::with_capacity(self.config.poses.len() * self.config.frequencies.len());
+        for pose in &self.config.poses {
+            let pose = crate::kinematics::Pose::new(pose.z, pose.alpha, pose.beta, pose.gamma);
+            let ev = crate::mechanism::evaluate(&mech, &[], pose, n_modes)
+                .map_err(|e| EvalError::Model(e.to_string()))?;
+            for &f in &self.config.frequencies {
+                out.push(ev.frequencies_hz[f - 1]);
+            }
+        }
+        Ok(out)
     }
 }
 
@@ -123,12 +138,20 @@ mod tests {
             frequencies: vec![1],
             varied: vec![16, 0],
             base: PaquadConfig::table3_means(),
+            mechanism: Mechanism::default(),
         };
         let full = cfg.full_parameters(&[0.5, 0.03]).unwrap();
         assert_eq!(full[16], 0.5);
         assert_eq!(full[0], 0.03);
         assert_eq!(full[1], TABLE3[1].mean);
         let m = PaquadModel::new(cfg);
-        assert!(matches!(m.evaluate(&[0.5, 0.03]), Err(EvalError::NotLinked(_))));
+        // The nominal design evaluates to positive, ascending-mode frequencies.
+        let nominal = [TABLE3[16].mean, TABLE3[0].mean];
+        let f = m.evaluate(&nominal).unwrap();
+        assert_eq!(f.len(), 1);
+        assert!(f[0] > 1.0 && f[0].is_finite());
+        // A thicker in-part 2 changes the answer.
+        let f2 = m.evaluate(&[TABLE3[16].mean * 1.1, TABLE3[0].mean]).unwrap();
+        assert_ne!(f[0], f2[0]);
     }
 }

@@ -201,7 +201,7 @@ pub struct RawParameters {
 pub struct RawParameter {
     /// `"uniform"` (default) or `"normal"`.
     pub distribution: Option<String>,
-    /// Nominal value (PaQuad default: the Table 3 mean).
+    /// Nominal value (PaQuad default: the value in the embedded mechanism file, `mechanisms/paquad.toml`).
     pub nominal: Option<f64>,
     /// Uniform lower bound.
     pub lower: Option<f64>,
@@ -645,7 +645,7 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
             }
         }
         let kind = o.distribution.clone().unwrap_or_else(|| "uniform".into());
-        let table_nominal = t3.map(|i| TABLE3[i].mean);
+        let table_nominal = t3.map(|i| mechanism_design()[i]);
         let (nominal, distribution) = match kind.as_str() {
             "uniform" => {
                 if o.mean.is_some() || o.std_dev.is_some() {
@@ -920,4 +920,11 @@ mod tests {
         let e = parse(&bad).unwrap_err();
         assert_eq!(e.line, 6, "{e}");
     }
+}
+
+/// The 20 design values of the embedded mechanism file (the nominal values of PaQuad studies).
+fn mechanism_design() -> [f64; 20] {
+    use std::sync::OnceLock;
+    static DESIGN: OnceLock<[f64; 20]> = OnceLock::new();
+    *DESIGN.get_or_init(|| crate::mechanism::file::Mechanism::default().design.to_array())
 }

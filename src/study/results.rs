@@ -170,7 +170,8 @@ pub fn build_model(cfg: &StudyConfig) -> Result<Box<dyn Model>, StudyError> {
                 poses: poses.clone(),
                 frequencies: frequencies.clone(),
                 varied,
-                base: PaquadConfig::table3_means(),
+                base: crate::mechanism::file::Mechanism::default().design.to_array(),
+                mechanism: crate::mechanism::file::Mechanism::default(),
             })))
         }
     }
