@@ -1,13 +1,16 @@
 //! ATP substructure (paper Fig. 5, eqs. (19)-(30)).
 //!
 //! Bodies, all placed with the rotation R of eq. (1) (u, v, w its columns):
-//! * out-part R8: lumped mass at O' (node R7N3, eq. (22)), inertia about u, v, w;
+//! * out-part R8: lumped mass on the top node R7N3 of the central screw (eq. (22)), placed
+//!   `out_part_height` above in-part 2 on the axis w, inertia about u, v, w (O' itself, d0
+//!   above in-part 2, is a kinematic reference point only);
 //! * in-part 2: cylinder R5 (lumped mass) at O' - d0 w, beams R2E1, R4E1 from D_2, D_4 to
 //!   hubs at `hub_radius_ip2` rigidly attached to R5 (eqs. (28)-(29)), section `b_ip2`
 //!   (in-plane) x `h_ip2` (along w);
 //! * in-part 1: cylinder R6 at O' - (d0 + e) w, beams R1E1, R3E1 from D_1, D_3 to hubs at
 //!   `hub_radius_ip1` rigidly attached to R6 (eqs. (26)-(27)), section `b_ip1` x `h_ip1`;
-//! * central screw R7: R7N3 = O', R7N2 at R6 (the H joint), R7N1 at O' - l_hj w; circle d_hj.
+//! * central screw R7: R7N3 (out-part), R7N2 at R6 (the H joint), R7N1 at R7N3 - l_hj w;
+//!   circle d_hj.
 //!
 //! Joints: R8-R5 R joint about w (eq. (23)), R5-R6 cylindrical along w (eq. (24)), R6-R7N2
 //! helical with lead p_hc (eq. (25)). Nodes R5, R6, R7N2, R8 carry the DoF frame (w, u, v), so
@@ -44,11 +47,12 @@ pub fn build(b: &mut Builder, mech: &Mechanism, ik: &IkSolution) -> AtpNodes {
     let (u, v, w) = (r.column(0).into_owned(), r.column(1).into_owned(), r.column(2).into_owned());
     let fr = Some(frame_rows(w, u, v));
     let o = ik.r_o;
-    let r8 = b.node(o, fr);
-    let r5 = b.node(o - w * g.d0, fr);
-    let r6 = b.node(o - w * (g.d0 + ik.e), fr);
-    let r7n2 = b.node(o - w * (g.d0 + ik.e), fr);
-    let r7n1 = b.node(o - w * d.l_hj, None);
+    let p5 = o - w * g.d0;
+    let r8 = b.node(p5 + w * g.out_part_height, fr);
+    let r5 = b.node(p5, fr);
+    let r6 = b.node(p5 - w * ik.e, fr);
+    let r7n2 = b.node(p5 - w * ik.e, fr);
+    let r7n1 = b.node(p5 + w * (g.out_part_height - d.l_hj), None);
 
     b.mass(r8, ms.out_part_mass, ms.out_part_inertia, &r);
     b.mass(r5, ms.in_part2_mass, ms.in_part2_inertia, &r);

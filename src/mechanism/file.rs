@@ -135,6 +135,9 @@ pub struct Geometry {
     pub bar_low_half_width: f64,
     /// Guide-rail column height, m.
     pub column_height: f64,
+    /// Height of the central screw's top node R7N3 (carrying the out-part mass R8) above
+    /// in-part 2, m.
+    pub out_part_height: f64,
 }
 
 /// Material constants.
@@ -348,8 +351,9 @@ impl Mechanism {
         if g.hub_radius_ip2 >= d.l_ip2 / 2.0 {
             return Err(bad("geometry.hub_radius_ip2", g.hub_radius_ip2, "must be below l_ip2 / 2"));
         }
-        if d.l_hj <= g.d0 + g.e0 + 0.5 * g.p_hc.abs() {
-            return Err(bad("design.l_hj", d.l_hj, "the central screw must reach in-part 1 for |gamma| <= pi (l_hj > d0 + e0 + p_hc / 2)"));
+        nonneg("geometry.out_part_height", g.out_part_height)?;
+        if d.l_hj <= g.out_part_height + g.e0 + 0.5 * g.p_hc.abs() {
+            return Err(bad("design.l_hj", d.l_hj, "the central screw must reach in-part 1 for |gamma| <= pi (l_hj > out_part_height + e0 + p_hc / 2)"));
         }
         Ok(())
     }

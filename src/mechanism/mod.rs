@@ -6,6 +6,7 @@
 pub mod assembly;
 pub mod atp;
 pub mod bar;
+pub mod calibrate;
 pub mod builder;
 pub mod file;
 pub mod paper;

@@ -1,0 +1,254 @@
+//! Calibration of the constants the paper does not give, by least squares on the paper's
+//! ANALYTICAL frequencies of Table 2 at the calibration poses I, III, V, VII only.
+//!
+//! Objective: the mean of `ln(f_ours / f_paper)^2` over the 6 modes of the 4 poses (relative
+//! errors, symmetric in over/under-estimation). Parameters are searched in log space within
+//! stated bounds by a bounded Nelder-Mead simplex (hand-written, ~60 lines: the problem has
+//! 5-8 parameters, a non-smooth objective where modes cross, and costs ~10 ms per objective
+//! value, so a derivative-free simplex with restarts is adequate and avoids finite-difference
+//! Jacobians of crossing eigenvalues; no well-kept Rust crate in the dependency set provides one).
+
+use super::file::{HJointMode, Mechanism};
+use super::paper::{CALIBRATION_POSES, TABLE2};
+
+/// One calibrated constant: its mechanism-file key and bounds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CalParam {
+    /// `section.key` in the mechanism file.
+    pub key: &'static str,
+    /// Lower bound (SI unit of the key).
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+    /// Why the bounds are physically plausible.
+    pub why: &'static str,
+}
+
+/// The calibrated constants and their bounds for an H-joint treatment.
+pub fn default_params(mode: HJointMode) -> Vec<CalParam> {
+    let mut v = vec![
+        CalParam { key: "stiffness.s_joint", lo: 1e7, hi: 5e9, why: "spherical bearings of 50-100 mm balls: 1e7-5e9 N/m" },
+        CalParam { key: "stiffness.guide_lateral", lo: 1e7, hi: 5e9, why: "a pair of profile-rail blocks: 1e8-2e9 N/m each; wide margin" },
+        CalParam { key: "stiffness.guide_rotation", lo: 1e3, hi: 1e8, why: "block tilt stiffness: from none to a double-block carriage" },
+        CalParam { key: "stiffness.column_width", lo: 0.05, hi: 0.5, why: "solid-equivalent side of the rail column, tangential" },
+        CalParam { key: "stiffness.column_depth", lo: 0.05, hi: 0.5, why: "solid-equivalent side of the rail column, radial" },
+        CalParam { key: "geometry.base_radius", lo: 0.34, hi: 0.46, why: "between b + 0.025 and the reach where every Table 2 pose stays in the stroke" },
+        CalParam { key: "geometry.p_h", lo: 0.004, hi: 0.04, why: "ball screw leads 4-40 mm" },
+        CalParam { key: "geometry.d0", lo: 0.1, hi: 0.6, why: "O' above in-part 2: sets the actuator travels (stroke 0..0.818 m at every Table 2 pose)" },
+    ];
+    match mode {
+        HJointMode::Faithful => v.push(CalParam { key: "geometry.p_hc", lo: 0.02, hi: 0.3, why: "central screw lead 20-300 mm (gamma = pi moves in-part 1 by p_hc/2)" }),
+        HJointMode::Stiffened => v.push(CalParam { key: "stiffness.h_joint_rotation", lo: 1e3, hi: 1e9, why: "a brake or preloaded nut on the central screw" }),
+        _ => {}
+    }
+    v
+}
+
+/// Value of a calibration key.
+pub fn get(m: &Mechanism, key: &str) -> Option<f64> {
+    Some(match key {
+        "stiffness.s_joint" => m.stiffness.s_joint[0],
+        "stiffness.guide_lateral" => m.stiffness.guide_lateral,
+        "stiffness.guide_rotation" => m.stiffness.guide_rotation,
+        "stiffness.column_width" => m.stiffness.column_width,
+        "stiffness.column_depth" => m.stiffness.column_depth,
+        "stiffness.h_joint_rotation" => m.stiffness.h_joint_rotation,
+        "geometry.base_radius" => m.geometry.base_radius,
+        "geometry.p_h" => m.geometry.p_h,
+        "geometry.p_hc" => m.geometry.p_hc,
+        "geometry.d0" => m.geometry.d0,
+        "geometry.column_height" => m.geometry.column_height,
+        _ => return None,
+    })
+}
+
+/// Set a calibration key (`stiffness.s_joint` sets all three axes).
+pub fn set(m: &mut Mechanism, key: &str, v: f64) -> bool {
+    match key {
+        "stiffness.s_joint" => m.stiffness.s_joint = [v; 3],
+        "stiffness.guide_lateral" => m.stiffness.guide_lateral = v,
+        "stiffness.guide_rotation" => m.stiffness.guide_rotation = v,
+        "stiffness.column_width" => m.stiffness.column_width = v,
+        "stiffness.column_depth" => m.stiffness.column_depth = v,
+        "stiffness.h_joint_rotation" => m.stiffness.h_joint_rotation = v,
+        "geometry.base_radius" => m.geometry.base_radius = v,
+        "geometry.p_h" => m.geometry.p_h = v,
+        "geometry.p_hc" => m.geometry.p_hc = v,
+        "geometry.d0" => m.geometry.d0 = v,
+        "geometry.column_height" => m.geometry.column_height = v,
+        _ => return false,
+    }
+    true
+}
+
+/// Mean squared log-ratio of our first six frequencies to the analytical column of Table 2
+/// over `poses` (indices into [`TABLE2`]); an unreachable pose or a failed solve costs 10.
+pub fn objective(m: &Mechanism, poses: &[usize]) -> f64 {
+    let mut s = 0.0;
+    for &p in poses {
+        match super::evaluate(m, &[], TABLE2[p].pose, 6) {
+            Ok(ev) if ev.frequencies_hz.len() >= 6 => {
+                for k in 0..6 {
+                    let r = (ev.frequencies_hz[k] / TABLE2[p].analytical[k]).ln();
+                    s += r * r;
+                }
+            }
+            _ => s += 10.0 * 6.0,
+        }
+    }
+    s / (6 * poses.len()) as f64
+}
+
+/// Bounded Nelder-Mead minimisation of `f` over the box [lo, hi] (points are projected onto
+/// the box). Standard coefficients (1, 2, 0.5, 0.5); returns (x, f(x), evaluations).
+pub fn nelder_mead(f: &mut dyn FnMut(&[f64]) -> f64, x0: &[f64], lo: &[f64], hi: &[f64], step: f64, max_evals: usize) -> (Vec<f64>, f64, usize) {
+    let n = x0.len();
+    let clamp = |x: &mut Vec<f64>| {
+        for i in 0..n {
+            x[i] = x[i].clamp(lo[i], hi[i]);
+        }
+    };
+    let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n + 1);
+    let mut evals = 0;
+    let mut eval = |x: &Vec<f64>, evals: &mut usize| {
+        *evals += 1;
+        f(x)
+    };
+    let mut p0 = x0.to_vec();
+    clamp(&mut p0);
+    let f0 = eval(&p0, &mut evals);
+    simplex.push((p0.clone(), f0));
+    for i in 0..n {
+        let mut p = p0.clone();
+        let span = (hi[i] - lo[i]) * step;
+        p[i] = if p[i] + span <= hi[i] { p[i] + span } else { p[i] - span };
+        clamp(&mut p);
+        let fp = eval(&p, &mut evals);
+        simplex.push((p, fp));
+    }
+    while evals < max_evals {
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let spread = simplex[n].1 - simplex[0].1;
+        if spread.abs() < 1e-10 * (1.0 + simplex[0].1.abs()) {
+            break;
+        }
+        let mut c = vec![0.0; n];
+        for (p, _) in &simplex[..n] {
+            for i in 0..n {
+                c[i] += p[i] / n as f64;
+            }
+        }
+        let worst = simplex[n].clone();
+        let along = |t: f64| -> Vec<f64> { (0..n).map(|i| c[i] + t * (worst.0[i] - c[i])).collect() };
+        let mut xr = along(-1.0);
+        clamp(&mut xr);
+        let fr = eval(&xr, &mut evals);
+        if fr < simplex[0].1 {
+            let mut xe = along(-2.0);
+            clamp(&mut xe);
+            let fe = eval(&xe, &mut evals);
+            simplex[n] = if fe < fr { (xe, fe) } else { (xr, fr) };
+        } else if fr < simplex[n - 1].1 {
+            simplex[n] = (xr, fr);
+        } else {
+            let t = if fr < worst.1 { -0.5 } else { 0.5 };
+            let mut xc = along(t);
+            clamp(&mut xc);
+            let fc = eval(&xc, &mut evals);
+            if fc < worst.1.min(fr) {
+                simplex[n] = (xc, fc);
+            } else {
+                let best = simplex[0].0.clone();
+                for j in 1..=n {
+                    let mut p: Vec<f64> = (0..n).map(|i| best[i] + 0.5 * (simplex[j].0[i] - best[i])).collect();
+                    clamp(&mut p);
+                    let fp = eval(&p, &mut evals);
+                    simplex[j] = (p, fp);
+                }
+            }
+        }
+    }
+    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+    (simplex[0].0.clone(), simplex[0].1, evals)
+}
+
+/// Result of [`calibrate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibration {
+    /// The calibrated mechanism.
+    pub mechanism: Mechanism,
+    /// (key, start value, calibrated value, lo, hi).
+    pub values: Vec<(&'static str, f64, f64, f64, f64)>,
+    /// Objective at the start and at the end.
+    pub objective_start: f64,
+    /// Objective at the end.
+    pub objective_end: f64,
+    /// Objective evaluations used.
+    pub evaluations: usize,
+}
+
+/// Fit `params` of `base` (log-space, bounded Nelder-Mead with `restarts` restarts from the
+/// best point) to the analytical frequencies at poses I, III, V, VII.
+pub fn calibrate(base: &Mechanism, params: &[CalParam], max_evals: usize, restarts: usize) -> Calibration {
+    let lo: Vec<f64> = params.iter().map(|p| p.lo.ln()).collect();
+    let hi: Vec<f64> = params.iter().map(|p| p.hi.ln()).collect();
+    let x0: Vec<f64> = params.iter().map(|p| get(base, p.key).unwrap_or(p.lo).clamp(p.lo, p.hi).ln()).collect();
+    let apply = |x: &[f64]| {
+        let mut m = base.clone();
+        for (p, v) in params.iter().zip(x) {
+            set(&mut m, p.key, v.exp());
+        }
+        m
+    };
+    let mut f = |x: &[f64]| {
+        let m = apply(x);
+        if m.validate("calibration").is_err() {
+            return 1e3;
+        }
+        objective(&m, &CALIBRATION_POSES)
+    };
+    let objective_start = f(&x0);
+    let mut x = x0.clone();
+    let mut fx = objective_start;
+    let mut evals = 1;
+    let mut step = 0.25;
+    for _ in 0..=restarts {
+        let (xn, fnew, e) = nelder_mead(&mut f, &x, &lo, &hi, step, max_evals / (restarts + 1));
+        evals += e;
+        if fnew <= fx {
+            x = xn;
+            fx = fnew;
+        }
+        step *= 0.5;
+    }
+    let mechanism = apply(&x);
+    let values = params.iter().zip(x0.iter().zip(&x)).map(|(p, (a, b))| (p.key, a.exp(), b.exp(), p.lo, p.hi)).collect();
+    Calibration { mechanism, values, objective_start, objective_end: fx, evaluations: evals }
+}
+
+/// Rewrite a mechanism file's text with new values for `section.key` entries, keeping the
+/// layout and comments and marking each rewritten line `# calibrated`.
+pub fn rewrite_toml(text: &str, values: &[(&str, f64)]) -> String {
+    let mut section = String::new();
+    let mut out = String::with_capacity(text.len());
+    for line in text.lines() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with('[') {
+            section = trimmed.trim_start_matches('[').split(']').next().unwrap_or("").to_string();
+        }
+        let mut new_line = line.to_string();
+        if let Some((k, rest)) = line.split_once('=') {
+            let key = format!("{}.{}", section, k.trim());
+            if let Some((_, v)) = values.iter().find(|(kk, _)| *kk == key) {
+                let comment = rest.split_once('#').map(|(_, c)| c.trim().to_string()).unwrap_or_default();
+                let comment = comment.replace("# assumed", "").replace(" assumed", "").replace("  # calibrated", "").replace(" # calibrated", "");
+                let val = if key == "stiffness.s_joint" { format!("[{v:.4e}, {v:.4e}, {v:.4e}]") } else if v.abs() >= 1e3 { format!("{v:.4e}") } else { format!("{v:.5}") };
+                let comment = comment.trim_end_matches("# calibrated").trim().trim_end_matches('#').trim().to_string();
+                new_line = format!("{} = {:<24}# {}  # calibrated", k.trim_end(), val, comment);
+            }
+        }
+        out.push_str(&new_line);
+        out.push('\n');
+    }
+    out
+}
