@@ -1,14 +1,91 @@
-//! `paquad calibrate` (not built yet).
+//! `paquad calibrate [--mechanism FILE] [--h-joint MODE] [--evaluations N] [--restarts R]
+//! [--write FILE] [--quiet]`: fit the constants the paper does not give to Table 2's
+//! analytical column on poses I, III, V, VII (see [`crate::mechanism::calibrate`]), report the
+//! held-out error on poses II, IV, VI, VIII, and optionally write the calibrated mechanism file.
 
+use super::ik::load_mechanism;
+use super::table2::mode_name;
 use super::{CliError, CliResult};
+use crate::mechanism::calibrate::{calibrate, default_params, rewrite_toml};
+use crate::mechanism::file::DEFAULT_TOML;
+use crate::mechanism::paper::compare;
+use crate::mechanism::HJointMode;
+use std::path::PathBuf;
 
+/// Arguments of `paquad calibrate`.
 #[derive(Debug, clap::Args)]
 pub struct CalibrateArgs {
+    /// Starting mechanism file (default: the embedded mechanisms/paquad.toml).
+    #[arg(long)]
+    pub mechanism: Option<PathBuf>,
+    /// Treatment of the out-part rotation to calibrate: faithful, locked, stiffened, grounded
+    /// (default: the file's).
+    #[arg(long = "h-joint")]
+    pub h_joint: Option<String>,
+    /// Objective evaluations (each solves the 4 calibration poses).
+    #[arg(long, default_value_t = 1500)]
+    pub evaluations: usize,
+    /// Nelder-Mead restarts from the best point.
+    #[arg(long, default_value_t = 2)]
+    pub restarts: usize,
+    /// Write the calibrated mechanism file here (the starting file's text with the fitted
+    /// values replaced and marked `# calibrated`).
+    #[arg(long)]
+    pub write: Option<PathBuf>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
 }
 
-pub fn run(_args: CalibrateArgs) -> CliResult {
-    Err(CliError::failure("`paquad calibrate` is not implemented yet"))
+/// Run `paquad calibrate`.
+pub fn run(args: CalibrateArgs) -> CliResult {
+    let mut base = load_mechanism(&args.mechanism)?;
+    if let Some(h) = &args.h_joint {
+        base.options.h_joint = match h.as_str() {
+            "faithful" => HJointMode::Faithful,
+            "locked" => HJointMode::Locked,
+            "stiffened" => HJointMode::Stiffened,
+            "grounded" => HJointMode::Grounded,
+            _ => return Err(CliError::input(format!("--h-joint `{h}`: expected faithful, locked, stiffened or grounded"))),
+        };
+    }
+    if args.evaluations < 10 {
+        return Err(CliError::input("--evaluations must be at least 10"));
+    }
+    let params = default_params(base.options.h_joint);
+    let cal = calibrate(&base, &params, args.evaluations, args.restarts);
+    let cmp = compare(&cal.mechanism);
+    if let Some(path) = &args.write {
+        let text = match &args.mechanism {
+            Some(p) => std::fs::read_to_string(p).map_err(|e| CliError::input(format!("{}: {e}", p.display())))?,
+            None => DEFAULT_TOML.to_string(),
+        };
+        let vals: Vec<(&str, f64)> = cal.values.iter().map(|v| (v.0, v.2)).collect();
+        let mut out = rewrite_toml(&text, &vals);
+        let h = mode_name(base.options.h_joint);
+        out = out
+            .lines()
+            .map(|l| if l.starts_with("h_joint = ") { format!("h_joint = \"{h}\"{}", l.split_once('#').map(|(_, c)| format!("     #{c}")).unwrap_or_default()) } else { l.to_string() })
+            .collect::<Vec<_>>()
+            .join("\n")
+            + "\n";
+        std::fs::write(path, out).map_err(|e| CliError::input(format!("--write {}: {e}", path.display())))?;
+    }
+    if !args.quiet {
+        let out = serde_json::json!({
+            "h_joint": mode_name(base.options.h_joint),
+            "objective_start": cal.objective_start,
+            "objective_end": cal.objective_end,
+            "evaluations": cal.evaluations,
+            "parameters": cal.values.iter().zip(&params).map(|(v, p)| serde_json::json!({"key": v.0, "start": v.1, "calibrated": v.2, "lo": v.3, "hi": v.4, "at_bound": (v.2 / v.3 - 1.0).abs() < 1e-3 || (v.2 / v.4 - 1.0).abs() < 1e-3, "why": p.why})).collect::<Vec<_>>(),
+            "mean_err_calibration": cmp.mean_err_calibration,
+            "mean_err_held_out": cmp.mean_err_held_out,
+            "max_err_held_out": cmp.max_err_held_out,
+            "max_err_all": cmp.max_err_all,
+            "ratio_v_over_i": cmp.ratio_v_over_i,
+            "mode1_spread": cmp.mode1_spread,
+        });
+        println!("{}", serde_json::to_string_pretty(&out).map_err(|e| CliError::failure(e.to_string()))?);
+    }
+    Ok(())
 }

@@ -32,9 +32,9 @@ pub fn default_params(mode: HJointMode) -> Vec<CalParam> {
         CalParam { key: "stiffness.guide_rotation", lo: 1e3, hi: 1e8, why: "block tilt stiffness: from none to a double-block carriage" },
         CalParam { key: "stiffness.column_width", lo: 0.05, hi: 0.5, why: "solid-equivalent side of the rail column, tangential" },
         CalParam { key: "stiffness.column_depth", lo: 0.05, hi: 0.5, why: "solid-equivalent side of the rail column, radial" },
-        CalParam { key: "geometry.base_radius", lo: 0.34, hi: 0.46, why: "between b + 0.025 and the reach where every Table 2 pose stays in the stroke" },
+        CalParam { key: "geometry.base_radius", lo: 0.34, hi: 0.50, why: "between b + 0.025 and b + 0.185 (bar length 0.205)" },
         CalParam { key: "geometry.p_h", lo: 0.004, hi: 0.04, why: "ball screw leads 4-40 mm" },
-        CalParam { key: "geometry.d0", lo: 0.1, hi: 0.6, why: "O' above in-part 2: sets the actuator travels (stroke 0..0.818 m at every Table 2 pose)" },
+        CalParam { key: "geometry.d0", lo: 0.1, hi: 0.75, why: "O' above in-part 2: sets the actuator travels (stroke 0..0.818 m at every Table 2 pose)" },
     ];
     match mode {
         HJointMode::Faithful => v.push(CalParam { key: "geometry.p_hc", lo: 0.02, hi: 0.3, why: "central screw lead 20-300 mm (gamma = pi moves in-part 1 by p_hc/2)" }),
