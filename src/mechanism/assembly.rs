@@ -97,8 +97,12 @@ pub struct EvalOptions {
 
 /// Frequencies of the PaQuad PM at a pose for a design: `design` overrides Table 3
 /// parameters by name (e.g. `[("h_ip2", 0.38)]`). The entry point of the study engine.
+///
+/// Uses the sparse shift-invert Lanczos route: on this model the dense route (Cholesky of M,
+/// standard problem) loses up to 0.5 % on mode 2, because its error scales with
+/// lambda_max / lambda_min and the model's stiff short members make that ratio ~1e8.
 pub fn evaluate(mech: &Mechanism, design: &[(&str, f64)], pose: Pose, n_modes: usize) -> Result<Evaluation, MechanismError> {
-    evaluate_with(mech, design, pose, EvalOptions { n_modes, want_shapes: false, method: Method::Auto })
+    evaluate_with(mech, design, pose, EvalOptions { n_modes, want_shapes: false, method: Method::ShiftInvert })
 }
 
 /// [`evaluate`] with shapes and the eigen route selectable.

@@ -188,7 +188,8 @@ pub struct Calibration {
 }
 
 /// Fit `params` of `base` (log-space, bounded Nelder-Mead with `restarts` restarts from the
-/// best point) to the analytical frequencies at poses I, III, V, VII.
+/// best point) to the analytical frequencies at poses I, III, V, VII, keeping all eight Table 2
+/// poses reachable.
 pub fn calibrate(base: &Mechanism, params: &[CalParam], max_evals: usize, restarts: usize) -> Calibration {
     let lo: Vec<f64> = params.iter().map(|p| p.lo.ln()).collect();
     let hi: Vec<f64> = params.iter().map(|p| p.hi.ln()).collect();
@@ -204,6 +205,12 @@ pub fn calibrate(base: &Mechanism, params: &[CalParam], max_evals: usize, restar
         let m = apply(x);
         if m.validate("calibration").is_err() {
             return 1e3;
+        }
+        // Every Table 2 pose must stay reachable (kinematics only: the held-out poses'
+        // frequencies are not used).
+        let k = m.kinematics();
+        if TABLE2.iter().any(|r| k.solve(r.pose).is_err()) {
+            return 1e2;
         }
         objective(&m, &CALIBRATION_POSES)
     };
