@@ -19,6 +19,7 @@ pub mod assemble;
 pub mod beam;
 pub mod constraints;
 pub mod error;
+pub mod joints;
 pub mod model;
 
 pub use assemble::{assemble, Assembled, DofMap};
