@@ -244,3 +244,67 @@ impl FrameModel {
         Ok(())
     }
 }
+
+impl FrameModel {
+    /// The same structure rotated rigidly by the rotation matrix `r` (global coordinates,
+    /// `x' = r x`): node positions, orientation vectors, lumped inertias (`r J r^T`) and
+    /// offsets, spring blocks, loads on frameless nodes and gravity.
+    ///
+    /// With `with_frames`, every node gets the frame `F r^T` (`F` its frame or the identity),
+    /// so fixed DoFs, constraints and loads keep their physical meaning and the rotated model
+    /// is exactly equivalent (same frequencies). Without it, frameless nodes keep global DoF
+    /// axes: equivalent only when their fixed/constrained DoF sets are rotation invariant
+    /// (e.g. fully fixed nodes, no constraints on them).
+    pub fn rotated(&self, r: [[f64; 3]; 3], with_frames: bool) -> FrameModel {
+        use nalgebra::{Matrix3, Vector3};
+        let rm = Matrix3::from_fn(|i, j| r[i][j]);
+        let v = |x: [f64; 3]| -> [f64; 3] { (rm * Vector3::from(x)).into() };
+        let m3 = |a: [[f64; 3]; 3]| -> [[f64; 3]; 3] {
+            let b = rm * Matrix3::from_fn(|i, j| a[i][j]) * rm.transpose();
+            [[b[(0, 0)], b[(0, 1)], b[(0, 2)]], [b[(1, 0)], b[(1, 1)], b[(1, 2)]], [b[(2, 0)], b[(2, 1)], b[(2, 2)]]]
+        };
+        let mut out = self.clone();
+        let framed: std::collections::HashSet<usize> = self.nodes.iter().filter(|n| n.frame.is_some()).map(|n| n.id).collect();
+        for n in &mut out.nodes {
+            n.xyz = v(n.xyz);
+            if with_frames || n.frame.is_some() {
+                let f = n.frame.map(|f| Matrix3::from_fn(|i, j| f[i][j])).unwrap_or_else(Matrix3::identity) * rm.transpose();
+                n.frame = Some([[f[(0, 0)], f[(0, 1)], f[(0, 2)]], [f[(1, 0)], f[(1, 1)], f[(1, 2)]], [f[(2, 0)], f[(2, 1)], f[(2, 2)]]]);
+            }
+        }
+        for b in &mut out.beams {
+            b.vecxz = v(b.vecxz);
+        }
+        for m in &mut out.masses {
+            m.inertia = m3(m.inertia);
+            m.offset = v(m.offset);
+            // per-axis masses rotate as a diagonal tensor only when equal; keep them (exact for
+            // the usual equal-mass rigid body)
+        }
+        for s in &mut out.springs {
+            let mut k = s.k;
+            for bi in 0..2 {
+                for bj in 0..2 {
+                    let blk = m3(std::array::from_fn(|i| std::array::from_fn(|j| s.k[3 * bi + i][3 * bj + j])));
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            k[3 * bi + i][3 * bj + j] = blk[i][j];
+                        }
+                    }
+                }
+            }
+            s.k = k;
+        }
+        if !with_frames {
+            for (id, l) in &mut out.loads {
+                if !framed.contains(id) {
+                    let f = v([l[0], l[1], l[2]]);
+                    let mo = v([l[3], l[4], l[5]]);
+                    *l = [f[0], f[1], f[2], mo[0], mo[1], mo[2]];
+                }
+            }
+        }
+        out.gravity = self.gravity.map(v);
+        out
+    }
+}
