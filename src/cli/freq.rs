@@ -71,8 +71,8 @@ pub fn run(args: FreqArgs) -> CliResult {
     if let Some(dir) = &args.export {
         let sys = reduced_system(&mech, pose).map_err(mech_error)?;
         std::fs::create_dir_all(dir).map_err(|e| CliError::input(format!("--export {}: {e}", dir.display())))?;
-        write_mm(&dir.join("M.mtx"), &sys.m).map_err(|e| CliError::input(format!("--export: {e}")))?;
-        write_mm(&dir.join("K.mtx"), &sys.k).map_err(|e| CliError::input(format!("--export: {e}")))?;
+        crate::io::matrix_market::write_symmetric_file(&dir.join("M.mtx"), &sys.m, "PaQuad PM reduced mass matrix").map_err(|e| CliError::input(format!("--export: {e}")))?;
+        crate::io::matrix_market::write_symmetric_file(&dir.join("K.mtx"), &sys.k, "PaQuad PM reduced stiffness matrix").map_err(|e| CliError::input(format!("--export: {e}")))?;
     }
     if args.quiet {
         return Ok(());
@@ -89,21 +89,3 @@ pub fn run(args: FreqArgs) -> CliResult {
     Ok(())
 }
 
-/// Write a sparse matrix as Matrix Market `coordinate real general` (1-based).
-/// (Local until the FE helper's `io::matrix_market` writer is merged.)
-fn write_mm(path: &std::path::Path, a: &faer::sparse::SparseColMat<usize, f64>) -> std::io::Result<()> {
-    use std::io::Write;
-    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
-    let (nr, nc) = (a.nrows(), a.ncols());
-    let cp = a.symbolic().col_ptr();
-    let ri = a.symbolic().row_idx();
-    let v = a.val();
-    writeln!(out, "%%MatrixMarket matrix coordinate real general")?;
-    writeln!(out, "{} {} {}", nr, nc, v.len())?;
-    for j in 0..nc {
-        for p in cp[j]..cp[j + 1] {
-            writeln!(out, "{} {} {:.17e}", ri[p] + 1, j + 1, v[p])?;
-        }
-    }
-    Ok(())
-}

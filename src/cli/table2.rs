@@ -109,6 +109,16 @@ pub fn run(args: Table2Args) -> CliResult {
             "frequencies_hz": c.ours.iter().map(|r| r.as_ref().map(|f| serde_json::json!(f)).unwrap_or(serde_json::Value::Null)).collect::<Vec<_>>(),
         }));
     }
+    // Sensitivity preview (issue 3): elasticities at pose I with the default treatment.
+    let el = crate::mechanism::paper::elasticities(&base, TABLE2[0].pose);
+    md.push_str("## Sensitivity preview: elasticities d ln f / d ln x at pose I\n\n| parameter | f1 | f2 | f3 | f4 | f5 | f6 |\n|---|---|---|---|---|---|---|\n");
+    let mut csv_el = String::from("parameter,f1,f2,f3,f4,f5,f6\n");
+    for (j, p) in crate::mechanism::params::TABLE3.iter().enumerate() {
+        let _ = writeln!(md, "| {} | {} |", p.name, el[j].iter().map(|v| format!("{v:+.3}")).collect::<Vec<_>>().join(" | "));
+        let _ = writeln!(csv_el, "{},{}", p.name, el[j].iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(","));
+    }
+    let path = args.out.join("elasticities_pose_I.csv");
+    std::fs::write(&path, csv_el).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
     let path = args.out.join("table2.md");
     std::fs::write(&path, md).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
     if !args.quiet {

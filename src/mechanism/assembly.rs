@@ -23,6 +23,9 @@ pub enum MechanismError {
     /// The pose cannot be reached.
     #[error("inverse kinematics: {0}")]
     Ik(#[from] IkError),
+    /// The pose makes a part degenerate (e.g. in-part 1 moved past the central screw's end).
+    #[error("geometry at this pose: {0}")]
+    Geometry(String),
     /// The FE model or the eigen solve failed.
     #[error("modal analysis: {0}")]
     Modal(#[from] ModalError),
@@ -46,6 +49,15 @@ pub struct BuiltMechanism {
 /// Build the mechanism's frame model at a pose (design already applied to `mech`).
 pub fn build(mech: &Mechanism, pose: Pose) -> Result<BuiltMechanism, MechanismError> {
     let ik = mech.kinematics().solve(pose)?;
+    // Eq. (4): in-part 1 sits e below in-part 2; the central screw's lower element R7E1 runs
+    // from its end (l_hj below the screw top) up to in-part 1 and must keep a length.
+    let r7e1 = mech.design.l_hj - mech.geometry.out_part_height - ik.e;
+    if r7e1 < 0.005 || ik.e < 0.0 {
+        return Err(MechanismError::Geometry(format!(
+            "in-part 1 is e = {:.4} m below in-part 2 (gamma = {}), which leaves the central screw's lower element {:.4} m long (need >= 0.005 m and e >= 0)",
+            ik.e, pose.gamma, r7e1
+        )));
+    }
     Ok(build_from_ik(mech, ik))
 }
 

@@ -37,7 +37,7 @@ pub fn default_params(mode: HJointMode) -> Vec<CalParam> {
         CalParam { key: "geometry.d0", lo: 0.1, hi: 0.75, why: "O' above in-part 2: sets the actuator travels (stroke 0..0.818 m at every Table 2 pose)" },
     ];
     match mode {
-        HJointMode::Faithful => v.push(CalParam { key: "geometry.p_hc", lo: 0.02, hi: 0.3, why: "central screw lead 20-300 mm (gamma = pi moves in-part 1 by p_hc/2)" }),
+        HJointMode::Faithful => v.push(CalParam { key: "geometry.p_hc", lo: 0.02, hi: 0.15, why: "central screw lead 20-150 mm (gamma = pi moves in-part 1 by p_hc/2; the screw length l_hj must keep reaching it)" }),
         HJointMode::Stiffened => v.push(CalParam { key: "stiffness.h_joint_rotation", lo: 1e3, hi: 1e9, why: "a brake or preloaded nut on the central screw" }),
         _ => {}
     }
@@ -249,9 +249,10 @@ pub fn rewrite_toml(text: &str, values: &[(&str, f64)]) -> String {
             if let Some((_, v)) = values.iter().find(|(kk, _)| *kk == key) {
                 let comment = rest.split_once('#').map(|(_, c)| c.trim().to_string()).unwrap_or_default();
                 let comment = comment.replace("# assumed", "").replace(" assumed", "").replace("  # calibrated", "").replace(" # calibrated", "");
-                let val = if key == "stiffness.s_joint" { format!("[{v:.4e}, {v:.4e}, {v:.4e}]") } else if v.abs() >= 1e3 { format!("{v:.4e}") } else { format!("{v:.5}") };
+                // Shortest round-trip representation: the written file reproduces the fit exactly.
+                let val = if key == "stiffness.s_joint" { format!("[{v:e}, {v:e}, {v:e}]") } else if v.abs() >= 1e3 { format!("{v:e}") } else { format!("{v}") };
                 let comment = comment.trim_end_matches("# calibrated").trim().trim_end_matches('#').trim().to_string();
-                new_line = format!("{} = {:<24}# {}  # calibrated", k.trim_end(), val, comment);
+                new_line = format!("{} = {}  # {}  # calibrated", k.trim_end(), val, comment);
             }
         }
         out.push_str(&new_line);

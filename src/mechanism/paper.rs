@@ -138,3 +138,23 @@ pub fn compare(mech: &super::Mechanism) -> Table2Comparison {
     };
     Table2Comparison { ours, mean_err_calibration: mc, mean_err_held_out: mh, max_err_held_out: xh, max_err_all: xa, ratio_v_over_i, mode1_spread }
 }
+
+/// Elasticities d ln f_m / d ln x_j of the first six frequencies to each Table 3 parameter
+/// at a pose, by central differences of +-1 % (row j in Table 3 order, column m = mode).
+/// Frequencies are matched by order, so an elasticity near a mode crossing mixes two modes.
+/// A parameter whose perturbed design is invalid or fails gets NaN.
+pub fn elasticities(mech: &super::Mechanism, pose: Pose) -> [[f64; 6]; 20] {
+    let mut out = [[f64::NAN; 6]; 20];
+    for (j, p) in super::params::TABLE3.iter().enumerate() {
+        let x = mech.design.to_array()[j];
+        let h = 0.01;
+        let (Ok(up), Ok(dn)) = (super::evaluate(mech, &[(p.name, x * (1.0 + h))], pose, 6), super::evaluate(mech, &[(p.name, x * (1.0 - h))], pose, 6)) else {
+            continue;
+        };
+        let (up, dn) = (up.frequencies_hz, dn.frequencies_hz);
+        for m in 0..6 {
+            out[j][m] = (up[m].ln() - dn[m].ln()) / ((1.0 + h).ln() - (1.0 - h).ln());
+        }
+    }
+    out
+}
