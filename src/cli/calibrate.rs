@@ -69,6 +69,10 @@ pub fn run(args: CalibrateArgs) -> CliResult {
             .collect::<Vec<_>>()
             .join("\n")
             + "\n";
+        if out.starts_with("# PaQuad PM mechanism file, UNCALIBRATED") {
+            let first = out.find('\n').unwrap_or(out.len());
+            out.replace_range(..first, &format!("# PaQuad PM mechanism file, calibrated by `paquad calibrate --h-joint {h} --evaluations {} --restarts {}` from mechanisms/paquad-start.toml.", args.evaluations, args.restarts));
+        }
         std::fs::write(path, out).map_err(|e| CliError::input(format!("--write {}: {e}", path.display())))?;
     }
     if !args.quiet {

@@ -83,6 +83,9 @@ pub fn build_from_ik(mech: &Mechanism, ik: IkSolution) -> BuiltMechanism {
     BuiltMechanism { model: b.model, ik, translation, bars, atp }
 }
 
+/// Frequencies below this (Hz) count as zero-stiffness (mechanism) modes in [`evaluate`].
+pub const ZERO_MODE_HZ: f64 = 0.5;
+
 /// Result of [`evaluate`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluation {
@@ -127,7 +130,16 @@ pub fn evaluate_with(mech: &Mechanism, design: &[(&str, f64)], pose: Pose, opts:
         &owned
     };
     let built = build(m, pose)?;
-    let res = modal::solve(&built.model, &ModalOptions { n_modes: opts.n_modes, want_shapes: opts.want_shapes, method: opts.method, max_rigid_modes: 0 })?;
+    // The FE core flags eigenvalues below 1e-10 max(K_ii/M_ii) as zero modes; that scale grows
+    // like h^-4 under mesh refinement (at mesh = 4 it reaches ~49 Hz here), so the solver is
+    // asked to allow them and the mechanism-mode check is made here instead, on the
+    // frequencies: a zero-stiffness mode of this model shows up below 1e-3 Hz, its lowest
+    // elastic mode is above 10 Hz in every variant.
+    let res = modal::solve(&built.model, &ModalOptions { n_modes: opts.n_modes, want_shapes: opts.want_shapes, method: opts.method, max_rigid_modes: opts.n_modes })?;
+    let zero = res.frequencies_hz.iter().filter(|f| **f < ZERO_MODE_HZ).count();
+    if zero > 0 {
+        return Err(MechanismError::Modal(ModalError::Mechanism { zero_modes: zero, allowed: 0 }));
+    }
     Ok(Evaluation { actuators_m: built.ik.q, frequencies_hz: res.frequencies_hz, shapes: res.shapes, n_free_dofs: res.n_free_dofs })
 }
 

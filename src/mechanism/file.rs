@@ -397,7 +397,7 @@ mod tests {
 
     #[test]
     fn unknown_key_and_bad_value_name_the_field() {
-        let t = DEFAULT_TOML.replace("d0 = 0.12", "d0 = 0.12\nd00 = 1.0");
+        let t = DEFAULT_TOML.replace("[geometry]", "[geometry]\nd00 = 1.0");
         let e = Mechanism::from_toml_str(&t, "x.toml").unwrap_err().to_string();
         assert!(e.contains("d00"), "{e}");
         let t = DEFAULT_TOML.replace("h_b   = 0.16", "h_b   = -0.16");
