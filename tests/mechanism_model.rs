@@ -82,7 +82,7 @@ fn mesh_refinement_converges() {
         prev = Some(f);
     }
     // Refining converges: each halving moves the frequencies less than the previous one,
-    // and by under 0.5 % (measured: 1.1e-4 then 2.0e-5 at pose I).
+    // and by under 0.5 % (measured: 8.9e-5 then 8.0e-6 at pose I).
     assert!(diffs[1] < diffs[0] && diffs[0] < 0.005, "{diffs:?}");
 }
 
