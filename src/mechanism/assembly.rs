@@ -23,6 +23,9 @@ pub enum MechanismError {
     /// The pose cannot be reached.
     #[error("inverse kinematics: {0}")]
     Ik(#[from] IkError),
+    /// The pose makes a part degenerate (e.g. in-part 1 moved past the central screw's end).
+    #[error("geometry at this pose: {0}")]
+    Geometry(String),
     /// The FE model or the eigen solve failed.
     #[error("modal analysis: {0}")]
     Modal(#[from] ModalError),
@@ -46,6 +49,15 @@ pub struct BuiltMechanism {
 /// Build the mechanism's frame model at a pose (design already applied to `mech`).
 pub fn build(mech: &Mechanism, pose: Pose) -> Result<BuiltMechanism, MechanismError> {
     let ik = mech.kinematics().solve(pose)?;
+    // Eq. (4): in-part 1 sits e below in-part 2; the central screw's lower element R7E1 runs
+    // from its end (l_hj below the screw top) up to in-part 1 and must keep a length.
+    let r7e1 = mech.design.l_hj - mech.geometry.out_part_height - ik.e;
+    if r7e1 < 0.005 || ik.e < 0.0 {
+        return Err(MechanismError::Geometry(format!(
+            "in-part 1 is e = {:.4} m below in-part 2 (gamma = {}), which leaves the central screw's lower element {:.4} m long (need >= 0.005 m and e >= 0)",
+            ik.e, pose.gamma, r7e1
+        )));
+    }
     Ok(build_from_ik(mech, ik))
 }
 
@@ -70,6 +82,9 @@ pub fn build_from_ik(mech: &Mechanism, ik: IkSolution) -> BuiltMechanism {
     }
     BuiltMechanism { model: b.model, ik, translation, bars, atp }
 }
+
+/// Frequencies below this (Hz) count as zero-stiffness (mechanism) modes in [`evaluate`].
+pub const ZERO_MODE_HZ: f64 = 0.5;
 
 /// Result of [`evaluate`].
 #[derive(Debug, Clone, PartialEq)]
@@ -97,8 +112,12 @@ pub struct EvalOptions {
 
 /// Frequencies of the PaQuad PM at a pose for a design: `design` overrides Table 3
 /// parameters by name (e.g. `[("h_ip2", 0.38)]`). The entry point of the study engine.
+///
+/// Uses the sparse shift-invert Lanczos route: on this model the dense route (Cholesky of M,
+/// standard problem) loses up to 0.5 % on mode 2, because its error scales with
+/// lambda_max / lambda_min and the model's stiff short members make that ratio ~1e8.
 pub fn evaluate(mech: &Mechanism, design: &[(&str, f64)], pose: Pose, n_modes: usize) -> Result<Evaluation, MechanismError> {
-    evaluate_with(mech, design, pose, EvalOptions { n_modes, want_shapes: false, method: Method::Auto })
+    evaluate_with(mech, design, pose, EvalOptions { n_modes, want_shapes: false, method: Method::ShiftInvert })
 }
 
 /// [`evaluate`] with shapes and the eigen route selectable.
@@ -111,7 +130,16 @@ pub fn evaluate_with(mech: &Mechanism, design: &[(&str, f64)], pose: Pose, opts:
         &owned
     };
     let built = build(m, pose)?;
-    let res = modal::solve(&built.model, &ModalOptions { n_modes: opts.n_modes, want_shapes: opts.want_shapes, method: opts.method, max_rigid_modes: 0 })?;
+    // The FE core flags eigenvalues below 1e-10 max(K_ii/M_ii) as zero modes; that scale grows
+    // like h^-4 under mesh refinement (at mesh = 4 it reaches ~49 Hz here), so the solver is
+    // asked to allow them and the mechanism-mode check is made here instead, on the
+    // frequencies: a zero-stiffness mode of this model shows up below 1e-3 Hz, its lowest
+    // elastic mode is above 10 Hz in every variant.
+    let res = modal::solve(&built.model, &ModalOptions { n_modes: opts.n_modes, want_shapes: opts.want_shapes, method: opts.method, max_rigid_modes: opts.n_modes })?;
+    let zero = res.frequencies_hz.iter().filter(|f| **f < ZERO_MODE_HZ).count();
+    if zero > 0 {
+        return Err(MechanismError::Modal(ModalError::Mechanism { zero_modes: zero, allowed: 0 }));
+    }
     Ok(Evaluation { actuators_m: built.ik.q, frequencies_hz: res.frequencies_hz, shapes: res.shapes, n_free_dofs: res.n_free_dofs })
 }
 
