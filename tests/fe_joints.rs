@@ -63,13 +63,21 @@ fn revolute_single_dof_about_inclined_axis() {
         let kr = 250.0;
         m.springs.push(axis_spring(1, [1, 2], a, 0.0, kr));
         m.constraints.extend(revolute(&m, 1, 2, a.into()).unwrap());
-        let r = solve(&m, &ModalOptions { n_modes: 1, ..Default::default() }).unwrap();
-        assert_eq!(r.n_free_dofs, 1);
+        for method in [Method::Dense, Method::ShiftInvert] {
+            let r = solve(&m, &ModalOptions { n_modes: 1, method, ..Default::default() }).unwrap();
+            assert_eq!(r.n_free_dofs, 1);
+            check_revolute(&r.frequencies_hz, j, c, mass, kr, a, frame);
+        }
+    }
+}
+
+fn check_revolute(fr: &[f64], j: [[f64; 3]; 3], c: [f64; 3], mass: f64, kr: f64, a: Vector3<f64>, frame: bool) {
+    {
         let s = paquad::fe::assemble::skew(Vector3::from(c));
         let jm = Matrix3::from_fn(|r, c| j[r][c]) + mass * s.transpose() * s;
         let ja = (a.transpose() * jm * a)[(0, 0)];
         let f = (kr / ja).sqrt() / TWO_PI;
-        assert!(rel(r.frequencies_hz[0], f) < 1e-12, "frame {frame}: {} vs {f}", r.frequencies_hz[0]);
+        assert!(rel(fr[0], f) < 1e-12, "frame {frame}: {} vs {f}", fr[0]);
     }
 }
 
@@ -87,7 +95,7 @@ fn cylindrical_two_dofs() {
     let (kt, kr) = (4000.0, 90.0);
     m.springs.push(axis_spring(1, [1, 2], a, kt, kr));
     m.constraints.extend(cylindrical(&m, 1, 2, a.into()).unwrap());
-    let r = solve(&m, &ModalOptions { n_modes: 2, ..Default::default() }).unwrap();
+    let r = solve(&m, &ModalOptions { n_modes: 2, method: Method::ShiftInvert, ..Default::default() }).unwrap();
     assert_eq!(r.n_free_dofs, 2);
     let ja = (a.transpose() * Matrix3::from_fn(|r, c| j[r][c]) * a)[(0, 0)];
     let mut expect = [(kt / 2.0).sqrt() / TWO_PI, (kr / ja).sqrt() / TWO_PI];

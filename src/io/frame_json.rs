@@ -330,3 +330,42 @@ fn build(fj: FileJ) -> Result<FrameModel, String> {
     crate::fe::Reduction::new(&model, &crate::fe::DofMap::new(&model).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
     Ok(model)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MIN: &str = r#"{"materials": {"m": {"E": 2e11, "nu": 0.3, "rho": 7800}},
+        "sections": {"r": {"shape": "solid_rectangle", "dy": 0.06, "dz": 0.04}, "c": {"d": 0.02}},
+        "nodes": [{"id": 1, "xyz": [0, 0, 0]}, {"id": 2, "xyz": [1, 0, 0]}],
+        "fixed": [{"node": 1, "dofs": [1, 2, 3, 4, 5, 6]}],
+        "elements": [{"id": 1, "nodes": [1, 2], "section": "r", "material": "m", "vecxz": [0, 0, 1]}],
+        "springs": [{"id": 1, "nodes": [1, 2], "dofs": [1, 4], "k": [10.0, 20.0]}],
+        "constraints": [], "reference": {"anything": true}}"#;
+
+    #[test]
+    fn sections_from_dimensions_and_defaults() {
+        let m = parse_frame(MIN, "min.json").unwrap();
+        // serde_json's float parsing may differ from the literal by an ulp
+        let same = |a: &Section, b: &Section| {
+            let (x, y) = ([a.a, a.iy, a.iz, a.j, a.ip], [b.a, b.iy, b.iz, b.j, b.ip]);
+            x.iter().zip(&y).all(|(p, q)| ((p - q) / q).abs() < 1e-14)
+        };
+        let r = m.sections.iter().find(|s| s.name == "r").unwrap();
+        assert!(same(r, &Section::solid_rectangle("r", 0.06, 0.04)), "{r:?}");
+        let c = m.sections.iter().find(|s| s.name == "c").unwrap();
+        assert!(same(c, &Section::solid_circle("c", 0.02)), "{c:?}");
+        assert!((m.materials[0].g - 2e11 / 2.6).abs() < 1e-3);
+        assert_eq!(m.fixed.len(), 6);
+        assert_eq!(m.springs[0].k[0][0], 10.0);
+        assert_eq!(m.springs[0].k[3][3], 20.0);
+    }
+
+    #[test]
+    fn errors_name_the_file_and_problem() {
+        let e = parse_frame(&MIN.replace("\"dz\": 0.04", "\"dz\": -0.04"), "x.json").unwrap_err();
+        assert!(e.to_string().starts_with("x.json: section \"r\" dz must be positive"), "{e}");
+        let e = parse_frame(&MIN.replace("[1, 2], \"section\"", "[1, 9], \"section\""), "x.json").unwrap_err();
+        assert_eq!(e.to_string(), "x.json: element 1 names missing node 9");
+    }
+}

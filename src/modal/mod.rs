@@ -26,7 +26,7 @@ use faer::sparse::SparseColMat;
 use crate::fe::{assemble, DofMap, FeError, FrameModel, Reduction};
 
 /// Reduced systems up to this many DoFs take the dense route under [`Method::Auto`].
-pub const AUTO_DENSE_MAX: usize = 150;
+pub const AUTO_DENSE_MAX: usize = 60;
 /// Relative threshold (to `max K_ii/M_ii`) below which an eigenvalue counts as zero.
 pub const ZERO_TOL: f64 = 1e-10;
 
