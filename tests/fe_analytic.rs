@@ -212,3 +212,32 @@ fn massless_dof_is_reported() {
         assert_eq!(solve(&m, &ModalOptions { method, ..Default::default() }).unwrap_err(), ModalError::MassNotPositiveDefinite);
     }
 }
+
+/// Static solve under gravity of a lumped mass with an offset hanging on a 6-DoF spring:
+/// translation m g / kt and rotation (c x m g) / kr; the rigidly rotated model (with frames)
+/// gives the same displacements in node axes.
+#[test]
+fn static_offset_mass_weight_and_rotation_invariance() {
+    let (kt, kr, mass) = (1e5, 2e3, 3.0);
+    let c = [0.1, -0.2, 0.3];
+    let g = [0.0, 0.0, -9.81];
+    let mut m = FrameModel::default();
+    m.nodes.push(Node { id: 1, xyz: [0.0; 3], frame: None });
+    m.nodes.push(Node { id: 2, xyz: [0.2, 0.3, 0.4], frame: None });
+    m.fixed.extend((0..6).map(|d| (1, d)));
+    m.springs.push(Spring::diagonal(1, [1, 2], [kt, kt, kt, kr, kr, kr]));
+    m.masses.push(NodalMass { node: 2, mass: [mass; 3], inertia: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]], offset: c });
+    m.gravity = Some(g);
+    let u = static_solve(&m).unwrap();
+    let w = nalgebra::Vector3::from(g) * mass;
+    let mom = nalgebra::Vector3::from(c).cross(&w);
+    for d in 0..3 {
+        assert!((u[6 + d] - w[d] / kt).abs() < 1e-14, "{u:?}");
+        assert!((u[9 + d] - mom[d] / kr).abs() < 1e-14, "{u:?}");
+    }
+    let rm = m.rotated(rotation([0.2, 0.9, -0.3], 1.3), true);
+    let ur = static_solve(&rm).unwrap();
+    for (a, b) in u.iter().zip(&ur) {
+        assert!((a - b).abs() < 1e-12 * (1.0 + a.abs()), "{u:?} vs {ur:?}");
+    }
+}
