@@ -12,6 +12,7 @@ pub mod frame;
 pub mod freq;
 pub mod ik;
 pub mod map;
+pub mod preview;
 pub mod run;
 pub mod table2;
 
@@ -74,6 +75,8 @@ pub enum Command {
     Map(map::MapArgs),
     /// Time full model evaluations at random parameter sets.
     Bench(bench::BenchArgs),
+    /// Elasticities of the lowest frequencies to the 20 design parameters at a pose.
+    SensitivityPreview(preview::PreviewArgs),
     /// Fit the unknown constants of the mechanism file to the paper's Table 2.
     Calibrate(calibrate::CalibrateArgs),
     /// Reproduce the paper's Table 2 side by side.
@@ -96,6 +99,7 @@ pub fn dispatch(cli: Cli) -> CliResult {
         Command::Freq(a) => freq::run(a),
         Command::Map(a) => map::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::SensitivityPreview(a) => preview::run(a),
         Command::Calibrate(a) => calibrate::run(a),
         Command::Table2(a) => table2::run(a),
         Command::Run(a) => run::run(a),

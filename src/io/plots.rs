@@ -182,3 +182,88 @@ pub fn write_plots(dir: &Path, a: &Analysis, d: &AnalysisDetail) -> Result<(), S
     }
     Ok(())
 }
+
+/// A heat map of values on a regular grid (e.g. a natural frequency over the workspace, the
+/// paper's Fig. 6): `values[i][j]` at `(x[i], y[j])`, drawn as cells centred on the grid
+/// values, in the viridis colour map with a colour bar labelled `unit`. A missing value (`None`,
+/// e.g. an unreachable pose) is drawn as a light grey cell. `x` and `y` must be non-empty and
+/// increasing; `values` has `x.len()` rows of `y.len()` entries.
+pub fn heat_map(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    unit: &str,
+    x: &[f64],
+    y: &[f64],
+    values: &[Vec<Option<f64>>],
+) -> Result<(), String> {
+    if x.is_empty() || y.is_empty() || values.len() != x.len() || values.iter().any(|r| r.len() != y.len()) {
+        return Err("plot: heat map grid and values do not match".into());
+    }
+    let half = |v: &[f64], i: usize| -> (f64, f64) {
+        let d = if v.len() > 1 { (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64 } else { 1.0 };
+        (v[i] - d / 2.0, v[i] + d / 2.0)
+    };
+    let (x0, x1) = (half(x, 0).0, half(x, x.len() - 1).1);
+    let (y0, y1) = (half(y, 0).0, half(y, y.len() - 1).1);
+    let finite: Vec<f64> = values.iter().flatten().flatten().copied().filter(|v| v.is_finite()).collect();
+    let (mut vmin, mut vmax) = finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    if finite.is_empty() {
+        (vmin, vmax) = (0.0, 1.0);
+    }
+    if vmax - vmin <= 1e-12 * vmax.abs().max(1.0) {
+        (vmin, vmax) = (vmin - 0.5, vmax + 0.5);
+    }
+    let color = |v: f64| ViridisRGB.get_color_normalized(v, vmin, vmax);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (640, 540)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
+        let (main, bar) = root.split_horizontally(540);
+        let mut chart = ChartBuilder::on(&main)
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(err)?;
+        chart.configure_mesh().disable_mesh().x_desc(x_desc).y_desc(y_desc).draw().map_err(err)?;
+        let mut cells = Vec::with_capacity(x.len() * y.len());
+        for (i, row) in values.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                let (xa, xb) = half(x, i);
+                let (ya, yb) = half(y, j);
+                let c = match v {
+                    Some(v) if v.is_finite() => color(*v),
+                    _ => RGBColor(225, 225, 225),
+                };
+                cells.push(Rectangle::new([(xa, ya), (xb, yb)], c.filled()));
+            }
+        }
+        chart.draw_series(cells).map_err(err)?;
+        let mut cbar = ChartBuilder::on(&bar)
+            .margin_top(10)
+            .margin_bottom(50)
+            .margin_right(10)
+            .y_label_area_size(55)
+            .build_cartesian_2d(0f64..1f64, vmin..vmax)
+            .map_err(err)?;
+        cbar.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc(unit)
+            .y_label_formatter(&|v| format!("{v:.1}"))
+            .draw()
+            .map_err(err)?;
+        let n = 100;
+        cbar.draw_series((0..n).map(|k| {
+            let a = vmin + (vmax - vmin) * k as f64 / n as f64;
+            let b = vmin + (vmax - vmin) * (k + 1) as f64 / n as f64;
+            Rectangle::new([(0.0, a), (1.0, b)], color((a + b) / 2.0).filled())
+        }))
+        .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    save(path, svg)
+}

@@ -9,3 +9,6 @@ pub mod evaluate;
 pub mod records;
 pub mod report;
 pub mod results;
+pub mod bench;
+pub mod map;
+pub mod preview;

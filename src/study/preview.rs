@@ -1,0 +1,96 @@
+//! Sensitivity preview: the elasticities `e_kj = d ln f_k / d ln p_j` of the lowest natural
+//! frequencies (eq. (35)) to each of the 20 Table 3 parameters at one pose, by central
+//! differences in `ln p`:
+//!
+//! `e_kj ~ (ln f_k(p_j (1 + h)) - ln f_k(p_j (1 - h))) / (ln(1 + h) - ln(1 - h))`,
+//!
+//! with the relative step `h` (default [`DEFAULT_REL_STEP`] = 1e-3; error O(h^2) for a smooth
+//! `f_k`). The one-sided (forward) estimate `(ln f_k(p_j (1 + h)) - ln f_k(p)) / ln(1 + h)` is kept
+//! beside it as a check (error O(h)). Frequencies are taken in ascending order, so where two
+//! modes nearly cross (f5 and f6 at pose I are 0.1 % apart) the elasticity of the sorted
+//! frequency is that of whichever mode is lower, and the two estimates may differ more.
+//!
+//! The absolute derivative `d f_k / d p_j` (Hz/m) is also returned: the paper's Table 5 index
+//! `kappa_j` (eq. (44)) is proportional to `d g / d mu_j` of the fitted f1 surface, an absolute
+//! derivative, not an elasticity, so its ranking is compared with `|d f1 / d p_j|` as well.
+
+use crate::mechanism::params::TABLE3;
+use crate::mechanism::{evaluate, Mechanism, MechanismError, Pose};
+
+/// Default relative step of the central differences.
+pub const DEFAULT_REL_STEP: f64 = 1e-3;
+
+/// The paper's Table 5 global index `epsilon_j` of f1 (eq. (46)), in Table 3 order.
+pub const TABLE5_EPSILON_F1: [f64; 20] = [
+    0.0017, 0.0004, 0.0004, 0.0005, 0.0058, 0.0029, 0.0105, 0.0013, 0.0052, 0.0318, 0.0483, 0.0008, 0.0013, 0.0076, 0.0087,
+    0.0625, 1.0, 0.0752, 0.2474, 0.0005,
+];
+
+/// The paper's Table 5 mean-value index `kappa_j` of f1 (eq. (44)), in Table 3 order.
+pub const TABLE5_KAPPA_F1: [f64; 20] = [
+    0.0024, -0.0005, 0.0006, -0.0006, 0.0082, 0.0041, 0.0148, 0.0019, 0.0073, 0.0449, 0.0684, 0.0011, 0.0018, 0.0107, 0.0123,
+    0.0884, 1.4142, 0.1063, 0.3499, 0.0007,
+];
+
+/// The elasticities at one pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Elasticities {
+    /// Pose.
+    pub pose: Pose,
+    /// Relative step h.
+    pub rel_step: f64,
+    /// Nominal parameter values (Table 3 order), m.
+    pub nominal: [f64; 20],
+    /// Nominal frequencies f1..fN, Hz.
+    pub f0: Vec<f64>,
+    /// Central elasticities, `[parameter][mode]`.
+    pub central: Vec<Vec<f64>>,
+    /// Forward (one-sided) elasticities, `[parameter][mode]`.
+    pub forward: Vec<Vec<f64>>,
+    /// Absolute derivatives d f_k / d p_j, Hz/m, `[parameter][mode]` (central).
+    pub derivative: Vec<Vec<f64>>,
+}
+
+impl Elasticities {
+    /// Parameter indices ranked by `|central elasticity|` of mode `k` (0-based), largest first.
+    pub fn ranking(&self, k: usize) -> Vec<usize> {
+        rank_by(&self.central.iter().map(|r| r[k]).collect::<Vec<_>>())
+    }
+
+    /// Parameter indices ranked by `|d f_k / d p_j|`, largest first.
+    pub fn ranking_derivative(&self, k: usize) -> Vec<usize> {
+        rank_by(&self.derivative.iter().map(|r| r[k]).collect::<Vec<_>>())
+    }
+}
+
+/// Indices sorted by decreasing `|v|` (ties by index, so the order is deterministic).
+pub fn rank_by(v: &[f64]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..v.len()).collect();
+    idx.sort_by(|&a, &b| v[b].abs().total_cmp(&v[a].abs()).then(a.cmp(&b)));
+    idx
+}
+
+fn freqs(mech: &Mechanism, j: usize, value: f64, pose: Pose, n_modes: usize) -> Result<Vec<f64>, MechanismError> {
+    Ok(evaluate(mech, &[(TABLE3[j].name, value)], pose, n_modes)?.frequencies_hz)
+}
+
+/// Elasticities of f1..f`n_modes` to the 20 parameters of `mech` at `pose` (3 x 20 + 1
+/// evaluations, sequential).
+pub fn elasticities(mech: &Mechanism, pose: Pose, n_modes: usize, rel_step: f64) -> Result<Elasticities, MechanismError> {
+    let nominal = mech.design.to_array();
+    let f0 = evaluate(mech, &[], pose, n_modes)?.frequencies_hz;
+    let h = rel_step;
+    let (lp, lm) = ((1.0 + h).ln(), (1.0 - h).ln());
+    let mut central = Vec::with_capacity(20);
+    let mut forward = Vec::with_capacity(20);
+    let mut derivative = Vec::with_capacity(20);
+    for (j, &p) in nominal.iter().enumerate() {
+        let fp = freqs(mech, j, p * (1.0 + h), pose, n_modes)?;
+        let fm = freqs(mech, j, p * (1.0 - h), pose, n_modes)?;
+        let n = f0.len().min(fp.len()).min(fm.len());
+        central.push((0..n).map(|k| (fp[k].ln() - fm[k].ln()) / (lp - lm)).collect());
+        forward.push((0..n).map(|k| (fp[k].ln() - f0[k].ln()) / lp).collect());
+        derivative.push((0..n).map(|k| (fp[k] - fm[k]) / (2.0 * h * p)).collect());
+    }
+    Ok(Elasticities { pose, rel_step, nominal, f0, central, forward, derivative })
+}
