@@ -201,12 +201,6 @@ pub fn heat_map(
     if x.is_empty() || y.is_empty() || values.len() != x.len() || values.iter().any(|r| r.len() != y.len()) {
         return Err("plot: heat map grid and values do not match".into());
     }
-    let half = |v: &[f64], i: usize| -> (f64, f64) {
-        let d = if v.len() > 1 { (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64 } else { 1.0 };
-        (v[i] - d / 2.0, v[i] + d / 2.0)
-    };
-    let (x0, x1) = (half(x, 0).0, half(x, x.len() - 1).1);
-    let (y0, y1) = (half(y, 0).0, half(y, y.len() - 1).1);
     let finite: Vec<f64> = values.iter().flatten().flatten().copied().filter(|v| v.is_finite()).collect();
     let (mut vmin, mut vmax) = finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     if finite.is_empty() {
@@ -215,10 +209,37 @@ pub fn heat_map(
     if vmax - vmin <= 1e-12 * vmax.abs().max(1.0) {
         (vmin, vmax) = (vmin - 0.5, vmax + 0.5);
     }
-    let color = |v: f64| ViridisRGB.get_color_normalized(v, vmin, vmax);
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (640, 540)).into_drawing_area();
+        draw_heat_map(&root, title, x_desc, y_desc, unit, x, y, values, (vmin, vmax))?;
+    }
+    save(path, svg)
+}
+
+/// Draw the heat map of [`heat_map`] on any plotters drawing area (640 x 540 px expected),
+/// with the colour scale `range` (min, max).
+#[allow(clippy::too_many_arguments)]
+pub fn draw_heat_map<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    unit: &str,
+    x: &[f64],
+    y: &[f64],
+    values: &[Vec<Option<f64>>],
+    range: (f64, f64),
+) -> Result<(), String> {
+    let (vmin, vmax) = range;
+    let half = |v: &[f64], i: usize| -> (f64, f64) {
+        let d = if v.len() > 1 { (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64 } else { 1.0 };
+        (v[i] - d / 2.0, v[i] + d / 2.0)
+    };
+    let (x0, x1) = (half(x, 0).0, half(x, x.len() - 1).1);
+    let (y0, y1) = (half(y, 0).0, half(y, y.len() - 1).1);
+    let color = |v: f64| ViridisRGB.get_color_normalized(v, vmin, vmax);
+    {
         root.fill(&WHITE).map_err(err)?;
         let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
         let (main, bar) = root.split_horizontally(540);
@@ -228,7 +249,17 @@ pub fn heat_map(
             .y_label_area_size(50)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(err)?;
-        chart.configure_mesh().disable_mesh().x_desc(x_desc).y_desc(y_desc).draw().map_err(err)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 15))
+            .draw()
+            .map_err(err)?;
         let mut cells = Vec::with_capacity(x.len() * y.len());
         for (i, row) in values.iter().enumerate() {
             for (j, v) in row.iter().enumerate() {
@@ -246,7 +277,7 @@ pub fn heat_map(
             .margin_top(10)
             .margin_bottom(50)
             .margin_right(10)
-            .y_label_area_size(55)
+            .y_label_area_size(60)
             .build_cartesian_2d(0f64..1f64, vmin..vmax)
             .map_err(err)?;
         cbar.configure_mesh()
@@ -254,6 +285,8 @@ pub fn heat_map(
             .disable_x_axis()
             .y_desc(unit)
             .y_label_formatter(&|v| format!("{v:.1}"))
+            .label_style(("sans-serif", 13))
+            .axis_desc_style(("sans-serif", 15))
             .draw()
             .map_err(err)?;
         let n = 100;
@@ -265,5 +298,5 @@ pub fn heat_map(
         .map_err(err)?;
         root.present().map_err(err)?;
     }
-    save(path, svg)
+    Ok(())
 }
