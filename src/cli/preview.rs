@@ -8,7 +8,7 @@ use super::ik::{load_mechanism, parse_pose};
 use super::{CliError, CliResult};
 use crate::io::tables::{atomic_write_bytes, Table};
 use crate::mechanism::params::TABLE3;
-use crate::study::preview::{elasticities, rank_by, Elasticities, DEFAULT_REL_STEP, TABLE5_EPSILON_F1};
+use crate::study::preview::{elasticities, energy_shares, rank_by, Elasticities, EnergyShares, DEFAULT_REL_STEP, TABLE5_EPSILON_F1};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -64,7 +64,16 @@ fn table(e: &Elasticities) -> Table {
         .u64("table5_rank_f1", ranks(&rank_by(&TABLE5_EPSILON_F1)))
 }
 
-fn markdown(e: &Elasticities, args: &PreviewArgs) -> String {
+/// Percent, with rounding noise below 0.05 % shown as 0.
+fn pct(v: f64) -> f64 {
+    if (100.0 * v).abs() < 0.05 {
+        0.0
+    } else {
+        100.0 * v
+    }
+}
+
+fn markdown(e: &Elasticities, en: &EnergyShares, args: &PreviewArgs) -> String {
     let nm = e.f0.len();
     let name = |j: usize| TABLE3[j].name;
     let mut s = String::new();
@@ -113,6 +122,22 @@ fn markdown(e: &Elasticities, args: &PreviewArgs) -> String {
             e.derivative[d][0]
         );
     }
+    let _ = writeln!(s, "\n## Where each mode stores its energy\n");
+    let _ = writeln!(
+        s,
+        "Share (%) of the strain energy (SE) and kinetic energy (KE) of each mode per part group (each group's \
+         elements assembled alone and contracted with the M-orthonormal mode shape; the shares of a mode add up to \
+         100 %, closure error at most {:.1e}).\n",
+        en.closure.iter().map(|c| c.0.abs().max(c.1.abs())).fold(0.0, f64::max)
+    );
+    let nk = en.frequencies_hz.len();
+    let head: Vec<String> = (1..=nk).map(|k| format!("f{k} SE | f{k} KE")).collect();
+    let _ = writeln!(s, "| group | {} |", head.join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|---|".repeat(nk));
+    for (g, name) in en.groups.iter().enumerate() {
+        let cells: Vec<String> = (0..nk).map(|k| format!("{:.1} | {:.1}", pct(en.strain[g][k]), pct(en.kinetic[g][k]))).collect();
+        let _ = writeln!(s, "| {} | {} |", name, cells.join(" | "));
+    }
     let _ = writeln!(s, "\n## All elasticities\n");
     let head: Vec<String> = (1..=nm).map(|k| format!("e_f{k}")).collect();
     let _ = writeln!(s, "| parameter | nominal (m) | {} |", head.join(" | "));
@@ -137,7 +162,8 @@ pub fn run(args: PreviewArgs) -> CliResult {
     let e = elasticities(&mech, pose, args.modes, args.step).map_err(mech_error)?;
     std::fs::create_dir_all(&args.out).map_err(|e| CliError::input(format!("--out {}: {e}", args.out.display())))?;
     table(&e).write_csv(&args.out.join("elasticities.csv")).map_err(|e| CliError::failure(e.to_string()))?;
-    let md = markdown(&e, &args);
+    let en = energy_shares(&mech, pose, args.modes).map_err(mech_error)?;
+    let md = markdown(&e, &en, &args);
     atomic_write_bytes(&args.out.join("elasticities.md"), md.as_bytes()).map_err(|e| CliError::failure(e.to_string()))?;
     if !args.quiet {
         print!("{md}");

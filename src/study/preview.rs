@@ -94,3 +94,102 @@ pub fn elasticities(mech: &Mechanism, pose: Pose, n_modes: usize, rel_step: f64)
     }
     Ok(Elasticities { pose, rel_step, nominal, f0, central, forward, derivative })
 }
+
+/// Share of each part group in the strain and kinetic energy of each mode: the physical
+/// reading of the elasticities (a parameter of a part that stores much strain energy in mode k
+/// stiffens it, one of a part that carries much kinetic energy lowers it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnergyShares {
+    /// Group names (part and joint kinds).
+    pub groups: Vec<String>,
+    /// Frequencies, Hz.
+    pub frequencies_hz: Vec<f64>,
+    /// Strain energy share `phi^T K_g phi / phi^T K phi`, `[group][mode]`.
+    pub strain: Vec<Vec<f64>>,
+    /// Kinetic energy share `phi^T M_g phi / phi^T M phi`, `[group][mode]`.
+    pub kinetic: Vec<Vec<f64>>,
+    /// `sum_g phi^T K_g phi / lambda - 1` and `sum_g phi^T M_g phi - 1` per mode (M-orthonormal
+    /// shapes: both zero up to rounding; a check of the decomposition).
+    pub closure: Vec<(f64, f64)>,
+}
+
+fn quad(t: &[(usize, usize, f64)], phi: &[f64]) -> f64 {
+    t.iter().map(|&(i, j, v)| phi[i] * v * phi[j]).sum()
+}
+
+/// Strain and kinetic energy shares of the lowest `n_modes` modes of `mech` at `pose`, by part
+/// group: each group's beams, springs and lumped masses assembled alone (the FE core's
+/// [`crate::fe::assemble`]) and contracted with the expanded, M-orthonormal mode shapes.
+pub fn energy_shares(mech: &Mechanism, pose: Pose, n_modes: usize) -> Result<EnergyShares, MechanismError> {
+    use crate::fe::{assemble, FeError};
+    use crate::modal::{self, Method, ModalOptions};
+    let built = crate::mechanism::build(mech, pose)?;
+    let model = &built.model;
+    let res = modal::solve(model, &ModalOptions { n_modes, want_shapes: true, method: Method::Auto, max_rigid_modes: 0 })?;
+    let shapes = res.shapes.clone().unwrap_or_default();
+    let s_joint: Vec<[usize; 2]> = (0..4).map(|k| [built.bars[k].n[1], built.atp.d[k]]).collect();
+    let mass_group = |node: usize| {
+        if node == built.atp.r5 {
+            "in-part 2 (lumped)".to_string()
+        } else if node == built.atp.r6 {
+            "in-part 1 (lumped)".to_string()
+        } else if node == built.atp.r7[2] {
+            "out-part (lumped)".to_string()
+        } else {
+            "other lumped masses".to_string()
+        }
+    };
+    let spring_group = |nodes: [usize; 2]| {
+        if s_joint.iter().any(|s| *s == nodes || *s == [nodes[1], nodes[0]]) {
+            "S-joint springs".to_string()
+        } else {
+            "guides, bearings and other springs".to_string()
+        }
+    };
+    let mut groups: Vec<String> = Vec::new();
+    let mut add = |g: String| {
+        if !groups.contains(&g) {
+            groups.push(g);
+        }
+    };
+    for b in &model.beams {
+        add(format!("{} (beams)", model.sections[b.section].name));
+    }
+    for s in &model.springs {
+        add(spring_group(s.nodes));
+    }
+    for m in &model.masses {
+        add(mass_group(m.node));
+    }
+    let fe_err = |e: FeError| MechanismError::Modal(e.into());
+    let mut strain = Vec::new();
+    let mut kinetic = Vec::new();
+    let mut sum_k = vec![0.0; shapes.len()];
+    let mut sum_m = vec![0.0; shapes.len()];
+    for g in &groups {
+        let mut sub = model.clone();
+        sub.beams.retain(|b| &format!("{} (beams)", model.sections[b.section].name) == g);
+        sub.springs.retain(|s| &spring_group(s.nodes) == g);
+        sub.masses.retain(|m| &mass_group(m.node) == g);
+        sub.gravity = None;
+        let asm = assemble(&sub).map_err(fe_err)?;
+        let (mut gs, mut gk) = (Vec::new(), Vec::new());
+        for (k, phi) in shapes.iter().enumerate() {
+            let (ek, em) = (quad(&asm.k, phi), quad(&asm.m, phi));
+            sum_k[k] += ek;
+            sum_m[k] += em;
+            gs.push(ek);
+            gk.push(em);
+        }
+        strain.push(gs);
+        kinetic.push(gk);
+    }
+    for g in 0..groups.len() {
+        for k in 0..shapes.len() {
+            strain[g][k] /= sum_k[k];
+            kinetic[g][k] /= sum_m[k];
+        }
+    }
+    let closure = (0..shapes.len()).map(|k| (sum_k[k] / res.eigenvalues[k] - 1.0, sum_m[k] - 1.0)).collect();
+    Ok(EnergyShares { groups, frequencies_hz: res.frequencies_hz, strain, kinetic, closure })
+}
