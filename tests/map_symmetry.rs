@@ -127,4 +127,12 @@ fn axis_rejects_bad_ranges() {
     assert!(axis_deg("a", -10.0, 10.0, 3.0).is_err());
     assert_eq!(axis_deg("a", -10.0, 10.0, 5.0).unwrap(), vec![-10.0, -5.0, 0.0, 5.0, 10.0]);
     assert_eq!(axis_deg("a", 0.0, 0.0, 5.0).unwrap(), vec![0.0]);
+    // A symmetric range gives an exactly symmetric grid, also for a step that is not a binary
+    // fraction.
+    let g = axis_deg("a", -1.3, 1.3, 0.1).unwrap();
+    assert_eq!(g.len(), 27);
+    for i in 0..g.len() {
+        assert_eq!(g[i], -g[g.len() - 1 - i]);
+    }
+    assert_eq!(g[13], 0.0);
 }

@@ -9,7 +9,7 @@ use super::ik::{load_mechanism, parse_number};
 use super::{CliError, CliResult};
 use crate::io::plots::heat_map;
 use crate::io::progress::progress_for;
-use crate::study::map::{axis_deg, compute_map, map_table, MapSpec, PointStatus};
+use crate::study::map::{axis_deg, compute_map, map_table, MapError, MapSpec, PointStatus};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -83,7 +83,10 @@ pub fn run(args: MapArgs) -> CliResult {
     std::fs::create_dir_all(&args.out).map_err(|e| CliError::input(format!("--out {}: {e}", args.out.display())))?;
     let progress = progress_for(args.quiet);
     let t0 = Instant::now();
-    let map = compute_map(&mech, &spec, threads, progress.as_ref()).map_err(|e| CliError::input(e.to_string()))?;
+    let map = compute_map(&mech, &spec, threads, progress.as_ref()).map_err(|e| match e {
+        MapError::Threads { .. } => CliError::failure(e.to_string()),
+        _ => CliError::input(e.to_string()),
+    })?;
     let seconds = t0.elapsed().as_secs_f64();
 
     let table = map_table(&map);

@@ -39,9 +39,10 @@ pub enum MapError {
     },
 }
 
-/// Grid values `lo, lo + step, ..., hi` in degrees. `hi - lo` must be a whole number of steps
-/// (to 1e-9 of a step); each value is `lo + i * step`, so a grid symmetric about 0 with integer
-/// values is exactly symmetric (`-v` is in it for every `v`).
+/// Grid values `lo, lo + step, ..., hi` in degrees. `hi - lo` must be a whole number `n` of
+/// steps (to 1e-9 of a step); value `i` is computed as `(lo (n - i) + hi i) / n`, so a range
+/// symmetric about 0 (`lo = -hi`) gives an exactly symmetric grid (`-v` is in it, bit for bit,
+/// for every `v`), whatever the step.
 pub fn axis_deg(name: &str, lo: f64, hi: f64, step: f64) -> Result<Vec<f64>, MapError> {
     let bad = |m: &str| MapError::Axis { axis: name.to_string(), message: m.to_string() };
     if !(lo.is_finite() && hi.is_finite() && step.is_finite()) {
@@ -61,7 +62,11 @@ pub fn axis_deg(name: &str, lo: f64, hi: f64, step: f64) -> Result<Vec<f64>, Map
         return Err(bad("more than 10001 grid values"));
     }
     let n = n as usize;
-    Ok((0..=n).map(|i| if i == n { hi } else { lo + i as f64 * step }).collect())
+    if n == 0 {
+        return Ok(vec![lo]);
+    }
+    let nf = n as f64;
+    Ok((0..=n).map(|i| (lo * (n - i) as f64 + hi * i as f64) / nf).collect())
 }
 
 /// What to map.
