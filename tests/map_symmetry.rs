@@ -136,3 +136,31 @@ fn axis_rejects_bad_ranges() {
     }
     assert_eq!(g[13], 0.0);
 }
+
+mod random_poses {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+        /// Half turn about z at random reachable orientations, heights and spins gamma = 0;
+        /// and the single mirrors with the screws' hand mirrored.
+        #[test]
+        fn symmetries_at_random_poses(z in 0.8f64..1.0, a in -0.3f64..0.3, b in -0.2f64..0.2) {
+            let right = Mechanism::default();
+            let mut left = right.clone();
+            left.geometry.p_h = -right.geometry.p_h;
+            left.geometry.p_hc = -right.geometry.p_hc;
+            let f = |m: &Mechanism, a: f64, b: f64| evaluate(m, &[], Pose::new(z, a, b, 0.0), 6).map(|e| e.frequencies_hz);
+            if let Ok(r) = f(&right, a, b) {
+                prop_assert!(max_rel(&r, &f(&right, -a, -b).unwrap()) < 1e-9);
+                prop_assert!(max_rel(&r, &f(&left, a, -b).unwrap()) < 1e-9);
+                prop_assert!(max_rel(&r, &f(&left, -a, b).unwrap()) < 1e-9);
+            } else {
+                // Unreachable poses are unreachable in the image too.
+                prop_assert!(f(&right, -a, -b).is_err());
+            }
+        }
+    }
+}
