@@ -16,19 +16,8 @@ use crate::mechanism::params::TABLE3;
 
 use super::{EvalError, Model};
 
-/// A pose of the moving platform: `z` in m, `alpha`, `beta`, `gamma` in rad (the paper's
-/// Table 2 uses (z, alpha, beta, gamma); pose I is (1, 0, 0, 0)).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Pose {
-    /// Height of the platform, m.
-    pub z: f64,
-    /// Rotation about x, rad.
-    pub alpha: f64,
-    /// Rotation about y, rad.
-    pub beta: f64,
-    /// Rotation of the articulated plate's out-part, rad.
-    pub gamma: f64,
-}
+/// A pose of the moving platform (z in m; alpha, beta, gamma in rad): the kinematics' own type.
+pub use crate::kinematics::Pose;
 
 /// Configuration of the PaQuad model of a study.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,8 +103,7 @@ impl Model for PaquadModel {
         let n_modes = self.config.frequencies.iter().copied().max().unwrap_or(1);
         let mut out = Vec::with_capacity(self.config.poses.len() * self.config.frequencies.len());
         for pose in &self.config.poses {
-            let pose = crate::kinematics::Pose::new(pose.z, pose.alpha, pose.beta, pose.gamma);
-            let ev = crate::mechanism::evaluate(&mech, &[], pose, n_modes)
+            let ev = crate::mechanism::evaluate(&mech, &[], *pose, n_modes)
                 .map_err(|e| EvalError::Model(e.to_string()))?;
             for &f in &self.config.frequencies {
                 out.push(ev.frequencies_hz[f - 1]);
