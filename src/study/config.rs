@@ -698,8 +698,47 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
             }
             other => return Err(loc.err(&section, "distribution", format!("must be \"uniform\" or \"normal\", got {other:?}"))),
         };
+        if t3.is_some() {
+            // Table 3 parameters are dimensions of the structure (m): every value the design can
+            // take must be positive (a normal is sampled over its whole range, so its mean must be
+            // at least 6 standard deviations above 0, the coded range's edge being 3).
+            let (key, low) = match distribution {
+                DistributionSpec::Uniform { lower, .. } => (if o.lower.is_some() { "lower" } else { "nominal" }, lower),
+                DistributionSpec::Normal { mean, std_dev } => (if o.mean.is_some() { "mean" } else { "std_dev" }, mean - 6.0 * std_dev),
+            };
+            if nominal <= 0.0 {
+                return Err(loc.err(&section, "nominal", format!("{n} is a dimension (m) and must be > 0, got {nominal}")));
+            }
+            if low <= 0.0 {
+                return Err(loc.err(&section, key, format!("{n} is a dimension (m): its range must stay > 0, but it reaches {low}")));
+            }
+        }
         let unit = o.unit.clone().unwrap_or_else(|| t3.map(|i| TABLE3[i].unit.to_string()).unwrap_or_default());
         parameters.push(ParameterSpec { name: n.clone(), unit, nominal, distribution, table3: t3 });
+    }
+
+    // Every pose must be reachable by the nominal design (the mechanism file with the study's
+    // nominal values): a pose that is not is a mistake in the study file, not a failed sample.
+    if let ModelSpec::Paquad { poses, .. } = &model {
+        let mut mech = crate::mechanism::file::Mechanism::default();
+        for p in &parameters {
+            if let Some(i) = p.table3 {
+                let mut v = mech.design.to_array();
+                v[i] = p.nominal;
+                mech.design = crate::mechanism::file::Design::from_array(v);
+            }
+        }
+        let kin = mech.kinematics();
+        for (i, p) in poses.iter().enumerate() {
+            let pose = crate::kinematics::Pose::new(p.z, p.alpha, p.beta, p.gamma);
+            if let Err(e) = kin.solve(pose) {
+                return Err(loc.err(
+                    "model",
+                    "poses",
+                    format!("pose {} [{}, {}, {}, {}] is unreachable by the nominal design: {e}", i + 1, p.z, p.alpha, p.beta, p.gamma),
+                ));
+            }
+        }
     }
 
     // The responses, and the formulas' variables.

@@ -373,6 +373,12 @@ pub fn run(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop: 
     if n > 1 {
         return run_shard(cfg, opts, progress, stop);
     }
+    // Everything that can reject the input comes before the directory is touched (so that a bad
+    // study never clears an existing directory, even with --force).
+    let t = Instant::now();
+    let design = StudyDesign::build(cfg).map_err(|e| StudyError::Input(format!("{}: {e}", cfg.path.display())))?;
+    let design_seconds = t.elapsed().as_secs_f64();
+    let model = build_model(cfg)?;
     let exists_nonempty = dir.exists() && !is_empty_dir(dir);
     if exists_nonempty {
         if opts.resume {
@@ -413,10 +419,7 @@ pub fn run(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop: 
     }
     std::fs::create_dir_all(dir).map_err(|e| StudyError::Input(format!("{}: cannot create the results directory: {e}", dir.display())))?;
 
-    let t = Instant::now();
-    let design = StudyDesign::build(cfg).map_err(|e| StudyError::Input(format!("{}: {e}", cfg.path.display())))?;
-    let mut timings = Timings { design: t.elapsed().as_secs_f64(), ..Default::default() };
-    let model = build_model(cfg)?;
+    let mut timings = Timings { design: design_seconds, ..Default::default() };
 
     // The study copy and a first manifest before any sample, so that even a run killed at
     // once can be resumed (and refused for another study).
