@@ -8,6 +8,7 @@ pub mod atp;
 pub mod bar;
 pub mod calibrate;
 pub mod builder;
+pub mod diagnostics;
 pub mod file;
 pub mod paper;
 pub mod params;
