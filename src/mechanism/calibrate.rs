@@ -58,6 +58,8 @@ pub fn get(m: &Mechanism, key: &str) -> Option<f64> {
         "geometry.p_hc" => m.geometry.p_hc,
         "geometry.d0" => m.geometry.d0,
         "geometry.column_height" => m.geometry.column_height,
+        "geometry.out_part_height" => m.geometry.out_part_height,
+        "geometry.e0" => m.geometry.e0,
         _ => return None,
     })
 }
@@ -76,6 +78,8 @@ pub fn set(m: &mut Mechanism, key: &str, v: f64) -> bool {
         "geometry.p_hc" => m.geometry.p_hc = v,
         "geometry.d0" => m.geometry.d0 = v,
         "geometry.column_height" => m.geometry.column_height = v,
+        "geometry.out_part_height" => m.geometry.out_part_height = v,
+        "geometry.e0" => m.geometry.e0 = v,
         _ => return false,
     }
     true
