@@ -93,3 +93,27 @@ fn faithful_mode1_obeys_the_helical_relation_and_loads_the_structure() {
     assert!((phi[n2] - phi[r5]).abs() > 0.1 * h * phi[n2 + 3].abs());
     assert!(e.beams["central screw"] > 0.05 * e.total && e.beams["in-part 1"] > 0.05 * e.total);
 }
+
+/// The calibration keys of the screw geometry reach the model, and move the faithful mode 1
+/// the way the torsion path says: a longer screw element R7E2 (out-part higher above in-part
+/// 2, or in-part 1 further below it) lowers f1.
+#[test]
+fn faithful_f1_falls_as_the_screw_torsion_path_grows() {
+    use paquad::mechanism::calibrate::{get, set};
+    let mut m = Mechanism::default();
+    m.options.h_joint = HJointMode::Faithful;
+    m.geometry.p_hc = 0.08;
+    m.stiffness.guide_rotation = 1e6;
+    let pose = TABLE2[0].pose;
+    let f = |m: &Mechanism| evaluate(m, &[], pose, 1).unwrap().frequencies_hz[0];
+    let f_ref = f(&m);
+    for key in ["geometry.out_part_height", "geometry.e0"] {
+        let mut longer = m.clone();
+        let v = get(&longer, key).unwrap();
+        assert!(set(&mut longer, key, v + 0.03));
+        assert_eq!(get(&longer, key), Some(v + 0.03));
+        longer.validate("test").unwrap();
+        let f_long = f(&longer);
+        assert!(f_long < 0.97 * f_ref, "{key}: {f_long} vs {f_ref}");
+    }
+}
