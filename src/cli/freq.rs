@@ -67,7 +67,11 @@ pub fn run(args: FreqArgs) -> CliResult {
     let base = load_mechanism(&args.mechanism)?;
     let refs: Vec<(&str, f64)> = sets.iter().map(|(n, v)| (n.as_str(), *v)).collect();
     let mech: Mechanism = base.with_design(&refs).map_err(|e| CliError::input(e.to_string()))?;
-    let ev = evaluate_with(&mech, &[], pose, EvalOptions { n_modes: args.modes, want_shapes: false, method: Method::ShiftInvert }).map_err(mech_error)?;
+    let ev = evaluate_with(&mech, &[], pose, EvalOptions { n_modes: args.modes, want_shapes: false, method: Method::ShiftInvert })
+        .map_err(|e| match e {
+            MechanismError::Ik(_) => CliError::input(format!("--pose {}: {e}", args.pose)),
+            other => mech_error(other),
+        })?;
     if let Some(dir) = &args.export {
         let sys = reduced_system(&mech, pose).map_err(mech_error)?;
         std::fs::create_dir_all(dir).map_err(|e| CliError::input(format!("--export {}: {e}", dir.display())))?;

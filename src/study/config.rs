@@ -16,9 +16,10 @@ use crate::models::paquad::{response_names as paquad_response_names, Pose};
 // ---------------------------------------------------------------------------------------------
 
 /// A study-file error: where it is and what is wrong. Displayed on one line as
-/// `FILE:LINE: [SECTION] FIELD: MESSAGE`.
+/// `FILE:LINE: [SECTION] FIELD: MESSAGE` (`FILE: MESSAGE` when no line applies, e.g. a file
+/// that cannot be read).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{file}:{line}: {location}{message}")]
+#[error("{}", self.one_line())]
 pub struct ConfigError {
     /// The study file as given.
     pub file: String,
@@ -28,6 +29,16 @@ pub struct ConfigError {
     pub location: String,
     /// What is wrong, with the offending value.
     pub message: String,
+}
+
+impl ConfigError {
+    fn one_line(&self) -> String {
+        if self.line == 0 {
+            format!("{}: {}{}", self.file, self.location, self.message)
+        } else {
+            format!("{}:{}: {}{}", self.file, self.line, self.location, self.message)
+        }
+    }
 }
 
 /// Finds the line of a section/key in the study text (for validation errors, which happen after
