@@ -18,7 +18,9 @@ fn paquad(args: &[&str]) -> Output {
 
 fn map(out: &Path, threads: &str, extra: &[&str]) -> Output {
     let o = out.to_str().unwrap();
-    let mut a = vec!["map", "--alpha-range", "-30,30", "--beta-range", "-10,10", "--step", "10", "--modes", "4", "--threads", threads, "--out", o];
+    // z = 1.36 m: the default geometry reaches the whole +-40 deg grid at z = 1 m; here
+    // alpha = +-30 deg needs q > 0.818 m.
+    let mut a = vec!["map", "--z", "1.36", "--alpha-range", "-30,30", "--beta-range", "-10,10", "--step", "10", "--modes", "4", "--threads", threads, "--out", o];
     a.extend_from_slice(extra);
     paquad(&a)
 }
@@ -50,7 +52,7 @@ fn map_writes_tables_and_one_svg_per_mode_identically_for_any_thread_count() {
     let status: Vec<String> = { let c = df.column("status").unwrap().str().unwrap(); (0..c.len()).map(|i| c.get(i).unwrap().to_string()).collect() };
     let f1 = col("f1");
     for i in 0..21 {
-        // |alpha| = 30 deg is beyond the stroke at z = 1 m with the default geometry.
+        // |alpha| = 30 deg is beyond the stroke at z = 1.36 m with the default geometry.
         let reachable = ad[i].unwrap().abs() < 25.0;
         assert_eq!(status[i], if reachable { "ok" } else { "unreachable" }, "row {i}");
         assert_eq!(f1[i].is_some(), reachable);

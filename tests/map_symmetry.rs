@@ -93,7 +93,9 @@ fn single_mirrors_hold_with_the_screw_hand_mirrored() {
 #[test]
 fn map_identical_for_any_thread_count_and_in_grid_order() {
     let mech = Mechanism::default();
-    let s = spec((-30.0, 30.0, 10.0), (-20.0, 20.0, 10.0));
+    // z = 1.36 m: the default geometry reaches the whole +-40 deg grid at z = 1 m, so the
+    // grid is raised until alpha = +-30 deg needs q > 0.818 m.
+    let s = MapSpec { z: 1.36, ..spec((-30.0, 30.0, 10.0), (-20.0, 20.0, 10.0)) };
     let m1 = compute_map(&mech, &s, 1, &Silent).unwrap();
     for t in [2, 3, 5] {
         let mt = compute_map(&mech, &s, t, &Silent).unwrap();
@@ -102,7 +104,7 @@ fn map_identical_for_any_thread_count_and_in_grid_order() {
     for (i, p) in m1.points.iter().enumerate() {
         assert_eq!((p.alpha_deg, p.beta_deg), s.point_deg(i));
     }
-    // alpha = +-30 deg is outside the stroke at z = 1: recorded, not an error.
+    // alpha = +-30 deg is outside the stroke at z = 1.36 m: recorded, not an error.
     let un: Vec<_> = m1.points.iter().filter(|p| p.status == PointStatus::Unreachable).collect();
     assert!(!un.is_empty());
     for p in un {

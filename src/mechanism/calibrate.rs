@@ -32,9 +32,9 @@ pub fn default_params(mode: HJointMode) -> Vec<CalParam> {
         CalParam { key: "stiffness.guide_rotation", lo: 1e3, hi: 1e8, why: "block tilt stiffness: from none to a double-block carriage" },
         CalParam { key: "stiffness.column_width", lo: 0.05, hi: 0.5, why: "solid-equivalent side of the rail column, tangential" },
         CalParam { key: "stiffness.column_depth", lo: 0.05, hi: 0.5, why: "solid-equivalent side of the rail column, radial" },
-        CalParam { key: "geometry.base_radius", lo: 0.34, hi: 0.50, why: "between b + 0.025 and b + 0.185 (bar length 0.205)" },
+        CalParam { key: "geometry.base_radius", lo: 0.27, hi: 0.33, why: "within b -+ 0.5 l_b for every design within +-10 % of Table 3 (bars within 30 deg of vertical at pose I, far from the reach singularity), and the whole +-40 deg (alpha, beta) grid reachable at z = 1 and 0.85 m with d0 in its bounds" },
         CalParam { key: "geometry.p_h", lo: 0.004, hi: 0.04, why: "ball screw leads 4-40 mm" },
-        CalParam { key: "geometry.d0", lo: 0.1, hi: 0.75, why: "O' above in-part 2: sets the actuator travels (stroke 0..0.818 m at every Table 2 pose)" },
+        CalParam { key: "geometry.d0", lo: 0.47, hi: 0.5125, why: "O' above in-part 2: sets the actuator travels; with a in its bounds the +-40 deg (alpha, beta) grids at z = 1 m (q <= 0.818) and z = 0.85 m (q >= 0) stay within the stroke" },
     ];
     match mode {
         HJointMode::Faithful => v.push(CalParam { key: "geometry.p_hc", lo: 0.02, hi: 0.15, why: "central screw lead 20-150 mm (gamma = pi moves in-part 1 by p_hc/2; the screw length l_hj must keep reaching it)" }),
@@ -42,6 +42,41 @@ pub fn default_params(mode: HJointMode) -> Vec<CalParam> {
         _ => {}
     }
     v
+}
+
+/// Heights z of O' (m) at which the calibration keeps the whole (alpha, beta) grid reachable
+/// (gamma = 0): the two heights of Table 2 and of the paper's workspace maps (Fig. 6).
+pub const WORKSPACE_GRIDS: [f64; 2] = [1.0, 0.85];
+/// Half-range of alpha and beta of the workspace grid, degrees (the paper's Fig. 6: +-40 deg).
+pub const WORKSPACE_LIMIT_DEG: i32 = 40;
+/// Step of the workspace grid, degrees (as `paquad map`'s default).
+pub const WORKSPACE_STEP_DEG: i32 = 5;
+
+/// Number of points of the square (alpha, beta) grid -limit..=limit by step (degrees).
+pub fn workspace_points(limit_deg: i32, step_deg: i32) -> usize {
+    let n = (2 * limit_deg / step_deg + 1) as usize;
+    n * n
+}
+
+/// Inverse kinematics (eqs. (1)-(6)) over the (alpha, beta) grid -limit..=limit by step
+/// (degrees) at height `z` (m), gamma = 0: (points reached within reach and stroke, largest
+/// horizontal distance of an S joint from its limb's vertical line over the reached points, m).
+pub fn workspace_reached(k: &crate::kinematics::KinematicParams, z: f64, limit_deg: i32, step_deg: i32) -> (usize, f64) {
+    let mut n = 0;
+    let mut off: f64 = 0.0;
+    for ia in (-limit_deg..=limit_deg).step_by(step_deg as usize) {
+        for ib in (-limit_deg..=limit_deg).step_by(step_deg as usize) {
+            let pose = crate::kinematics::Pose::new(z, (ia as f64).to_radians(), (ib as f64).to_radians(), 0.0);
+            if let Ok(s) = k.solve(pose) {
+                n += 1;
+                for j in 0..4 {
+                    let d = s.d[j] - s.a_pts[j];
+                    off = off.max(d.x.hypot(d.y));
+                }
+            }
+        }
+    }
+    (n, off)
 }
 
 /// Value of a calibration key.
@@ -193,7 +228,7 @@ pub struct Calibration {
 
 /// Fit `params` of `base` (log-space, bounded Nelder-Mead with `restarts` restarts from the
 /// best point) to the analytical frequencies at poses I, III, V, VII, keeping all eight Table 2
-/// poses reachable.
+/// poses and the [`WORKSPACE_GRIDS`] reachable.
 pub fn calibrate(base: &Mechanism, params: &[CalParam], max_evals: usize, restarts: usize) -> Calibration {
     let lo: Vec<f64> = params.iter().map(|p| p.lo.ln()).collect();
     let hi: Vec<f64> = params.iter().map(|p| p.hi.ln()).collect();
@@ -211,9 +246,12 @@ pub fn calibrate(base: &Mechanism, params: &[CalParam], max_evals: usize, restar
             return 1e3;
         }
         // Every Table 2 pose must stay reachable (kinematics only: the held-out poses'
-        // frequencies are not used).
+        // frequencies are not used), and so must the workspace grids of `WORKSPACE_GRIDS`.
         let k = m.kinematics();
         if TABLE2.iter().any(|r| k.solve(r.pose).is_err()) {
+            return 1e2;
+        }
+        if WORKSPACE_GRIDS.iter().any(|&z| workspace_reached(&k, z, WORKSPACE_LIMIT_DEG, WORKSPACE_STEP_DEG).0 < workspace_points(WORKSPACE_LIMIT_DEG, WORKSPACE_STEP_DEG)) {
             return 1e2;
         }
         objective(&m, &CALIBRATION_POSES)
