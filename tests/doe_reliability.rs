@@ -260,3 +260,25 @@ fn exact_variance_sensitivities_can_take_either_sign() {
     let fo = reliability(&s, &space, 9.5, &m, MomentMethod::Fosm).unwrap();
     assert!(fo.mu_g > 0.0 && fo.sigma.iter().all(|&x| x < 0.0));
 }
+
+#[test]
+fn indices_survive_a_vanishing_density_at_large_beta() {
+    // g = x1 - 2 x2 - 40, X1 ~ N(100, 1), X2 ~ N(5, 0.5): beta = 50 / sqrt(2) = 35.36, where
+    // phi(beta) = 1e-272 ... and R_p rounds to 1. The normalized indices are ratios in which
+    // phi(beta) cancels: they must still rank x2 (|dbeta/dmu| = 2/sqrt(2)) above x1 (1/sqrt(2)).
+    let space = DesignSpace::new(vec![
+        param("x1", Distribution::Normal { mean: 100.0, std_dev: 1.0 }),
+        param("x2", Distribution::Normal { mean: 5.0, std_dev: 0.5 }),
+    ])
+    .unwrap();
+    let s = surface_of(&space, 1, |x| x[0] - 2.0 * x[1], 5);
+    let m = space.moments();
+    for allowable in [40.0, 0.0] {
+        let r = reliability(&s, &space, allowable, &m, MomentMethod::Exact).unwrap();
+        assert!(r.beta > 30.0, "beta {}", r.beta);
+        assert!((r.epsilon_mean[1] - 1.0).abs() < 1e-9, "{:?}", r.epsilon_mean);
+        assert!((r.epsilon_mean[0] - 0.5).abs() < 1e-9, "{:?}", r.epsilon_mean);
+        let ranked = rank(&space, &r, RankBy::Mean);
+        assert_eq!(ranked.iter().find(|v| v.rank == 1).unwrap().name, "x2");
+    }
+}

@@ -286,7 +286,10 @@ pub fn reliability(
     let dbeta_dsigma: Vec<f64> = (0..d).map(|j| 2.0 * moments.variance[j].sqrt() * dbeta_dvar[j]).collect();
     let kappa: Vec<f64> = dbeta_dmu.iter().map(|b| pdf * b).collect();
     let sigma: Vec<f64> = dbeta_dvar.iter().map(|b| pdf * b).collect();
-    let (epsilon, epsilon_mean, epsilon_variance) = indices(&kappa, &sigma);
+    // kappa_j = phi(beta) dbeta/dmu_j and sigma_j = phi(beta) dbeta/d(sigma_j^2) share the factor
+    // phi(beta), which cancels in every normalized index; computing the indices from the beta
+    // derivatives keeps the ranking meaningful when phi(beta) underflows (large beta, R_p = 1).
+    let (epsilon, epsilon_mean, epsilon_variance) = indices(&dbeta_dmu, &dbeta_dvar);
     Ok(Reliability {
         mu_g,
         sigma_g,
@@ -305,6 +308,8 @@ pub fn reliability(
 }
 
 /// Eq. (46) as printed and the mean-only / variance-only indices. A zero maximum gives zero terms.
+/// The indices are ratios, so any common positive factor of `kappa` and `sigma` (such as
+/// phi(beta)) cancels: [`reliability`] passes dbeta/dmu_j and dbeta/d(sigma_j^2).
 pub fn indices(kappa: &[f64], sigma: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let km = kappa.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
     let sm = sigma.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
