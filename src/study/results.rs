@@ -332,6 +332,40 @@ const OUTPUTS: &[&str] = &[
     "compare.csv",
 ];
 
+/// The samples of part K of N (global index i belongs to part i mod N) that have no record yet,
+/// and where their records go.
+struct PartWork<'a> {
+    design: &'a StudyDesign,
+    model: &'a dyn Model,
+    recs: &'a [Option<Record>],
+    k: usize,
+    n: usize,
+    part: &'a Path,
+}
+
+impl PartWork<'_> {
+    /// Evaluates the missing samples in parallel, appending their records to the part file;
+    /// returns the evaluation time in seconds. An interruption names `resume`, the command that
+    /// continues.
+    fn evaluate(&self, label: &str, resume: &str, threads: usize, progress: &dyn Progress, stop: &AtomicBool) -> Result<f64, StudyError> {
+        let (k, n) = (self.k, self.n);
+        let todo: Vec<usize> = (0..self.design.len()).filter(|i| i % n == k && self.recs[*i].is_none()).collect();
+        let mine = (0..self.design.len()).filter(|i| i % n == k).count();
+        let writer = RecordsWriter::open(self.part).map_err(|e| io_fail(self.part, e))?;
+        progress.start(label, mine as u64, (mine - todo.len()) as u64);
+        let res = evaluate(self.design, self.model, &todo, &writer, threads, progress, stop);
+        progress.finish();
+        let _ = writer.sync();
+        match res {
+            Ok(s) => Ok(s.seconds),
+            Err(EvaluateError::Interrupted { done }) => {
+                Err(StudyError::Interrupted(format!("interrupted after {done} new samples; continue with `{resume}`")))
+            }
+            Err(e) => Err(StudyError::Failure(e.to_string())),
+        }
+    }
+}
+
 /// True when `dir` holds nothing but temporary files of an interrupted atomic write.
 fn is_empty_dir(dir: &Path) -> bool {
     match std::fs::read_dir(dir) {
@@ -431,24 +465,10 @@ pub fn run(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop: 
     atomic_write_bytes(&dir.join("study.toml"), cfg.text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))?;
 
     // Evaluate what is missing of this shard (global index i belongs to shard i mod N).
-    let todo: Vec<usize> = (0..design.len()).filter(|i| i % n == k && recs[*i].is_none()).collect();
-    let mine = (0..design.len()).filter(|i| i % n == k).count();
-    let writer = RecordsWriter::open(&part_path(dir, k, n)).map_err(|e| io_fail(&part_path(dir, k, n), e))?;
-    progress.start("evaluating", mine as u64, (mine - todo.len()) as u64);
-    let res = evaluate(&design, model.as_ref(), &todo, &writer, opts.threads, progress, stop);
-    progress.finish();
-    let _ = writer.sync();
-    match res {
-        Ok(s) => timings.evaluation = s.seconds,
-        Err(EvaluateError::Interrupted { done }) => {
-            return Err(StudyError::Interrupted(format!(
-                "interrupted after {done} new samples; continue with `paquad run {} --out {} --resume`",
-                cfg.path.display(),
-                dir.display()
-            )))
-        }
-        Err(e) => return Err(StudyError::Failure(e.to_string())),
-    }
+    let resume = format!("paquad run {} --out {} --resume", cfg.path.display(), dir.display());
+    let part = part_path(dir, k, n);
+    let todo = PartWork { design: &design, model: model.as_ref(), recs: &recs, k, n, part: &part };
+    timings.evaluation = todo.evaluate("evaluating", &resume, opts.threads, progress, stop)?;
 
     let (recs, dropped) = collect_records(dir, &design, cfg.responses.len())?;
     let missing = recs.iter().filter(|r| r.is_none()).count();
@@ -635,24 +655,9 @@ fn run_shard(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop
         m
     };
     write_json(&own_manifest, &shard_manifest(&recs, dropped, timings.clone()))?;
-    let todo: Vec<usize> = (0..design.len()).filter(|i| i % n == k && recs[*i].is_none()).collect();
-    let mine = (0..design.len()).filter(|i| i % n == k).count();
-    let writer = RecordsWriter::open(&own).map_err(|e| io_fail(&own, e))?;
-    progress.start(&format!("shard {k}/{n}"), mine as u64, (mine - todo.len()) as u64);
-    let res = evaluate(&design, model.as_ref(), &todo, &writer, opts.threads, progress, stop);
-    progress.finish();
-    let _ = writer.sync();
-    match res {
-        Ok(s) => timings.evaluation = s.seconds,
-        Err(EvaluateError::Interrupted { done }) => {
-            return Err(StudyError::Interrupted(format!(
-                "interrupted after {done} new samples; continue with `paquad run {} --out {} --shard {k}/{n} --resume`",
-                cfg.path.display(),
-                dir.display()
-            )))
-        }
-        Err(e) => return Err(StudyError::Failure(e.to_string())),
-    }
+    let resume = format!("paquad run {} --out {} --shard {k}/{n} --resume", cfg.path.display(), dir.display());
+    let todo = PartWork { design: &design, model: model.as_ref(), recs: &recs, k, n, part: &own };
+    timings.evaluation = todo.evaluate(&format!("shard {k}/{n}"), &resume, opts.threads, progress, stop)?;
     let (recs, dropped) = read_records(std::slice::from_ref(&own), &design, cfg.responses.len())?;
     timings.total = t_all.elapsed().as_secs_f64();
     let m = shard_manifest(&recs, dropped, timings);
