@@ -6,6 +6,13 @@
 use clap::Parser;
 
 fn main() {
+    // Like other Unix filters, end quietly when the reader of stdout goes away
+    // (`paquad ik ... | head`), instead of panicking on the failed write.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE at start-up, before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = paquad::cli::Cli::parse();
     let code = match run(cli) {
         Ok(()) => 0,
