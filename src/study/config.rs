@@ -822,9 +822,21 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
         sets.push(SetSpec { name: format!("train_{o}"), order: o, training: true, size: ntrain[k] });
         sets.push(SetSpec { name: format!("val_{o}"), order: o, training: false, size: nval[k] });
     }
-    let total: usize = sets.iter().map(|s| s.size).sum();
-    if total > 100_000_000 {
-        return Err(loc.err("design", "train_size", format!("the design has {total} points; at most 100000000")));
+    // Checked sums: huge sizes (explicit, or from a huge factor, the cast saturating at
+    // usize::MAX) must not wrap around below the limit.
+    let sum = |v: &[usize]| v.iter().try_fold(0usize, |a, &n| a.checked_add(n));
+    let (train_total, val_total) = (sum(&ntrain), sum(&nval));
+    let total = train_total.zip(val_total).and_then(|(a, b)| a.checked_add(b));
+    if total.is_none_or(|t| t > 100_000_000) {
+        // Name the field that makes the design too big.
+        let key = match (train_total.unwrap_or(usize::MAX) >= val_total.unwrap_or(usize::MAX), rd.train_size.is_some(), rd.validation_size.is_some()) {
+            (true, true, _) => "train_size",
+            (true, false, _) => "train_factor",
+            (false, _, true) => "validation_size",
+            (false, _, false) => "validation_factor",
+        };
+        let total = total.map_or_else(|| format!("more than {}", usize::MAX), |t| t.to_string());
+        return Err(loc.err("design", key, format!("the design has {total} points; at most 100000000")));
     }
 
     // [reliability]
@@ -944,6 +956,19 @@ mod tests {
         let e = parse(&format!("{BASE}\n[parameters.overrides.l_b]\nlower = 2.0\nupper = 1.0\n")).unwrap_err();
         assert_eq!(e.line, 9);
         assert!(e.to_string().contains("[parameters.overrides.l_b] lower"), "{e}");
+    }
+
+    #[test]
+    fn design_sizes_that_overflow_are_errors() {
+        // Found while fuzzing: the unchecked sum of the set sizes wrapped around below the limit.
+        let big = i64::MAX;
+        let e = parse(&format!("{BASE}\n[surrogate]\norders = [1, 2]\n[design]\ntrain_size = [{big}, {big}]\nvalidation_size = [1, 1]\n")).unwrap_err();
+        assert!(e.to_string().contains(&format!("[design] train_size: the design has more than {} points", usize::MAX)), "{e}");
+        let e = parse(&format!("{BASE}\n[surrogate]\norders = [1, 2]\n[design]\ntrain_factor = 1e300\n")).unwrap_err();
+        assert_eq!(e.line, 11, "{e}");
+        assert!(e.to_string().contains("[design] train_factor: the design has more than"), "{e}");
+        let e = parse(&format!("{BASE}\n[design]\nvalidation_size = [100000000, 1]\n")).unwrap_err();
+        assert!(e.to_string().contains("[design] validation_size: the design has 100000505 points; at most 100000000"), "{e}");
     }
 
     #[test]
