@@ -69,7 +69,7 @@ impl Reduction {
         let mut rows: Vec<Option<Vec<(usize, f64)>>> = vec![None; n];
         let mut visiting = vec![false; n];
         for i in 0..n {
-            resolve(i, model, map, &status, &mut rows, &mut visiting)?;
+            resolve(i, model, map, &status, &mut rows, &mut visiting, 0)?;
         }
         Ok(Reduction { n_full: n, n_reduced: free.len(), rows: rows.into_iter().map(|r| r.unwrap_or_default()).collect(), free })
     }
@@ -123,6 +123,11 @@ fn bad(map: &DofMap, what: &'static str, node: usize, dof: usize) -> FeError {
     }
 }
 
+/// Longest chain of constraints resolved (slave -> master that is a slave -> ...): deep enough
+/// for any real model, shallow enough for the recursion to fit a 2 MB thread stack.
+/// (Found with a 200000-link chain, which overflowed the main thread's stack.)
+pub const MAX_CHAIN: usize = 1000;
+
 fn resolve(
     i: usize,
     model: &FrameModel,
@@ -130,6 +135,7 @@ fn resolve(
     status: &[Status],
     rows: &mut Vec<Option<Vec<(usize, f64)>>>,
     visiting: &mut Vec<bool>,
+    depth: usize,
 ) -> Result<(), FeError> {
     if rows[i].is_some() {
         return Ok(());
@@ -142,11 +148,14 @@ fn resolve(
             if visiting[i] {
                 return Err(FeError::Cycle { node: con.slave_node, dof: con.slave_dof });
             }
+            if depth >= MAX_CHAIN {
+                return Err(FeError::ChainTooLong { node: con.slave_node, dof: con.slave_dof, limit: MAX_CHAIN });
+            }
             visiting[i] = true;
             let mut acc: Vec<(usize, f64)> = Vec::new();
             for t in &con.terms {
                 let j = map.dof(t.node, t.dof).expect("checked");
-                resolve(j, model, map, status, rows, visiting)?;
+                resolve(j, model, map, status, rows, visiting, depth + 1)?;
                 for &(p, v) in rows[j].as_ref().expect("resolved") {
                     acc.push((p, t.coef * v));
                 }
@@ -211,5 +220,24 @@ mod tests {
         let mut c = m.clone();
         c.constraints.push(con(1, 3, &[(2, 6, 1.0)]));
         assert!(matches!(Reduction::new(&c, &map), Err(FeError::BadDof { .. })));
+    }
+
+    #[test]
+    fn long_chains_are_errors_not_stack_overflows() {
+        // u_i.x = u_{i+1}.x for i = 1..n-1: a chain of n - 1 links.
+        let chain = |n: usize| {
+            let mut m = model(n);
+            m.constraints = (1..n).map(|i| con(i, 0, &[(i + 1, 0, 1.0)])).collect();
+            m
+        };
+        let m = chain(MAX_CHAIN + 1);
+        let r = Reduction::new(&m, &DofMap::new(&m).unwrap()).unwrap();
+        assert_eq!(r.rows[0], vec![(r.free.iter().position(|&f| f == 6 * MAX_CHAIN).unwrap(), 1.0)]);
+        let m = chain(MAX_CHAIN + 2);
+        let e = Reduction::new(&m, &DofMap::new(&m).unwrap()).unwrap_err();
+        assert_eq!(e, FeError::ChainTooLong { node: MAX_CHAIN + 1, dof: 0, limit: MAX_CHAIN });
+        // far longer than any stack allows
+        let m = chain(300_000);
+        assert!(matches!(Reduction::new(&m, &DofMap::new(&m).unwrap()), Err(FeError::ChainTooLong { .. })));
     }
 }

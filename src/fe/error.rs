@@ -39,6 +39,10 @@ pub enum FeError {
     /// The constraints form a cycle through this DoF.
     #[error("constraint cycle through node {node} dof {dof}")]
     Cycle { node: usize, dof: Dof },
+    /// A chain of constraints (a slave whose master is itself a slave, ...) is longer than
+    /// `limit`: resolved recursively, a longer chain could overflow the stack.
+    #[error("constraint chain through node {node} dof {dof} is longer than {limit} links")]
+    ChainTooLong { node: usize, dof: Dof, limit: usize },
     /// Every DoF is fixed or constrained.
     #[error("no free DoF left after fixing and constraining")]
     NoFreeDof,
