@@ -13,9 +13,17 @@ use std::hint::black_box;
 fn data(order: u8, d: usize) -> (PolynomialBasis, Vec<Vec<f64>>, Vec<f64>) {
     let basis = PolynomialBasis::new(order, d).unwrap();
     let n = 2 * basis.n_terms();
-    let x: Vec<Vec<f64>> =
-        sample(&Sampler::Lhs, n, d, 1).unwrap().points.into_iter().map(|p| p.into_iter().map(|u| 2.0 * u - 1.0).collect()).collect();
-    let y: Vec<f64> = x.iter().enumerate().map(|(i, v)| v.iter().map(|a| a.sin() + a * a).sum::<f64>() + (i as f64 * 0.37).sin() * 1e-3).collect();
+    let x: Vec<Vec<f64>> = sample(&Sampler::Lhs, n, d, 1)
+        .unwrap()
+        .points
+        .into_iter()
+        .map(|p| p.into_iter().map(|u| 2.0 * u - 1.0).collect())
+        .collect();
+    let y: Vec<f64> = x
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v.iter().map(|a| a.sin() + a * a).sum::<f64>() + (i as f64 * 0.37).sin() * 1e-3)
+        .collect();
     (basis, x, y)
 }
 
@@ -24,7 +32,9 @@ fn bench_fit(c: &mut Criterion) {
     for order in 1..=4u8 {
         let (basis, x, y) = data(order, 20);
         let label = format!("order{}_{}x{}", order, x.len(), basis.n_terms());
-        g.bench_function(BenchmarkId::from_parameter(label), |b| b.iter(|| fit(black_box(basis.clone()), black_box(&x), black_box(&y)).unwrap()));
+        g.bench_function(BenchmarkId::from_parameter(label), |b| {
+            b.iter(|| fit(black_box(basis.clone()), black_box(&x), black_box(&y)).unwrap())
+        });
     }
     g.finish();
 }
@@ -32,7 +42,9 @@ fn bench_fit(c: &mut Criterion) {
 fn bench_sampling(c: &mut Criterion) {
     let mut g = c.benchmark_group("sampling_20vars");
     g.bench_function("lhs_542", |b| b.iter(|| sample(&Sampler::Lhs, black_box(542), 20, 3).unwrap()));
-    g.bench_function("maximin_462_10k", |b| b.iter(|| sample(&Sampler::MaximinLhs { iterations: 10_000 }, 462, 20, 3).unwrap()));
+    g.bench_function("maximin_462_10k", |b| {
+        b.iter(|| sample(&Sampler::MaximinLhs { iterations: 10_000 }, 462, 20, 3).unwrap())
+    });
     g.bench_function("correlation_462_10k", |b| {
         b.iter(|| sample(&Sampler::CorrelationReducedLhs { iterations: 10_000 }, 462, 20, 3).unwrap())
     });

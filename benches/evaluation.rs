@@ -11,10 +11,14 @@ fn evaluation(c: &mut Criterion) {
     let mech = Mechanism::default();
     let pose = Pose::new(1.0, 0.0, 0.0, 0.0);
     c.bench_function("evaluate (pose I, 6 modes)", |b| b.iter(|| evaluate(black_box(&mech), &[], pose, 6).unwrap()));
-    c.bench_function("evaluate with h_ip2 override", |b| b.iter(|| evaluate(black_box(&mech), &[("h_ip2", 0.38)], pose, 6).unwrap()));
+    c.bench_function("evaluate with h_ip2 override", |b| {
+        b.iter(|| evaluate(black_box(&mech), &[("h_ip2", 0.38)], pose, 6).unwrap())
+    });
     c.bench_function("stage: build (IK + frame model)", |b| b.iter(|| build(black_box(&mech), pose).unwrap()));
     let built = build(&mech, pose).unwrap();
-    c.bench_function("stage: reduce (assemble + constraints)", |b| b.iter(|| ReducedSystem::new(black_box(&built.model)).unwrap()));
+    c.bench_function("stage: reduce (assemble + constraints)", |b| {
+        b.iter(|| ReducedSystem::new(black_box(&built.model)).unwrap())
+    });
     let sys = ReducedSystem::new(&built.model).unwrap();
     for (name, method, shapes) in [
         ("stage: solve auto, values", Method::Auto, false),

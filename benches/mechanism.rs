@@ -12,7 +12,9 @@ fn bench(c: &mut Criterion) {
     c.bench_function("build_only", |b| b.iter(|| build(&m, pose).unwrap()));
     c.bench_function("evaluate_shift_invert", |b| b.iter(|| evaluate(&m, &[], pose, 6).unwrap()));
     c.bench_function("evaluate_dense", |b| {
-        b.iter(|| evaluate_with(&m, &[], pose, EvalOptions { n_modes: 6, want_shapes: false, method: Method::Dense }).unwrap())
+        b.iter(|| {
+            evaluate_with(&m, &[], pose, EvalOptions { n_modes: 6, want_shapes: false, method: Method::Dense }).unwrap()
+        })
     });
 }
 

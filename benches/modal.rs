@@ -23,12 +23,20 @@ fn random_frame() -> FrameModel {
         s ^= s << 17;
         (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     };
-    let mut m = FrameModel { materials: vec![Material { name: "s".into(), e: 2.1e11, g: 8.1e10, rho: 7800.0 }], sections: vec![Section::solid_rectangle("a", 0.05, 0.04)], ..Default::default() };
+    let mut m = FrameModel {
+        materials: vec![Material { name: "s".into(), e: 2.1e11, g: 8.1e10, rho: 7800.0 }],
+        sections: vec![Section::solid_rectangle("a", 0.05, 0.04)],
+        ..Default::default()
+    };
     let id = |i: usize, j: usize, l: usize| 100 * l + 10 * i + j;
     for l in 0..4 {
         for i in 0..4 {
             for j in 0..4 {
-                m.nodes.push(Node { id: id(i, j, l), xyz: [i as f64 + 0.1 * rnd(), j as f64 + 0.1 * rnd(), l as f64 + 0.1 * rnd()], frame: None });
+                m.nodes.push(Node {
+                    id: id(i, j, l),
+                    xyz: [i as f64 + 0.1 * rnd(), j as f64 + 0.1 * rnd(), l as f64 + 0.1 * rnd()],
+                    frame: None,
+                });
                 if l == 0 {
                     m.fixed.extend((0..6).map(|d| (id(i, j, l), d)));
                 }
@@ -62,17 +70,25 @@ fn random_frame() -> FrameModel {
 }
 
 fn bench(c: &mut Criterion) {
-    let cases = [("cantilever_40el", data("a_cantilever_40el.json")), ("nafems_fv2", data("f_nafems_fv2_double_cross_20el.json")), ("random_frame", random_frame())];
+    let cases = [
+        ("cantilever_40el", data("a_cantilever_40el.json")),
+        ("nafems_fv2", data("f_nafems_fv2_double_cross_20el.json")),
+        ("random_frame", random_frame()),
+    ];
     for (name, model) in &cases {
         let sys = ReducedSystem::new(model).unwrap();
         let n = sys.n();
         let mut g = c.benchmark_group(format!("{name}_n{n}"));
         g.sample_size(20).measurement_time(std::time::Duration::from_secs(3));
         for (mname, method) in [("dense", Method::Dense), ("shift_invert", Method::ShiftInvert)] {
-            g.bench_function(format!("{mname}_eigen6"), |b| b.iter(|| eigen_reduced(&sys.k, &sys.m, 6, false, method, 0).unwrap()));
+            g.bench_function(format!("{mname}_eigen6"), |b| {
+                b.iter(|| eigen_reduced(&sys.k, &sys.m, 6, false, method, 0).unwrap())
+            });
         }
         let mut si = ShiftInvert::new();
-        g.bench_function("shift_invert_eigen6_reused_symbolic", |b| b.iter(|| si.eigen(&sys.k, &sys.m, 6, false, 0).unwrap()));
+        g.bench_function("shift_invert_eigen6_reused_symbolic", |b| {
+            b.iter(|| si.eigen(&sys.k, &sys.m, 6, false, 0).unwrap())
+        });
         g.bench_function("full_solve_auto_6", |b| b.iter(|| solve(model, &ModalOptions::default()).unwrap()));
         g.bench_function("assemble_reduce", |b| b.iter(|| ReducedSystem::new(model).unwrap()));
         g.finish();

@@ -19,12 +19,12 @@
 //! * [`io`]: files at the edges: frame JSON, tables (Parquet/CSV), plots (SVG), progress.
 //! * [`cli`]: command-line front end used by `main.rs`.
 
+pub mod cli;
+pub mod doe;
+pub mod fe;
+pub mod io;
 pub mod kinematics;
 pub mod mechanism;
-pub mod fe;
 pub mod modal;
-pub mod doe;
 pub mod models;
 pub mod study;
-pub mod io;
-pub mod cli;

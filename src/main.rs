@@ -17,10 +17,7 @@ fn main() {
     let code = match run(cli) {
         Ok(()) => 0,
         Err(err) => {
-            let code = err
-                .downcast_ref::<paquad::cli::CliError>()
-                .map(|e| e.exit_code())
-                .unwrap_or(1);
+            let code = err.downcast_ref::<paquad::cli::CliError>().map(|e| e.exit_code()).unwrap_or(1);
             // One line: the message chain joined by ": ".
             let msg = err.chain().map(|c| c.to_string()).collect::<Vec<_>>().join(": ");
             eprintln!("paquad: {}", msg.replace('\n', " "));

@@ -11,7 +11,13 @@ fn bench_json_has_the_documented_keys() {
     let out = paquad(&["bench", "--evaluations", "6", "--threads", "2", "--seed", "7", "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
-    for k in ["seconds_per_evaluation", "wall_seconds", "evaluations_per_second", "median_seconds_per_evaluation", "mean_f1_hz"] {
+    for k in [
+        "seconds_per_evaluation",
+        "wall_seconds",
+        "evaluations_per_second",
+        "median_seconds_per_evaluation",
+        "mean_f1_hz",
+    ] {
         let v = j[k].as_f64().unwrap_or_else(|| panic!("{k} missing or not a number"));
         assert!(v.is_finite() && v > 0.0, "{k} = {v}");
     }
@@ -37,7 +43,12 @@ fn bench_parameter_sets_depend_on_the_seed_only() {
 
 #[test]
 fn bench_bad_input_exits_2() {
-    for args in [vec!["bench", "--evaluations", "0"], vec!["bench", "--threads", "0"], vec!["bench", "--spread", "1.5"], vec!["bench", "--pose", "1,0"]] {
+    for args in [
+        vec!["bench", "--evaluations", "0"],
+        vec!["bench", "--threads", "0"],
+        vec!["bench", "--spread", "1.5"],
+        vec!["bench", "--pose", "1,0"],
+    ] {
         let out = paquad(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
     }

@@ -101,7 +101,21 @@ fn quadratic_study_end_to_end_exact_recovery_and_files() {
         assert!(out.join(f).is_file(), "missing {f}");
     }
     let (head, acc) = csv(&out.join("accuracy.csv"));
-    for c in ["response", "order", "n_terms", "n_train", "n_validation", "RS", "RAAE", "RMAE", "RMSE", "condition_number", "PRESS", "Q2", "selected"] {
+    for c in [
+        "response",
+        "order",
+        "n_terms",
+        "n_train",
+        "n_validation",
+        "RS",
+        "RAAE",
+        "RMAE",
+        "RMSE",
+        "condition_number",
+        "PRESS",
+        "Q2",
+        "selected",
+    ] {
         assert!(head.iter().any(|h| h == c), "accuracy.csv lacks {c}");
     }
     // Order 2 and 3 surfaces reproduce the quadratic on the validation set; order 1 cannot.
@@ -229,7 +243,8 @@ fn resume_after_torn_and_lost_records_gives_the_same_tables() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing"));
     ok(&run_study("studies/analytic/quadratic.toml", &part, &["--resume", "--threads", "1"]));
     same_tables(&full, &part, TABLES);
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(part.join("manifest.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(part.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(m["n_missing"], 0);
     // Resuming with another study file is refused (exit 2) and writes nothing.
     let before = std::fs::read(part.join("manifest.json")).unwrap();
@@ -249,7 +264,8 @@ fn resume_after_torn_and_lost_records_gives_the_same_tables() {
 fn failed_samples_are_recorded_excluded_and_counted() {
     let out = tmp("failing");
     ok(&run_study("studies/analytic/failing.toml", &out, &[]));
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     let text = std::fs::read_to_string(out.join("samples.csv")).unwrap();
     let failed_rows = text.lines().filter(|l| l.contains(",failed,")).count();
     assert!(failed_rows > 0);
@@ -321,7 +337,8 @@ fn analyze_with_override_compare_and_export() {
     assert_eq!(acc.iter().find(|r| r["selected"] == "true").unwrap()["order"], "2");
     // An override asking for an order that was not evaluated is bad input.
     let bad = out.join("bad.toml");
-    std::fs::write(&bad, std::fs::read_to_string(&ov).unwrap().replace("orders = [1, 2]", "orders = [1, 2, 3, 4, 5]")).unwrap();
+    std::fs::write(&bad, std::fs::read_to_string(&ov).unwrap().replace("orders = [1, 2]", "orders = [1, 2, 3, 4, 5]"))
+        .unwrap();
     assert_eq!(paquad(&["analyze", dir, "--study", bad.to_str().unwrap()]).status.code(), Some(2));
     // compare: terminal table and CSV.
     let o = paquad(&["compare", dir]);
@@ -356,12 +373,32 @@ fn study_file_errors_exit_2_naming_file_line_field() {
     let base = std::fs::read_to_string(root().join("studies/analytic/quadratic.toml")).unwrap();
     let line_of = |text: &str, needle: &str| text.lines().position(|l| l.contains(needle)).unwrap() + 1;
     let cases: Vec<(&str, String, &str, &str)> = vec![
-        ("unknown-key", base.replace("iterations = 200", "iterations = 200\nitterations = 3"), "itterations", "itterations"),
-        ("wrong-type", base.replace("iterations = 200", "iterations = \"many\""), "iterations = \"many\"", "iterations"),
+        (
+            "unknown-key",
+            base.replace("iterations = 200", "iterations = 200\nitterations = 3"),
+            "itterations",
+            "itterations",
+        ),
+        (
+            "wrong-type",
+            base.replace("iterations = 200", "iterations = \"many\""),
+            "iterations = \"many\"",
+            "iterations",
+        ),
         ("bad-range", base.replace("upper = 2.0", "upper = -2.0"), "lower = -1.0", "lower"),
-        ("unknown-param", base.replace("include = [\"a\", \"b\", \"c\"]", "include = [\"a\", \"b\"]"), "[parameters.overrides.c]", "parameters.overrides.c"),
+        (
+            "unknown-param",
+            base.replace("include = [\"a\", \"b\", \"c\"]", "include = [\"a\", \"b\"]"),
+            "[parameters.overrides.c]",
+            "parameters.overrides.c",
+        ),
         ("bad-order", base.replace("orders = [1, 2, 3]", "orders = [1, 5]"), "orders = [1, 5]", "orders"),
-        ("bad-factor", base.replace("iterations = 200", "iterations = 200\ntrain_factor = -1"), "train_factor = -1", "train_factor"),
+        (
+            "bad-factor",
+            base.replace("iterations = 200", "iterations = 200\ntrain_factor = -1"),
+            "train_factor = -1",
+            "train_factor",
+        ),
         ("bad-response", base.replace("response = \"y\"", "response = \"w\""), "response = \"w\"", "response"),
         ("bad-formula", base.replace("z = \"4 - a + 2*c\"", "z = \"4 - a + 2*q\""), "z = \"4 - a + 2*q\"", "z"),
     ];
@@ -379,7 +416,8 @@ fn study_file_errors_exit_2_naming_file_line_field() {
     }
     // Unknown Table 3 parameter in a paquad study.
     let p = dir.join("paquad.toml");
-    let text = "[study]\nname = \"p\"\nseed = 1\n[model]\nkind = \"paquad\"\n[parameters]\ninclude = [\"d_sc\", \"h_ipp2\"]\n";
+    let text =
+        "[study]\nname = \"p\"\nseed = 1\n[model]\nkind = \"paquad\"\n[parameters]\ninclude = [\"d_sc\", \"h_ipp2\"]\n";
     std::fs::write(&p, text).unwrap();
     let o = run_study(p.to_str().unwrap(), &dir.join("out-p"), &[]);
     assert_eq!(o.status.code(), Some(2));
@@ -397,7 +435,8 @@ fn smoke_study_runs_or_reports_the_unlinked_model() {
     // once linked, the run succeeds and writes every table.
     let out = tmp("smoke");
     let o = run_study("studies/smoke.toml", &out, &["--threads", "2"]);
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(m["n_points"], 60);
     if o.status.success() {
         for f in ["samples.csv", "accuracy.csv", "sensitivity.csv", "design_variables.csv", "report.md"] {
@@ -424,7 +463,15 @@ fn sharded_runs_combine_into_the_unsharded_tables() {
         let children: Vec<_> = (0..n)
             .map(|k| {
                 Command::new(BIN)
-                    .args(["run", "studies/analytic/quadratic.toml", "--out", dir.to_str().unwrap(), "--quiet", "--threads", "1"])
+                    .args([
+                        "run",
+                        "studies/analytic/quadratic.toml",
+                        "--out",
+                        dir.to_str().unwrap(),
+                        "--quiet",
+                        "--threads",
+                        "1",
+                    ])
                     .args(["--shard", &format!("{k}/{n}")])
                     .current_dir(root())
                     .spawn()

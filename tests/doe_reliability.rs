@@ -84,7 +84,11 @@ fn exact_moments_of_a_quartic_under_a_normal() {
     let (mu, s2) = (1.0f64, 0.25f64);
     let e4 = mu.powi(4) + 6.0 * mu * mu * s2 + 3.0 * s2 * s2;
     // E[X^8] = sum_k C(8,2k) mu^(8-2k) s^(2k) (2k-1)!!
-    let e8 = mu.powi(8) + 28.0 * mu.powi(6) * s2 + 70.0 * 3.0 * mu.powi(4) * s2.powi(2) + 28.0 * 15.0 * mu * mu * s2.powi(3) + 105.0 * s2.powi(4);
+    let e8 = mu.powi(8)
+        + 28.0 * mu.powi(6) * s2
+        + 70.0 * 3.0 * mu.powi(4) * s2.powi(2)
+        + 28.0 * 15.0 * mu * mu * s2.powi(3)
+        + 105.0 * s2.powi(4);
     assert!((m - e4).abs() < 1e-10, "{m} vs {e4}");
     assert!((v - (e8 - e4 * e4)).abs() < 1e-9, "{v} vs {}", e8 - e4 * e4);
 }

@@ -24,7 +24,8 @@ fn checker_detects_non_lhs() {
 
 #[test]
 fn seeded_and_reproducible() {
-    for s in [Sampler::Lhs, Sampler::MaximinLhs { iterations: 500 }, Sampler::CorrelationReducedLhs { iterations: 500 }] {
+    for s in [Sampler::Lhs, Sampler::MaximinLhs { iterations: 500 }, Sampler::CorrelationReducedLhs { iterations: 500 }]
+    {
         let a = sample(&s, 30, 5, 42).unwrap();
         let b = sample(&s, 30, 5, 42).unwrap();
         let c = sample(&s, 30, 5, 43).unwrap();

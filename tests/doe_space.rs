@@ -4,16 +4,29 @@ use paquad::doe::{DesignSpace, Distribution, DoeError, Parameter};
 use proptest::prelude::*;
 
 fn uni(name: &str, lo: f64, hi: f64) -> Parameter {
-    Parameter { name: name.into(), unit: "m".into(), nominal: 0.5 * (lo + hi), distribution: Distribution::Uniform { lower: lo, upper: hi } }
+    Parameter {
+        name: name.into(),
+        unit: "m".into(),
+        nominal: 0.5 * (lo + hi),
+        distribution: Distribution::Uniform { lower: lo, upper: hi },
+    }
 }
 
 #[test]
 fn rejects_bad_spaces() {
     assert_eq!(DesignSpace::new(vec![]), Err(DoeError::EmptySpace));
-    assert_eq!(DesignSpace::new(vec![uni("a", 0.0, 1.0), uni("a", 0.0, 2.0)]), Err(DoeError::DuplicateName("a".into())));
+    assert_eq!(
+        DesignSpace::new(vec![uni("a", 0.0, 1.0), uni("a", 0.0, 2.0)]),
+        Err(DoeError::DuplicateName("a".into()))
+    );
     assert!(matches!(DesignSpace::new(vec![uni("a", 1.0, 1.0)]), Err(DoeError::InvalidParameter { .. })));
     assert!(matches!(DesignSpace::new(vec![uni("a", 0.0, f64::NAN)]), Err(DoeError::InvalidParameter { .. })));
-    let n = Parameter { name: "n".into(), unit: "m".into(), nominal: 1.0, distribution: Distribution::Normal { mean: 1.0, std_dev: 0.0 } };
+    let n = Parameter {
+        name: "n".into(),
+        unit: "m".into(),
+        nominal: 1.0,
+        distribution: Distribution::Normal { mean: 1.0, std_dev: 0.0 },
+    };
     let e = DesignSpace::new(vec![n]).unwrap_err();
     assert!(e.to_string().contains("`n`") && e.to_string().contains("std_dev"), "{e}");
 }

@@ -4,7 +4,12 @@ use paquad::doe::{fit, sample, DoeError, PolynomialBasis, Sampler};
 use rand::{RngExt, SeedableRng};
 
 fn coded_design(n: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
-    sample(&Sampler::Lhs, n, d, seed).unwrap().points.into_iter().map(|p| p.into_iter().map(|u| 2.0 * u - 1.0).collect()).collect()
+    sample(&Sampler::Lhs, n, d, seed)
+        .unwrap()
+        .points
+        .into_iter()
+        .map(|p| p.into_iter().map(|u| 2.0 * u - 1.0).collect())
+        .collect()
 }
 
 #[test]
@@ -106,7 +111,8 @@ fn gradient_matches_central_differences() {
     let b = PolynomialBasis::new(4, 3).unwrap();
     let p = b.n_terms();
     let x = coded_design(2 * p, 3, 8);
-    let y: Vec<f64> = x.iter().map(|v| v[0].powi(4) - 2.0 * v[1] * v[2] + v[2].powi(3) + v[0] * v[1] + 0.5 * v[1] * v[1]).collect();
+    let y: Vec<f64> =
+        x.iter().map(|v| v[0].powi(4) - 2.0 * v[1] * v[2] + v[2].powi(3) + v[0] * v[1] + 0.5 * v[1] * v[1]).collect();
     let s = fit(b, &x, &y).unwrap();
     let at = [0.3, -0.7, 0.45];
     let g = s.gradient(&at);
@@ -137,7 +143,10 @@ fn refuses_too_few_points_and_bad_data() {
     let x3 = coded_design(10, 2, 1);
     let mut y3 = vec![1.0; 10];
     y3[4] = f64::NAN;
-    assert_eq!(fit(PolynomialBasis::new(1, 2).unwrap(), &x3, &y3).unwrap_err(), DoeError::NonFinite { what: "responses", index: 4 });
+    assert_eq!(
+        fit(PolynomialBasis::new(1, 2).unwrap(), &x3, &y3).unwrap_err(),
+        DoeError::NonFinite { what: "responses", index: 4 }
+    );
     // Identical points: rank deficient.
     let same = vec![vec![0.1, 0.2]; 10];
     assert!(matches!(fit(PolynomialBasis::new(1, 2).unwrap(), &same, &[1.0; 10]), Err(DoeError::RankDeficient { .. })));
@@ -159,6 +168,10 @@ fn condition_estimate_agrees_with_the_svd() {
         let sv = a.singular_values().unwrap();
         let exact = sv[0] / sv[p - 1];
         let rel = (s.condition_number - exact).abs() / exact;
-        assert!(rel < 0.05 && s.condition_number <= exact * (1.0 + 1e-9), "order {order} d {d}: {} vs {exact}", s.condition_number);
+        assert!(
+            rel < 0.05 && s.condition_number <= exact * (1.0 + 1e-9),
+            "order {order} d {d}: {} vs {exact}",
+            s.condition_number
+        );
     }
 }

@@ -87,8 +87,17 @@ fn every_output_file_is_identical_for_any_thread_count_and_between_runs() {
         "study.toml",
     ];
     let mut paquad: Vec<&str> = all.to_vec();
-    paquad.extend(["plots/accuracy_f1.svg", "plots/accuracy_f2.svg", "plots/predicted_f1.svg", "plots/predicted_f2.svg", "plots/sensitivity_f1.svg"]);
+    paquad.extend([
+        "plots/accuracy_f1.svg",
+        "plots/accuracy_f2.svg",
+        "plots/predicted_f1.svg",
+        "plots/predicted_f2.svg",
+        "plots/sensitivity_f1.svg",
+    ]);
     check("studies/faults/unreachable.toml", &paquad);
     // failing.toml has no [reliability] section: no sensitivity tables.
-    check("studies/analytic/failing.toml", &["samples.csv", "samples.parquet", "coefficients.csv", "accuracy.csv", "report.md", "plots/accuracy_y.svg"]);
+    check(
+        "studies/analytic/failing.toml",
+        &["samples.csv", "samples.parquet", "coefficients.csv", "accuracy.csv", "report.md", "plots/accuracy_y.svg"],
+    );
 }

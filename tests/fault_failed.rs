@@ -104,7 +104,8 @@ fn unreachable_poses_fail_samples_that_are_recorded_excluded_and_counted() {
     assert!(n_failed * 4 > samples.len() && n_failed * 4 < 3 * samples.len(), "{n_failed} failed");
 
     // Manifest: total, per set, and each failure with its message.
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(m["n_failed"].as_u64().unwrap() as usize, n_failed);
     assert_eq!(m["n_ok"].as_u64().unwrap() as usize, samples.len() - n_failed);
     let listed = m["failed_samples"].as_array().unwrap();
@@ -115,7 +116,8 @@ fn unreachable_poses_fail_samples_that_are_recorded_excluded_and_counted() {
         assert_eq!(f["error"].as_str().unwrap(), samples[i]["error"]);
     }
     let sets = m["sets"].as_array().unwrap();
-    let count = |set: &str, status: &str| samples.iter().filter(|r| r["set"] == set && r["status"] == status).count() as u64;
+    let count =
+        |set: &str, status: &str| samples.iter().filter(|r| r["set"] == set && r["status"] == status).count() as u64;
     for s in sets {
         let name = s["name"].as_str().unwrap();
         assert_eq!(s["ok"].as_u64().unwrap(), count(name, "ok"), "{name}");
@@ -153,7 +155,12 @@ fn unreachable_poses_fail_samples_that_are_recorded_excluded_and_counted() {
     let coef = csv(&out.join("coefficients.csv"));
     let got: Vec<f64> = ["1", "l_b", "h_ip2", "b_b"]
         .iter()
-        .map(|t| num(coef.iter().find(|r| r["response"] == "f1" && r["order"] == "1" && r["term"] == *t).unwrap(), "coefficient"))
+        .map(|t| {
+            num(
+                coef.iter().find(|r| r["response"] == "f1" && r["order"] == "1" && r["term"] == *t).unwrap(),
+                "coefficient",
+            )
+        })
         .collect();
     for (g, w) in got.iter().zip(want) {
         assert!((g - w).abs() <= 1e-7 * w.abs().max(1.0), "coefficients {got:?} vs least squares {want:?}");
@@ -161,7 +168,10 @@ fn unreachable_poses_fail_samples_that_are_recorded_excluded_and_counted() {
 
     // The report counts them, overall and per set.
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains(&format!("{} design points ({n_failed} failed, excluded from the fits)", samples.len())), "{report}");
+    assert!(
+        report.contains(&format!("{} design points ({n_failed} failed, excluded from the fits)", samples.len())),
+        "{report}"
+    );
     for s in sets {
         let row = format!("| {} | {} | {} | {} |", s["name"].as_str().unwrap(), s["size"], s["ok"], s["failed"]);
         assert!(report.contains(&row), "report lacks {row}");

@@ -27,7 +27,10 @@ fn snapshot(dir: &Path) -> BTreeMap<String, String> {
                 walk(base, &p, out);
             } else {
                 let h = Sha256::digest(std::fs::read(&p).unwrap());
-                out.insert(p.strip_prefix(base).unwrap().display().to_string(), h.iter().map(|b| format!("{b:02x}")).collect());
+                out.insert(
+                    p.strip_prefix(base).unwrap().display().to_string(),
+                    h.iter().map(|b| format!("{b:02x}")).collect(),
+                );
             }
         }
     }
@@ -93,8 +96,16 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_tables() {
             // The partial directory refuses another study, another seed, and a plain run.
             let before = snapshot(&out);
             let other_seed = tmp.join("other-seed.toml");
-            std::fs::write(&other_seed, std::fs::read_to_string(root().join(STUDY)).unwrap().replace("seed = 5", "seed = 6")).unwrap();
-            for (study, flag) in [("studies/analytic/quadratic.toml", "--resume"), (other_seed.to_str().unwrap(), "--resume"), (STUDY, "--threads")] {
+            std::fs::write(
+                &other_seed,
+                std::fs::read_to_string(root().join(STUDY)).unwrap().replace("seed = 5", "seed = 6"),
+            )
+            .unwrap();
+            for (study, flag) in [
+                ("studies/analytic/quadratic.toml", "--resume"),
+                (other_seed.to_str().unwrap(), "--resume"),
+                (STUDY, "--threads"),
+            ] {
                 let mut args = vec!["run", study, "--out", out.to_str().unwrap(), flag];
                 if flag == "--threads" {
                     args.push("1");
@@ -121,7 +132,8 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_tables() {
     for k in tables {
         assert_eq!(a.get(k), b.get(k), "{k} differs after the kills and resumes");
     }
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(m["n_missing"], 0);
     assert_eq!(m["n_points"], 900);
     assert_eq!(m["complete"], true);

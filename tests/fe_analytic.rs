@@ -17,7 +17,11 @@ fn steel() -> Material {
 /// Cantilever along X of length 1, `n` elements, section dy x dz, fixed at node 1; `free`
 /// lists the DoFs left free at the other nodes.
 fn cantilever(n: usize, dy: f64, dz: f64, free: &[usize]) -> FrameModel {
-    let mut m = FrameModel { materials: vec![steel()], sections: vec![Section::solid_rectangle("s", dy, dz)], ..Default::default() };
+    let mut m = FrameModel {
+        materials: vec![steel()],
+        sections: vec![Section::solid_rectangle("s", dy, dz)],
+        ..Default::default()
+    };
     for i in 0..=n {
         m.nodes.push(Node { id: i + 1, xyz: [i as f64 / n as f64, 0.0, 0.0], frame: None });
         for d in 0..6 {
@@ -78,16 +82,31 @@ fn cantilever_converges_at_expected_rates() {
 /// A 3D frame with every kind of part: beams in several directions, a lumped mass with an
 /// offset, a spring, a constraint; nodes 1 and 2 fully fixed unless `free`.
 fn frame3d(free: bool) -> FrameModel {
-    let mut m = FrameModel { materials: vec![steel()], sections: vec![Section::solid_rectangle("a", 0.04, 0.03), Section::solid_circle("c", 0.03)], ..Default::default() };
+    let mut m = FrameModel {
+        materials: vec![steel()],
+        sections: vec![Section::solid_rectangle("a", 0.04, 0.03), Section::solid_circle("c", 0.03)],
+        ..Default::default()
+    };
     let xyz = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.1, 1.1], [0.5, 0.5, 1.5], [0.5, 0.5, 1.5]];
     for (i, x) in xyz.iter().enumerate() {
         m.nodes.push(Node { id: i + 1, xyz: *x, frame: None });
     }
-    let el = [(1, 3, 0, [1.0, 0.0, 0.0]), (2, 4, 0, [0.0, 1.0, 0.0]), (3, 4, 1, [0.0, 0.0, 1.0]), (3, 5, 0, [0.0, 0.0, 1.0]), (4, 6, 1, [0.0, 0.0, 1.0])];
+    let el = [
+        (1, 3, 0, [1.0, 0.0, 0.0]),
+        (2, 4, 0, [0.0, 1.0, 0.0]),
+        (3, 4, 1, [0.0, 0.0, 1.0]),
+        (3, 5, 0, [0.0, 0.0, 1.0]),
+        (4, 6, 1, [0.0, 0.0, 1.0]),
+    ];
     for (k, &(a, b, s, v)) in el.iter().enumerate() {
         m.beams.push(Beam { id: k + 1, nodes: [a, b], section: s, material: 0, vecxz: v });
     }
-    m.masses.push(NodalMass { node: 5, mass: [4.0; 3], inertia: [[0.02, 0.001, 0.0], [0.001, 0.03, 0.0], [0.0, 0.0, 0.04]], offset: [0.05, -0.02, 0.1] });
+    m.masses.push(NodalMass {
+        node: 5,
+        mass: [4.0; 3],
+        inertia: [[0.02, 0.001, 0.0], [0.001, 0.03, 0.0], [0.0, 0.0, 0.04]],
+        offset: [0.05, -0.02, 0.1],
+    });
     m.springs.push(Spring::diagonal(1, [5, 6], [1e6, 2e6, 3e6, 1e3, 2e3, 3e3]));
     // node 6 pinned to node 5 in translation
     m.constraints.extend(paquad::fe::joints::equal_dofs(&m, 5, 6, &[0, 1, 2]).unwrap());
@@ -113,8 +132,11 @@ fn free_free_has_exactly_six_rigid_modes() {
         assert_eq!(e, ModalError::Mechanism { zero_modes: 6, allowed: 5 }, "{method:?}");
     }
     // the elastic modes of the two routes agree
-    let a = solve(&m, &ModalOptions { n_modes: 12, max_rigid_modes: 6, method: Method::Dense, ..Default::default() }).unwrap();
-    let b = solve(&m, &ModalOptions { n_modes: 12, max_rigid_modes: 6, method: Method::ShiftInvert, ..Default::default() }).unwrap();
+    let a = solve(&m, &ModalOptions { n_modes: 12, max_rigid_modes: 6, method: Method::Dense, ..Default::default() })
+        .unwrap();
+    let b =
+        solve(&m, &ModalOptions { n_modes: 12, max_rigid_modes: 6, method: Method::ShiftInvert, ..Default::default() })
+            .unwrap();
     for (x, y) in a.frequencies_hz[6..].iter().zip(&b.frequencies_hz[6..]) {
         assert!(((x - y) / y).abs() < 1e-8, "{a:?} {b:?}");
     }
@@ -209,7 +231,10 @@ fn massless_dof_is_reported() {
     m.materials[0].rho = 0.0;
     m.masses.push(NodalMass { node: 3, mass: [1.0; 3], inertia: [[0.0; 3]; 3], offset: [0.0; 3] });
     for method in [Method::Dense, Method::ShiftInvert] {
-        assert_eq!(solve(&m, &ModalOptions { method, ..Default::default() }).unwrap_err(), ModalError::MassNotPositiveDefinite);
+        assert_eq!(
+            solve(&m, &ModalOptions { method, ..Default::default() }).unwrap_err(),
+            ModalError::MassNotPositiveDefinite
+        );
     }
 }
 
@@ -226,7 +251,12 @@ fn static_offset_mass_weight_and_rotation_invariance() {
     m.nodes.push(Node { id: 2, xyz: [0.2, 0.3, 0.4], frame: None });
     m.fixed.extend((0..6).map(|d| (1, d)));
     m.springs.push(Spring::diagonal(1, [1, 2], [kt, kt, kt, kr, kr, kr]));
-    m.masses.push(NodalMass { node: 2, mass: [mass; 3], inertia: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]], offset: c });
+    m.masses.push(NodalMass {
+        node: 2,
+        mass: [mass; 3],
+        inertia: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]],
+        offset: c,
+    });
     m.gravity = Some(g);
     let u = static_solve(&m).unwrap();
     let w = nalgebra::Vector3::from(g) * mass;

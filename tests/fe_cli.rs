@@ -28,7 +28,10 @@ fn frame_prints_reference_frequencies() {
     }
     assert_eq!(v["n_free_dofs"], r["n_free_dofs"]);
     // default: 6 modes, ascending
-    let out = bin().args(["frame", data("a_cantilever_4el.json").to_str().unwrap(), "--method", "shift-invert"]).output().unwrap();
+    let out = bin()
+        .args(["frame", data("a_cantilever_4el.json").to_str().unwrap(), "--method", "shift-invert"])
+        .output()
+        .unwrap();
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let f: Vec<f64> = v["frequencies_hz"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
     assert_eq!(f.len(), 6);
@@ -38,7 +41,10 @@ fn frame_prints_reference_frequencies() {
 #[test]
 fn export_writes_reduced_matrices() {
     let dir = std::env::temp_dir().join(format!("paquad-fe-export-{}", std::process::id()));
-    let out = bin().args(["frame", data("a_cantilever_1el.json").to_str().unwrap(), "--export", dir.to_str().unwrap(), "--quiet"]).output().unwrap();
+    let out = bin()
+        .args(["frame", data("a_cantilever_1el.json").to_str().unwrap(), "--export", dir.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(out.stdout.is_empty());
     for name in ["M_r.mtx", "K_r.mtx"] {
@@ -66,7 +72,8 @@ fn bad(name: &str, text: &str, needle: &str) {
 }
 
 fn base_with(edit: impl Fn(&mut serde_json::Value)) -> String {
-    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(data("a_cantilever_4el.json")).unwrap()).unwrap();
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(data("a_cantilever_4el.json")).unwrap()).unwrap();
     edit(&mut v);
     v.to_string()
 }
@@ -87,11 +94,15 @@ fn bad_inputs_exit_2_with_one_line() {
     bad("dup.json", &base_with(|v| v["nodes"][1]["id"] = 1.into()), "duplicate node id 1");
     bad("bad_dof.json", &base_with(|v| v["fixed"][0]["dofs"] = serde_json::json!([7])), "dof 7");
     bad("wrong_type.json", &base_with(|v| v["nodes"][0]["xyz"] = "here".into()), "malformed JSON");
-    bad("slave_twice.json", &base_with(|v| {
-        v["constraints"] = serde_json::json!([
+    bad(
+        "slave_twice.json",
+        &base_with(|v| {
+            v["constraints"] = serde_json::json!([
             {"slave": 1001, "linear_form": [{"slave_dof": 1, "terms": [[1002, 1, 1.0]]}]},
             {"slave": 1001, "linear_form": [{"slave_dof": 1, "terms": [[1003, 1, 1.0]]}]}])
-    }), "more than one constraint");
+        }),
+        "more than one constraint",
+    );
     let out = bin().args(["frame", "/nonexistent/frame.json"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
 }

@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, Matrix3, Vector3};
 use paquad::fe::joints::{cylindrical, equal_dofs, helical, revolute, rigid_link, ALL_DOFS};
-use paquad::fe::{FrameModel, Material, NodalMass, Node, Section, Spring, Beam};
+use paquad::fe::{Beam, FrameModel, Material, NodalMass, Node, Section, Spring};
 use paquad::modal::{dense::to_dense, solve, Method, ModalOptions, ReducedSystem};
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
@@ -132,7 +132,14 @@ fn helical_joint_matches_hand_derived_energy() {
         let iso = |mass: f64, jj: f64| {
             // rigid body with inertia jj about the axis and a tiny one across (massive enough to be PD)
             let i = Matrix3::identity() * (jj * 0.5) + a * a.transpose() * (jj * 0.5);
-            (mass, [[i[(0, 0)], i[(0, 1)], i[(0, 2)]], [i[(1, 0)], i[(1, 1)], i[(1, 2)]], [i[(2, 0)], i[(2, 1)], i[(2, 2)]]])
+            (
+                mass,
+                [
+                    [i[(0, 0)], i[(0, 1)], i[(0, 2)]],
+                    [i[(1, 0)], i[(1, 1)], i[(1, 2)]],
+                    [i[(2, 0)], i[(2, 1)], i[(2, 2)]],
+                ],
+            )
         };
         let (mass_s, is) = iso(ms, js);
         m.masses.push(NodalMass { node: 1, mass: [mass_s; 3], inertia: is, offset: [0.0; 3] });
@@ -184,7 +191,11 @@ fn rigid_link_equals_offset_mass() {
         m.springs.push(Spring::diagonal(1, [0, 1], [1e4, 2e4, 3e4, 50.0, 70.0, 90.0]));
         let inertia = [[0.01, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.03]];
         if link {
-            m.nodes.push(Node { id: 2, xyz: [1.0 + r[0], 1.0 + r[1], 1.0 + r[2]], frame: Some(frame_along(Vector3::new(0.0, 1.0, 1.0))) });
+            m.nodes.push(Node {
+                id: 2,
+                xyz: [1.0 + r[0], 1.0 + r[1], 1.0 + r[2]],
+                frame: Some(frame_along(Vector3::new(0.0, 1.0, 1.0))),
+            });
             m.masses.push(NodalMass { node: 2, mass: [2.0; 3], inertia, offset: [0.0; 3] });
             m.constraints.extend(rigid_link(&m, 1, 2, &ALL_DOFS).unwrap());
         } else {

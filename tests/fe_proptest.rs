@@ -14,7 +14,10 @@ use proptest::prelude::*;
 fn frame(n: usize, p: &[f64], fixed: bool) -> Option<FrameModel> {
     let mut it = p.iter().copied().cycle();
     let mut next = move || it.next().unwrap();
-    let mut m = FrameModel { materials: vec![Material { name: "m".into(), e: 2e11, g: 7.7e10, rho: 7850.0 }], ..Default::default() };
+    let mut m = FrameModel {
+        materials: vec![Material { name: "m".into(), e: 2e11, g: 7.7e10, rho: 7850.0 }],
+        ..Default::default()
+    };
     for i in 0..n {
         m.nodes.push(Node { id: 10 + i, xyz: [next(), next(), next()], frame: None });
     }
@@ -37,7 +40,12 @@ fn frame(n: usize, p: &[f64], fixed: bool) -> Option<FrameModel> {
     let k = ((next() + 1.0) * 0.5 * n as f64).floor().min(n as f64 - 1.0) as usize;
     let mass = 1.0 + 4.0 * (next() + 1.0);
     let ii = 0.01 * (next() + 1.5);
-    m.masses.push(NodalMass { node: 10 + k, mass: [mass; 3], inertia: [[ii, 0.0, 0.0], [0.0, 1.3 * ii, 0.0], [0.0, 0.0, 0.7 * ii]], offset: [0.1 * next(), 0.1 * next(), 0.1 * next()] });
+    m.masses.push(NodalMass {
+        node: 10 + k,
+        mass: [mass; 3],
+        inertia: [[ii, 0.0, 0.0], [0.0, 1.3 * ii, 0.0], [0.0, 0.0, 0.7 * ii]],
+        offset: [0.1 * next(), 0.1 * next(), 0.1 * next()],
+    });
     if fixed {
         m.fixed.extend((0..6).map(|d| (10, d)));
     }

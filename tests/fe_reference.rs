@@ -12,7 +12,10 @@ fn cases() -> Vec<PathBuf> {
     let mut v: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "json") && !p.file_name().unwrap().to_string_lossy().starts_with("CONVENTIONS"))
+        .filter(|p| {
+            p.extension().is_some_and(|e| e == "json")
+                && !p.file_name().unwrap().to_string_lossy().starts_with("CONVENTIONS")
+        })
         .collect();
     v.sort();
     assert!(v.len() >= 6, "reference cases missing in {}", dir.display());
@@ -37,8 +40,20 @@ fn reference_frames_match_to_1e_6() {
             assert_eq!(r.n_free_dofs, nfree, "{}", path.display());
             assert_eq!(r.frequencies_hz.len(), fref.len());
             let worst = r.frequencies_hz.iter().zip(&fref).map(|(a, b)| ((a - b) / b).abs()).fold(0.0, f64::max);
-            report.push(format!("{:45} {:12?} n_free={:4} worst rel err {:.2e}", path.file_name().unwrap().to_string_lossy(), method, nfree, worst));
-            assert!(worst < 1e-6, "{} {method:?}: worst relative error {worst:e}\n got {:?}\n ref {:?}", path.display(), r.frequencies_hz, fref);
+            report.push(format!(
+                "{:45} {:12?} n_free={:4} worst rel err {:.2e}",
+                path.file_name().unwrap().to_string_lossy(),
+                method,
+                nfree,
+                worst
+            ));
+            assert!(
+                worst < 1e-6,
+                "{} {method:?}: worst relative error {worst:e}\n got {:?}\n ref {:?}",
+                path.display(),
+                r.frequencies_hz,
+                fref
+            );
         }
     }
     println!("{}", report.join("\n"));

@@ -20,7 +20,23 @@ fn map(out: &Path, threads: &str, extra: &[&str]) -> Output {
     let o = out.to_str().unwrap();
     // z = 1.36 m: the default geometry reaches the whole +-40 deg grid at z = 1 m; here
     // alpha = +-30 deg needs q > 0.818 m.
-    let mut a = vec!["map", "--z", "1.36", "--alpha-range", "-30,30", "--beta-range", "-10,10", "--step", "10", "--modes", "4", "--threads", threads, "--out", o];
+    let mut a = vec![
+        "map",
+        "--z",
+        "1.36",
+        "--alpha-range",
+        "-30,30",
+        "--beta-range",
+        "-10,10",
+        "--step",
+        "10",
+        "--modes",
+        "4",
+        "--threads",
+        threads,
+        "--out",
+        o,
+    ];
     a.extend_from_slice(extra);
     paquad(&a)
 }
@@ -39,17 +55,38 @@ fn map_writes_tables_and_one_svg_per_mode_identically_for_any_thread_count() {
     // Parquet: the columns, grid order, radians = degrees, statuses.
     let df = ParquetReader::new(std::fs::File::open(d2.join("map.parquet")).unwrap()).finish().unwrap();
     let names: Vec<String> = df.get_column_names().iter().map(|s| s.to_string()).collect();
-    let want = ["alpha_rad", "beta_rad", "alpha_deg", "beta_deg", "q_1", "q_2", "q_3", "q_4", "f1", "f2", "f3", "f4", "status", "error"];
+    let want = [
+        "alpha_rad",
+        "beta_rad",
+        "alpha_deg",
+        "beta_deg",
+        "q_1",
+        "q_2",
+        "q_3",
+        "q_4",
+        "f1",
+        "f2",
+        "f3",
+        "f4",
+        "status",
+        "error",
+    ];
     assert_eq!(names, want);
     assert_eq!(df.height(), 7 * 3);
-    let col = |n: &str| { let c = df.column(n).unwrap().f64().unwrap(); (0..c.len()).map(|i| c.get(i)).collect::<Vec<_>>() };
+    let col = |n: &str| {
+        let c = df.column(n).unwrap().f64().unwrap();
+        (0..c.len()).map(|i| c.get(i)).collect::<Vec<_>>()
+    };
     let (ad, bd, ar) = (col("alpha_deg"), col("beta_deg"), col("alpha_rad"));
     for i in 0..21 {
         assert_eq!(ad[i], Some(-30.0 + 10.0 * (i / 3) as f64));
         assert_eq!(bd[i], Some(-10.0 + 10.0 * (i % 3) as f64));
         assert!((ar[i].unwrap() - ad[i].unwrap().to_radians()).abs() < 1e-15);
     }
-    let status: Vec<String> = { let c = df.column("status").unwrap().str().unwrap(); (0..c.len()).map(|i| c.get(i).unwrap().to_string()).collect() };
+    let status: Vec<String> = {
+        let c = df.column("status").unwrap().str().unwrap();
+        (0..c.len()).map(|i| c.get(i).unwrap().to_string()).collect()
+    };
     let f1 = col("f1");
     for i in 0..21 {
         // |alpha| = 30 deg is beyond the stroke at z = 1.36 m with the default geometry.

@@ -50,10 +50,14 @@ fn energy_shares_close_and_explain_the_signs() {
     }
     for g in 0..en.groups.len() {
         for k in 0..6 {
-            assert!((-1e-9..=1.0 + 1e-9).contains(&en.strain[g][k]) && (-1e-9..=1.0 + 1e-9).contains(&en.kinetic[g][k]));
+            assert!(
+                (-1e-9..=1.0 + 1e-9).contains(&en.strain[g][k]) && (-1e-9..=1.0 + 1e-9).contains(&en.kinetic[g][k])
+            );
         }
     }
-    let g = |name: &str| en.groups.iter().position(|s| s == name).unwrap_or_else(|| panic!("no group {name}: {:?}", en.groups));
+    let g = |name: &str| {
+        en.groups.iter().position(|s| s == name).unwrap_or_else(|| panic!("no group {name}: {:?}", en.groups))
+    };
     let (bar, screw) = (g("bar member (beams)"), g("screw (beams)"));
     for k in 0..4 {
         // Rayleigh: d ln f = (sum SE_g d ln K_g - sum KE_g d ln M_g) / 2. The bar members store
@@ -68,7 +72,13 @@ fn energy_shares_close_and_explain_the_signs() {
         // (axial) to d^4 (bending, torsion): SE (1 .. 2) - KE <= e(d_sc) <= 2 SE.
         let (se, ke) = (en.strain[screw][k], en.kinetic[screw][k]);
         let got = e.central[idx("d_sc")][k];
-        assert!(got >= se - ke - 1e-3 && got <= 2.0 * se + 1e-3, "d_sc f{}: {got} outside [{}, {}]", k + 1, se - ke, 2.0 * se);
+        assert!(
+            got >= se - ke - 1e-3 && got <= 2.0 * se + 1e-3,
+            "d_sc f{}: {got} outside [{}, {}]",
+            k + 1,
+            se - ke,
+            2.0 * se
+        );
     }
 }
 
@@ -83,7 +93,16 @@ fn preview_cli_writes_csv_and_markdown() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let csv = std::fs::read_to_string(d.join("elasticities.csv")).unwrap();
     let header = csv.lines().next().unwrap();
-    for c in ["parameter", "e_f1", "e_f6", "rank_f1", "e_forward_f1", "df1_dp_hz_per_m", "table5_epsilon_f1", "table5_rank_f1"] {
+    for c in [
+        "parameter",
+        "e_f1",
+        "e_f6",
+        "rank_f1",
+        "e_forward_f1",
+        "df1_dp_hz_per_m",
+        "table5_epsilon_f1",
+        "table5_rank_f1",
+    ] {
         assert!(header.split(',').any(|h| h == c), "column {c} missing: {header}");
     }
     assert_eq!(csv.lines().count(), 21);
@@ -92,7 +111,10 @@ fn preview_cli_writes_csv_and_markdown() {
     // The paper's ranking of f1 starts h_ip2, d_hj, b_ip2, l_ip2, d_sj.
     let top: Vec<&str> = rank_by(&TABLE5_EPSILON_F1).iter().take(5).map(|&j| TABLE3[j].name).collect();
     assert_eq!(top, ["h_ip2", "d_hj", "b_ip2", "l_ip2", "d_sj"]);
-    let bad = Command::new(env!("CARGO_BIN_EXE_paquad")).args(["sensitivity-preview", "--step", "0", "--out", d.to_str().unwrap()]).output().unwrap();
+    let bad = Command::new(env!("CARGO_BIN_EXE_paquad"))
+        .args(["sensitivity-preview", "--step", "0", "--out", d.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert_eq!(bad.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&d);
 }

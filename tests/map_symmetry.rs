@@ -48,7 +48,14 @@ fn half_turn_symmetry_holds_to_rounding() {
             assert_eq!(p.beta_deg, -q.beta_deg);
             assert_eq!(p.status, PointStatus::Ok, "grid point ({}, {}) should be reachable", p.alpha_deg, p.beta_deg);
             let d = max_rel(&p.frequencies_hz, &q.frequencies_hz);
-            assert!(d < 1e-9, "f({}, {}) vs f({}, {}): rel. diff {d:e}", p.alpha_deg, p.beta_deg, q.alpha_deg, q.beta_deg);
+            assert!(
+                d < 1e-9,
+                "f({}, {}) vs f({}, {}): rel. diff {d:e}",
+                p.alpha_deg,
+                p.beta_deg,
+                q.alpha_deg,
+                q.beta_deg
+            );
             // The actuator travels are permuted: limb i <-> limb i + 2.
             let (qa, qb) = (p.actuators_m.unwrap(), q.actuators_m.unwrap());
             for i in 0..4 {
@@ -64,7 +71,9 @@ fn half_turn_symmetry_holds_to_rounding() {
 fn single_mirrors_fail_with_one_screw_hand() {
     // Off the axes, f(alpha, -beta) != f(alpha, beta) by well over rounding for a fixed hand.
     let mech = Mechanism::default();
-    let f = |a: f64, b: f64| evaluate(&mech, &[], Pose::new(1.0, a.to_radians(), b.to_radians(), 0.0), 6).unwrap().frequencies_hz;
+    let f = |a: f64, b: f64| {
+        evaluate(&mech, &[], Pose::new(1.0, a.to_radians(), b.to_radians(), 0.0), 6).unwrap().frequencies_hz
+    };
     let d_beta = max_rel(&f(15.0, 10.0), &f(15.0, -10.0));
     let d_alpha = max_rel(&f(15.0, 10.0), &f(-15.0, 10.0));
     assert!(d_beta > 1e-4, "beta mirror unexpectedly holds: {d_beta:e}");

@@ -7,9 +7,16 @@ use paquad::mechanism::{build, evaluate, HJointMode, Mechanism};
 use paquad::modal::{self, Method, ModalOptions};
 use std::f64::consts::PI;
 
-fn mode1(m: &Mechanism, pose: usize) -> (f64, paquad::mechanism::diagnostics::EnergyShares, paquad::mechanism::BuiltMechanism, Vec<f64>) {
+fn mode1(
+    m: &Mechanism,
+    pose: usize,
+) -> (f64, paquad::mechanism::diagnostics::EnergyShares, paquad::mechanism::BuiltMechanism, Vec<f64>) {
     let built = build(m, TABLE2[pose].pose).unwrap();
-    let res = modal::solve(&built.model, &ModalOptions { n_modes: 2, want_shapes: true, method: Method::ShiftInvert, max_rigid_modes: 2 }).unwrap();
+    let res = modal::solve(
+        &built.model,
+        &ModalOptions { n_modes: 2, want_shapes: true, method: Method::ShiftInvert, max_rigid_modes: 2 },
+    )
+    .unwrap();
     let phi = res.shapes.unwrap()[0].clone();
     let e = strain_energy(&built.model, &phi).unwrap();
     (res.eigenvalues[0], e, built, phi)
@@ -41,7 +48,8 @@ fn stiffened_mode1_lives_in_the_h_joint_spring() {
     let m = Mechanism::default();
     assert_eq!(m.options.h_joint, HJointMode::Stiffened);
     let (_, e, built, phi) = mode1(&m, 0);
-    let hs = built.model.springs.iter().position(|s| s.nodes == [built.atp.r7[2], built.atp.r5]).expect("H-joint spring");
+    let hs =
+        built.model.springs.iter().position(|s| s.nodes == [built.atp.r7[2], built.atp.r5]).expect("H-joint spring");
     assert!(e.springs[hs] > 0.9 * e.total, "H-joint spring share {}", e.springs[hs] / e.total);
     // R8's rotation about w (DoF 3 of its (w, u, v) frame) dominates the shape.
     let r8 = 6 * built.atp.r7[2];

@@ -88,7 +88,11 @@ fn mesh_refinement_converges() {
 
 /// Count eigenvalues of (near) zero frequency among the lowest `n`.
 fn zero_modes(model: &FrameModel, n: usize) -> usize {
-    let r = modal::solve(model, &ModalOptions { n_modes: n, method: Method::ShiftInvert, max_rigid_modes: n, want_shapes: false }).unwrap();
+    let r = modal::solve(
+        model,
+        &ModalOptions { n_modes: n, method: Method::ShiftInvert, max_rigid_modes: n, want_shapes: false },
+    )
+    .unwrap();
     r.frequencies_hz.iter().filter(|f| **f < 1e-2).count()
 }
 
@@ -101,7 +105,10 @@ fn atp_alone_has_the_joint_mechanisms_its_joints_allow() {
         let mut m = Mechanism::default();
         m.options.h_joint = mode;
         let ik = m.kinematics().solve(TABLE2[0].pose).unwrap();
-        let mut b = Builder::new(paquad::fe::Material { name: "steel".into(), e: m.material.e, g: m.material.g, rho: m.material.rho }, 1);
+        let mut b = Builder::new(
+            paquad::fe::Material { name: "steel".into(), e: m.material.e, g: m.material.g, rho: m.material.rho },
+            1,
+        );
         paquad::mechanism::atp::build(&mut b, &m, &ik);
         assert_eq!(zero_modes(&b.model, 12), expected, "{mode:?}");
     }
@@ -111,7 +118,10 @@ fn atp_alone_has_the_joint_mechanisms_its_joints_allow() {
 fn bar_alone_is_a_free_body_with_the_hand_computed_mass() {
     let m = Mechanism::default();
     let ik = m.kinematics().solve(TABLE2[0].pose).unwrap();
-    let mut b = Builder::new(paquad::fe::Material { name: "steel".into(), e: m.material.e, g: m.material.g, rho: m.material.rho }, 1);
+    let mut b = Builder::new(
+        paquad::fe::Material { name: "steel".into(), e: m.material.e, g: m.material.g, rho: m.material.rho },
+        1,
+    );
     let bar = paquad::mechanism::bar::build(&mut b, &m, &ik, 0);
     assert_eq!(b.model.beams.len(), 10);
     assert_eq!(b.model.nodes.len(), 9);
@@ -147,7 +157,10 @@ fn translation_alone_vertical_compliance_matches_the_h_joint_energy() {
     let mut m = Mechanism::default();
     m.options.column_top = paquad::mechanism::ColumnTop::Rigid;
     let ik = m.kinematics().solve(TABLE2[0].pose).unwrap();
-    let mut b = Builder::new(paquad::fe::Material { name: "steel".into(), e: m.material.e, g: m.material.g, rho: m.material.rho }, 1);
+    let mut b = Builder::new(
+        paquad::fe::Material { name: "steel".into(), e: m.material.e, g: m.material.g, rho: m.material.rho },
+        1,
+    );
     let t = translation::build(&mut b, &m, &ik, 0);
     b.model.loads.push((t.n[4], [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]));
     let u = modal::static_solve(&b.model).unwrap();

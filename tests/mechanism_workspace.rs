@@ -2,7 +2,9 @@
 //! (l^2 - M^2 - N^2 = 0) and reaches the paper's +-40 deg workspace (Fig. 6) at z = 1 and
 //! 0.85 m; the calibration bounds on a and d0 guarantee the same for every value they allow.
 
-use paquad::mechanism::calibrate::{default_params, set, workspace_points, workspace_reached, WORKSPACE_GRIDS, WORKSPACE_LIMIT_DEG, WORKSPACE_STEP_DEG};
+use paquad::mechanism::calibrate::{
+    default_params, set, workspace_points, workspace_reached, WORKSPACE_GRIDS, WORKSPACE_LIMIT_DEG, WORKSPACE_STEP_DEG,
+};
 use paquad::mechanism::paper::TABLE2;
 use paquad::mechanism::{HJointMode, Mechanism};
 use std::process::Command;
@@ -58,10 +60,25 @@ fn bars_stay_within_30_degrees_of_vertical_at_pose_i_for_every_design_within_10_
         for j in 0..4 {
             // s3.z = cos(angle of the bar from vertical); the S joint's horizontal offset is
             // l sin(angle) <= l / 2.
-            assert!(s.s3[j].z >= (30f64).to_radians().cos() - 1e-12, "l_b {} l_ip1 {} l_ip2 {}: limb {} bar {} deg from vertical", c.design.l_b, c.design.l_ip1, c.design.l_ip2, j + 1, s.s3[j].z.acos().to_degrees());
+            assert!(
+                s.s3[j].z >= (30f64).to_radians().cos() - 1e-12,
+                "l_b {} l_ip1 {} l_ip2 {}: limb {} bar {} deg from vertical",
+                c.design.l_b,
+                c.design.l_ip1,
+                c.design.l_ip2,
+                j + 1,
+                s.s3[j].z.acos().to_degrees()
+            );
         }
         for row in TABLE2 {
-            assert!(k.solve(row.pose).is_ok(), "pose {} unreachable with l_b {} l_ip1 {} l_ip2 {}", row.name, c.design.l_b, c.design.l_ip1, c.design.l_ip2);
+            assert!(
+                k.solve(row.pose).is_ok(),
+                "pose {} unreachable with l_b {} l_ip1 {} l_ip2 {}",
+                row.name,
+                c.design.l_b,
+                c.design.l_ip1,
+                c.design.l_ip2
+            );
         }
     }
 }
@@ -83,7 +100,10 @@ fn every_corner_of_the_calibration_box_on_a_and_d0_reaches_the_workspace() {
             }
             // The bounds on a keep |a - b| <= l_b / 2 for every +-10 % design at pose I.
             for c in corners(&m) {
-                assert!((va - c.design.l_ip1 / 2.0).abs() <= 0.5 * c.design.l_b && (va - c.design.l_ip2 / 2.0).abs() <= 0.5 * c.design.l_b);
+                assert!(
+                    (va - c.design.l_ip1 / 2.0).abs() <= 0.5 * c.design.l_b
+                        && (va - c.design.l_ip2 / 2.0).abs() <= 0.5 * c.design.l_b
+                );
             }
         }
     }

@@ -30,7 +30,13 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
     };
     let m = reanalyze(&args.dir, over.as_ref()).map_err(cli_error)?;
     if !args.quiet {
-        eprintln!("paquad: analyzed {} samples of study {} ({} failed); results in {}", m.n_points, m.study, m.n_failed, args.dir.display());
+        eprintln!(
+            "paquad: analyzed {} samples of study {} ({} failed); results in {}",
+            m.n_points,
+            m.study,
+            m.n_failed,
+            args.dir.display()
+        );
     }
     Ok(())
 }

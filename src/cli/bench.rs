@@ -66,7 +66,10 @@ pub fn run(args: BenchArgs) -> CliResult {
         BenchError::Threads { .. } => CliError::failure(e.to_string()),
     })?;
     if r.failed == r.evaluations {
-        return Err(CliError::failure(format!("all {} evaluations failed (pose {} unreachable?)", r.evaluations, args.pose)));
+        return Err(CliError::failure(format!(
+            "all {} evaluations failed (pose {} unreachable?)",
+            r.evaluations, args.pose
+        )));
     }
     if args.quiet {
         return Ok(());

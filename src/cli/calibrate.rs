@@ -46,7 +46,11 @@ pub fn run(args: CalibrateArgs) -> CliResult {
             "locked" => HJointMode::Locked,
             "stiffened" => HJointMode::Stiffened,
             "grounded" => HJointMode::Grounded,
-            _ => return Err(CliError::input(format!("--h-joint `{h}`: expected faithful, locked, stiffened or grounded"))),
+            _ => {
+                return Err(CliError::input(format!(
+                    "--h-joint `{h}`: expected faithful, locked, stiffened or grounded"
+                )))
+            }
         };
     }
     if args.evaluations < 10 {
@@ -65,7 +69,16 @@ pub fn run(args: CalibrateArgs) -> CliResult {
         let h = mode_name(base.options.h_joint);
         out = out
             .lines()
-            .map(|l| if l.starts_with("h_joint = ") { format!("h_joint = \"{h}\"{}", l.split_once('#').map(|(_, c)| format!("     #{c}")).unwrap_or_default()) } else { l.to_string() })
+            .map(|l| {
+                if l.starts_with("h_joint = ") {
+                    format!(
+                        "h_joint = \"{h}\"{}",
+                        l.split_once('#').map(|(_, c)| format!("     #{c}")).unwrap_or_default()
+                    )
+                } else {
+                    l.to_string()
+                }
+            })
             .collect::<Vec<_>>()
             .join("\n")
             + "\n";

@@ -57,8 +57,12 @@ pub fn run(args: CompareArgs) -> CliResult {
             }
             text.push_str(&head);
             text.push('\n');
-            let metrics: [(&str, fn(&crate::doe::Accuracy) -> f64); 4] =
-                [("RS (> 0.9)", |a| a.rs), ("RAAE (< 0.2)", |a| a.raae), ("RMAE (< 0.3)", |a| a.rmae), ("RMSE (< 0.2)", |a| a.rmse)];
+            let metrics: [(&str, fn(&crate::doe::Accuracy) -> f64); 4] = [
+                ("RS (> 0.9)", |a| a.rs),
+                ("RAAE (< 0.2)", |a| a.raae),
+                ("RMAE (< 0.3)", |a| a.rmae),
+                ("RMSE (< 0.2)", |a| a.rmse),
+            ];
             for (k, (name, get)) in metrics.iter().enumerate() {
                 let mut line = format!("  {name:<14}");
                 for f in &fits {
@@ -91,7 +95,8 @@ pub fn run(args: CompareArgs) -> CliResult {
             PathBuf::from("compare.csv")
         }
     });
-    let acc = |g: fn(&crate::doe::Accuracy) -> f64| rows.iter().map(|r| r.2.accuracy.as_ref().map(g)).collect::<Vec<_>>();
+    let acc =
+        |g: fn(&crate::doe::Accuracy) -> f64| rows.iter().map(|r| r.2.accuracy.as_ref().map(g)).collect::<Vec<_>>();
     let th = crate::doe::Thresholds::default();
     Table::new("compare")
         .str("study", rows.iter().map(|r| r.0.clone()).collect())
@@ -106,7 +111,10 @@ pub fn run(args: CompareArgs) -> CliResult {
         .opt_f64("RMAE", acc(|a| a.rmae))
         .opt_f64("RMSE", acc(|a| a.rmse))
         .opt_f64("Q2", rows.iter().map(|r| r.2.q2).collect())
-        .bool("thresholds_met", rows.iter().map(|r| r.2.accuracy.map(|a| a.flags(&th).all()).unwrap_or(false)).collect())
+        .bool(
+            "thresholds_met",
+            rows.iter().map(|r| r.2.accuracy.map(|a| a.flags(&th).all()).unwrap_or(false)).collect(),
+        )
         .bool("selected", rows.iter().map(|r| r.2.selected).collect())
         .write_csv(&csv)
         .map_err(|e| CliError::failure(e.to_string()))?;

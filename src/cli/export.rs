@@ -50,7 +50,10 @@ pub struct ExportArgs {
 pub fn run(args: ExportArgs) -> CliResult {
     let a = read_analysis(&args.dir).map_err(cli_error)?;
     let s = a.sensitivity.as_ref().ok_or_else(|| {
-        CliError::input(format!("{}: the study has no [reliability] section, so no ranked design variables", args.dir.display()))
+        CliError::input(format!(
+            "{}: the study has no [reliability] section, so no ranked design variables",
+            args.dir.display()
+        ))
     })?;
     if args.top == Some(0) {
         return Err(CliError::input("--top: must be at least 1, got 0"));

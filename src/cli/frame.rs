@@ -68,7 +68,8 @@ pub fn run(args: FrameArgs) -> CliResult {
         MethodArg::Dense => Method::Dense,
         MethodArg::ShiftInvert => Method::ShiftInvert,
     };
-    let opts = ModalOptions { n_modes: args.modes, want_shapes: args.shapes, method, max_rigid_modes: args.rigid_modes };
+    let opts =
+        ModalOptions { n_modes: args.modes, want_shapes: args.shapes, method, max_rigid_modes: args.rigid_modes };
     let r = solve_system(&sys, &opts).map_err(numeric)?;
     if !args.quiet {
         let mut out = serde_json::json!({

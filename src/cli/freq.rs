@@ -38,12 +38,17 @@ pub struct FreqArgs {
 pub fn parse_sets(sets: &[String]) -> CliResult<Vec<(String, f64)>> {
     sets.iter()
         .map(|s| {
-            let (n, v) = s.split_once('=').ok_or_else(|| CliError::input(format!("--set `{s}`: expected NAME=VALUE")))?;
+            let (n, v) =
+                s.split_once('=').ok_or_else(|| CliError::input(format!("--set `{s}`: expected NAME=VALUE")))?;
             let n = n.trim();
             if crate::mechanism::params::design_parameter(n).is_none() {
-                return Err(CliError::input(format!("--set: unknown design parameter `{n}` (use a Table 3 name such as h_ip2)")));
+                return Err(CliError::input(format!(
+                    "--set: unknown design parameter `{n}` (use a Table 3 name such as h_ip2)"
+                )));
             }
-            let v = parse_number(v).filter(|x| x.is_finite()).ok_or_else(|| CliError::input(format!("--set {n}: `{v}` is not a finite number")))?;
+            let v = parse_number(v)
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| CliError::input(format!("--set {n}: `{v}` is not a finite number")))?;
             Ok((n.to_string(), v))
         })
         .collect()
@@ -67,16 +72,27 @@ pub fn run(args: FreqArgs) -> CliResult {
     let base = load_mechanism(&args.mechanism)?;
     let refs: Vec<(&str, f64)> = sets.iter().map(|(n, v)| (n.as_str(), *v)).collect();
     let mech: Mechanism = base.with_design(&refs).map_err(|e| CliError::input(e.to_string()))?;
-    let ev = evaluate_with(&mech, &[], pose, EvalOptions { n_modes: args.modes, want_shapes: false, method: Method::ShiftInvert })
-        .map_err(|e| match e {
-            MechanismError::Ik(_) => CliError::input(format!("--pose {}: {e}", args.pose)),
-            other => mech_error(other),
-        })?;
+    let ev = evaluate_with(
+        &mech,
+        &[],
+        pose,
+        EvalOptions { n_modes: args.modes, want_shapes: false, method: Method::ShiftInvert },
+    )
+    .map_err(|e| match e {
+        MechanismError::Ik(_) => CliError::input(format!("--pose {}: {e}", args.pose)),
+        other => mech_error(other),
+    })?;
     if let Some(dir) = &args.export {
         let sys = reduced_system(&mech, pose).map_err(mech_error)?;
         std::fs::create_dir_all(dir).map_err(|e| CliError::input(format!("--export {}: {e}", dir.display())))?;
-        crate::io::matrix_market::write_symmetric_file(&dir.join("M.mtx"), &sys.m, "PaQuad PM reduced mass matrix").map_err(|e| CliError::input(format!("--export: {e}")))?;
-        crate::io::matrix_market::write_symmetric_file(&dir.join("K.mtx"), &sys.k, "PaQuad PM reduced stiffness matrix").map_err(|e| CliError::input(format!("--export: {e}")))?;
+        crate::io::matrix_market::write_symmetric_file(&dir.join("M.mtx"), &sys.m, "PaQuad PM reduced mass matrix")
+            .map_err(|e| CliError::input(format!("--export: {e}")))?;
+        crate::io::matrix_market::write_symmetric_file(
+            &dir.join("K.mtx"),
+            &sys.k,
+            "PaQuad PM reduced stiffness matrix",
+        )
+        .map_err(|e| CliError::input(format!("--export: {e}")))?;
     }
     if args.quiet {
         return Ok(());
@@ -92,4 +108,3 @@ pub fn run(args: FreqArgs) -> CliResult {
     println!("{}", serde_json::to_string_pretty(&out).map_err(|e| CliError::failure(e.to_string()))?);
     Ok(())
 }
-

@@ -52,9 +52,12 @@ pub struct MapArgs {
 }
 
 fn parse_range(flag: &str, s: &str) -> CliResult<(f64, f64)> {
-    let (a, b) = s.split_once(',').ok_or_else(|| CliError::input(format!("{flag} `{s}`: expected LO,HI in degrees")))?;
+    let (a, b) =
+        s.split_once(',').ok_or_else(|| CliError::input(format!("{flag} `{s}`: expected LO,HI in degrees")))?;
     let p = |v: &str| {
-        parse_number(v).filter(|x| x.is_finite()).ok_or_else(|| CliError::input(format!("{flag}: `{v}` is not a finite number")))
+        parse_number(v)
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| CliError::input(format!("{flag}: `{v}` is not a finite number")))
     };
     Ok((p(a)?, p(b)?))
 }
@@ -95,8 +98,17 @@ pub fn run(args: MapArgs) -> CliResult {
     let mut modes = Vec::new();
     for k in 0..spec.n_modes {
         let title = format!("f{} (Hz), z = {} m, gamma = {} deg", k + 1, args.z, args.gamma);
-        heat_map(&args.out.join(format!("f{}.svg", k + 1)), &title, "alpha (deg)", "beta (deg)", "Hz", &spec.alpha_deg, &spec.beta_deg, &map.mode_grid(k))
-            .map_err(CliError::failure)?;
+        heat_map(
+            &args.out.join(format!("f{}.svg", k + 1)),
+            &title,
+            "alpha (deg)",
+            "beta (deg)",
+            "Hz",
+            &spec.alpha_deg,
+            &spec.beta_deg,
+            &map.mode_grid(k),
+        )
+        .map_err(CliError::failure)?;
         if let Some((max, min)) = map.extremes(k) {
             modes.push(serde_json::json!({
                 "mode": k + 1,

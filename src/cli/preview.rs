@@ -8,7 +8,9 @@ use super::ik::{load_mechanism, parse_pose};
 use super::{CliError, CliResult};
 use crate::io::tables::{atomic_write_bytes, Table};
 use crate::mechanism::params::TABLE3;
-use crate::study::preview::{elasticities, energy_shares, rank_by, Elasticities, EnergyShares, DEFAULT_REL_STEP, TABLE5_EPSILON_F1};
+use crate::study::preview::{
+    elasticities, energy_shares, rank_by, Elasticities, EnergyShares, DEFAULT_REL_STEP, TABLE5_EPSILON_F1,
+};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -135,7 +137,8 @@ fn markdown(e: &Elasticities, en: &EnergyShares, args: &PreviewArgs) -> String {
     let _ = writeln!(s, "| group | {} |", head.join(" | "));
     let _ = writeln!(s, "|---|{}", "---|---|".repeat(nk));
     for (g, name) in en.groups.iter().enumerate() {
-        let cells: Vec<String> = (0..nk).map(|k| format!("{:.1} | {:.1}", pct(en.strain[g][k]), pct(en.kinetic[g][k]))).collect();
+        let cells: Vec<String> =
+            (0..nk).map(|k| format!("{:.1} | {:.1}", pct(en.strain[g][k]), pct(en.kinetic[g][k]))).collect();
         let _ = writeln!(s, "| {} | {} |", name, cells.join(" | "));
     }
     let _ = writeln!(s, "\n## All elasticities\n");
@@ -164,7 +167,8 @@ pub fn run(args: PreviewArgs) -> CliResult {
     table(&e).write_csv(&args.out.join("elasticities.csv")).map_err(|e| CliError::failure(e.to_string()))?;
     let en = energy_shares(&mech, pose, args.modes).map_err(mech_error)?;
     let md = markdown(&e, &en, &args);
-    atomic_write_bytes(&args.out.join("elasticities.md"), md.as_bytes()).map_err(|e| CliError::failure(e.to_string()))?;
+    atomic_write_bytes(&args.out.join("elasticities.md"), md.as_bytes())
+        .map_err(|e| CliError::failure(e.to_string()))?;
     if !args.quiet {
         print!("{md}");
     }

@@ -42,10 +42,19 @@ pub fn csv(c: &Table2Comparison) -> String {
             let _ = writeln!(
                 s,
                 "{},{},{:.6},{:.6},{:.6},{},{:.4},{},{:.4},{},{:.4},{},{:.4}",
-                row.name, row.pose.z, row.pose.alpha, row.pose.beta, row.pose.gamma, m + 1, ours,
-                row.analytical[m], rel_err(ours, row.analytical[m]),
-                row.simulation[m], rel_err(ours, row.simulation[m]),
-                row.experiment[m], rel_err(ours, row.experiment[m]),
+                row.name,
+                row.pose.z,
+                row.pose.alpha,
+                row.pose.beta,
+                row.pose.gamma,
+                m + 1,
+                ours,
+                row.analytical[m],
+                rel_err(ours, row.analytical[m]),
+                row.simulation[m],
+                rel_err(ours, row.simulation[m]),
+                row.experiment[m],
+                rel_err(ours, row.experiment[m]),
             );
         }
     }
@@ -54,11 +63,17 @@ pub fn csv(c: &Table2Comparison) -> String {
 
 /// Markdown section of one comparison.
 pub fn markdown(name: &str, c: &Table2Comparison) -> String {
-    let mut s = format!("## h_joint = \"{name}\"\n\n| pose | f1 | f2 | f3 | f4 | f5 | f6 |\n|---|---|---|---|---|---|---|\n");
+    let mut s =
+        format!("## h_joint = \"{name}\"\n\n| pose | f1 | f2 | f3 | f4 | f5 | f6 |\n|---|---|---|---|---|---|---|\n");
     for (i, row) in TABLE2.iter().enumerate() {
         let cells: Vec<String> = (0..6)
             .map(|m| match &c.ours[i] {
-                Ok(f) => format!("{:.1} / {:.1} ({:+.0} %)", f[m], row.analytical[m], 100.0 * rel_err(f[m], row.analytical[m])),
+                Ok(f) => format!(
+                    "{:.1} / {:.1} ({:+.0} %)",
+                    f[m],
+                    row.analytical[m],
+                    100.0 * rel_err(f[m], row.analytical[m])
+                ),
                 Err(_) => "failed".to_string(),
             })
             .collect();
@@ -114,15 +129,25 @@ pub fn run(args: Table2Args) -> CliResult {
     md.push_str("## Sensitivity preview: elasticities d ln f / d ln x at pose I\n\n| parameter | f1 | f2 | f3 | f4 | f5 | f6 |\n|---|---|---|---|---|---|---|\n");
     let mut csv_el = String::from("parameter,f1,f2,f3,f4,f5,f6\n");
     for (j, p) in crate::mechanism::params::TABLE3.iter().enumerate() {
-        let _ = writeln!(md, "| {} | {} |", p.name, el[j].iter().map(|v| format!("{v:+.3}")).collect::<Vec<_>>().join(" | "));
-        let _ = writeln!(csv_el, "{},{}", p.name, el[j].iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(","));
+        let _ = writeln!(
+            md,
+            "| {} | {} |",
+            p.name,
+            el[j].iter().map(|v| format!("{v:+.3}")).collect::<Vec<_>>().join(" | ")
+        );
+        let _ =
+            writeln!(csv_el, "{},{}", p.name, el[j].iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(","));
     }
     let path = args.out.join("elasticities_pose_I.csv");
     std::fs::write(&path, csv_el).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
     let path = args.out.join("table2.md");
     std::fs::write(&path, md).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
     if !args.quiet {
-        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "out": args.out, "treatments": summary })).map_err(|e| CliError::failure(e.to_string()))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({ "out": args.out, "treatments": summary }))
+                .map_err(|e| CliError::failure(e.to_string()))?
+        );
     }
     Ok(())
 }

@@ -163,9 +163,8 @@ pub fn select_order(candidates: &[(u8, Accuracy)], rule: SelectionRule) -> Optio
             let best_rs = ok.iter().map(|c| c.1.rs).fold(f64::NEG_INFINITY, f64::max);
             let best_raae = ok.iter().map(|c| c.1.raae).fold(f64::INFINITY, f64::min);
             let best_rmse = ok.iter().map(|c| c.1.rmse).fold(f64::INFINITY, f64::min);
-            let votes = |a: &Accuracy| {
-                (a.rs == best_rs) as u8 + (a.raae == best_raae) as u8 + (a.rmse == best_rmse) as u8
-            };
+            let votes =
+                |a: &Accuracy| (a.rs == best_rs) as u8 + (a.raae == best_raae) as u8 + (a.rmse == best_rmse) as u8;
             let max_votes = ok.iter().map(|c| votes(&c.1)).max().unwrap_or(0);
             ok.iter().find(|c| votes(&c.1) == max_votes).map(|c| c.0)
         }

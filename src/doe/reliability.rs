@@ -225,7 +225,11 @@ fn coded_moments(space: &DesignSpace, moments: &InputMoments) -> (Vec<f64>, Vec<
 
 /// Exact mean and variance of the surrogate's response f(X) (response unit and its square) for
 /// independent inputs of the space's distribution families with the given moments.
-pub fn exact_moments(surface: &ResponseSurface, space: &DesignSpace, moments: &InputMoments) -> Result<(f64, f64), DoeError> {
+pub fn exact_moments(
+    surface: &ResponseSurface,
+    space: &DesignSpace,
+    moments: &InputMoments,
+) -> Result<(f64, f64), DoeError> {
     check(surface, space, moments)?;
     let fam: Vec<Distribution> = space.parameters.iter().map(|p| p.distribution).collect();
     let (mc, vc, _) = coded_moments(space, moments);

@@ -152,12 +152,24 @@ fn push_block<const N: usize>(out: &mut Vec<(usize, usize, f64)>, nodes: &[usize
 }
 
 /// Element matrices of beam `e` in the nodes' DoF axes, with its node positions.
-pub fn beam_blocks(model: &FrameModel, map: &DofMap, e: usize) -> Result<([usize; 2], Mat12, Mat12, beam::BeamMatrices), FeError> {
+pub fn beam_blocks(
+    model: &FrameModel,
+    map: &DofMap,
+    e: usize,
+) -> Result<([usize; 2], Mat12, Mat12, beam::BeamMatrices), FeError> {
     let b = &model.beams[e];
     let pi = map.node_or(b.nodes[0], "element")?;
     let pj = map.node_or(b.nodes[1], "element")?;
-    let mat = model.materials.get(b.material).ok_or(FeError::UnknownRef { element: b.id, what: "material", index: b.material })?;
-    let sec = model.sections.get(b.section).ok_or(FeError::UnknownRef { element: b.id, what: "section", index: b.section })?;
+    let mat = model.materials.get(b.material).ok_or(FeError::UnknownRef {
+        element: b.id,
+        what: "material",
+        index: b.material,
+    })?;
+    let sec = model.sections.get(b.section).ok_or(FeError::UnknownRef {
+        element: b.id,
+        what: "section",
+        index: b.section,
+    })?;
     let bm = beam::beam_matrices(model.nodes[pi].xyz, model.nodes[pj].xyz, b.vecxz, mat.e, mat.g, mat.rho, sec)
         .map_err(|err| FeError::Element { element: b.id, err })?;
     let mut k = bm.k;
@@ -231,7 +243,12 @@ mod tests {
 
     #[test]
     fn lumped_mass_matches_rigid_body_formula() {
-        let nm = NodalMass { node: 1, mass: [2.0; 3], inertia: [[0.3, 0.01, 0.0], [0.01, 0.4, 0.02], [0.0, 0.02, 0.5]], offset: [0.1, -0.2, 0.3] };
+        let nm = NodalMass {
+            node: 1,
+            mass: [2.0; 3],
+            inertia: [[0.3, 0.01, 0.0], [0.01, 0.4, 0.02], [0.0, 0.02, 0.5]],
+            offset: [0.1, -0.2, 0.3],
+        };
         let m = lumped_mass_matrix(&nm);
         let s = skew(Vector3::from(nm.offset));
         let j = Matrix3::from_fn(|r, c| nm.inertia[r][c]);

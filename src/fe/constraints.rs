@@ -43,7 +43,9 @@ impl Reduction {
             status[i] = Status::Fixed;
         }
         for (c, con) in model.constraints.iter().enumerate() {
-            let i = map.dof(con.slave_node, con.slave_dof).ok_or_else(|| bad(map, "constraint slave", con.slave_node, con.slave_dof))?;
+            let i = map
+                .dof(con.slave_node, con.slave_dof)
+                .ok_or_else(|| bad(map, "constraint slave", con.slave_node, con.slave_dof))?;
             match status[i] {
                 Status::Fixed => return Err(FeError::FixedSlave { node: con.slave_node, dof: con.slave_dof }),
                 Status::Slave(_) => return Err(FeError::SlaveTwice { node: con.slave_node, dof: con.slave_dof }),
@@ -71,12 +73,22 @@ impl Reduction {
         for i in 0..n {
             resolve(i, model, map, &status, &mut rows, &mut visiting, 0)?;
         }
-        Ok(Reduction { n_full: n, n_reduced: free.len(), rows: rows.into_iter().map(|r| r.unwrap_or_default()).collect(), free })
+        Ok(Reduction {
+            n_full: n,
+            n_reduced: free.len(),
+            rows: rows.into_iter().map(|r| r.unwrap_or_default()).collect(),
+            free,
+        })
     }
 
     /// T as a sparse `n_full x n_reduced` matrix.
     pub fn t_matrix(&self) -> SparseColMat<usize, f64> {
-        let trip: Vec<_> = self.rows.iter().enumerate().flat_map(|(i, r)| r.iter().map(move |&(j, v)| Triplet::new(i, j, v))).collect();
+        let trip: Vec<_> = self
+            .rows
+            .iter()
+            .enumerate()
+            .flat_map(|(i, r)| r.iter().map(move |&(j, v)| Triplet::new(i, j, v)))
+            .collect();
         SparseColMat::try_new_from_triplets(self.n_full, self.n_reduced, &trip).expect("valid triplets")
     }
 
@@ -95,7 +107,8 @@ impl Reduction {
 
     /// `T^T A T` as a sparse matrix (duplicates summed).
     pub fn reduce_matrix(&self, a: &[(usize, usize, f64)]) -> SparseColMat<usize, f64> {
-        SparseColMat::try_new_from_triplets(self.n_reduced, self.n_reduced, &self.reduce_triplets(a)).expect("valid triplets")
+        SparseColMat::try_new_from_triplets(self.n_reduced, self.n_reduced, &self.reduce_triplets(a))
+            .expect("valid triplets")
     }
 
     /// `T^T f`.
@@ -188,7 +201,11 @@ mod tests {
         }
     }
     fn con(sn: usize, sd: usize, terms: &[(usize, usize, f64)]) -> Constraint {
-        Constraint { slave_node: sn, slave_dof: sd, terms: terms.iter().map(|&(node, dof, coef)| Term { node, dof, coef }).collect() }
+        Constraint {
+            slave_node: sn,
+            slave_dof: sd,
+            terms: terms.iter().map(|&(node, dof, coef)| Term { node, dof, coef }).collect(),
+        }
     }
 
     #[test]

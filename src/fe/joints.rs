@@ -123,7 +123,12 @@ pub fn revolute(model: &FrameModel, master: usize, slave: usize, axis: [f64; 3])
 
 /// Cylindrical joint (eq. (24)): translation along and rotation about `axis` free, the other
 /// four relative DoFs zero.
-pub fn cylindrical(model: &FrameModel, master: usize, slave: usize, axis: [f64; 3]) -> Result<Vec<Constraint>, FeError> {
+pub fn cylindrical(
+    model: &FrameModel,
+    master: usize,
+    slave: usize,
+    axis: [f64; 3],
+) -> Result<Vec<Constraint>, FeError> {
     let a = unit_axis(axis)?;
     let p = pair(model, master, slave)?;
     let mut out = free_along(&p, &a, 0).0;
@@ -134,7 +139,13 @@ pub fn cylindrical(model: &FrameModel, master: usize, slave: usize, axis: [f64; 
 /// Helical (H) joint, eqs. (15)-(16), (25): with `phi` the relative rotation of the nut about
 /// the screw axis, the nut's axial displacement is the screw's plus `lead / (2 pi) * phi`
 /// (lead in m per turn), the other two translations and rotations are equal.
-pub fn helical(model: &FrameModel, screw: usize, nut: usize, axis: [f64; 3], lead: f64) -> Result<Vec<Constraint>, FeError> {
+pub fn helical(
+    model: &FrameModel,
+    screw: usize,
+    nut: usize,
+    axis: [f64; 3],
+    lead: f64,
+) -> Result<Vec<Constraint>, FeError> {
     if !lead.is_finite() {
         return Err(FeError::BadValue { what: "joint", index: 0, field: "lead", value: lead });
     }

@@ -190,7 +190,9 @@ impl FrameModel {
             }
         }
         for (i, s) in self.sections.iter().enumerate() {
-            for (field, v, zero_ok) in [("A", s.a, false), ("Iy", s.iy, false), ("Iz", s.iz, false), ("J", s.j, false), ("Ip", s.ip, true)] {
+            for (field, v, zero_ok) in
+                [("A", s.a, false), ("Iy", s.iy, false), ("Iz", s.iz, false), ("J", s.j, false), ("Ip", s.ip, true)]
+            {
                 if !v.is_finite() || v < 0.0 || (v == 0.0 && !zero_ok) {
                     return Err(bad("section", i, field, v));
                 }
@@ -264,12 +266,18 @@ impl FrameModel {
             [[b[(0, 0)], b[(0, 1)], b[(0, 2)]], [b[(1, 0)], b[(1, 1)], b[(1, 2)]], [b[(2, 0)], b[(2, 1)], b[(2, 2)]]]
         };
         let mut out = self.clone();
-        let framed: std::collections::HashSet<usize> = self.nodes.iter().filter(|n| n.frame.is_some()).map(|n| n.id).collect();
+        let framed: std::collections::HashSet<usize> =
+            self.nodes.iter().filter(|n| n.frame.is_some()).map(|n| n.id).collect();
         for n in &mut out.nodes {
             n.xyz = v(n.xyz);
             if with_frames || n.frame.is_some() {
-                let f = n.frame.map(|f| Matrix3::from_fn(|i, j| f[i][j])).unwrap_or_else(Matrix3::identity) * rm.transpose();
-                n.frame = Some([[f[(0, 0)], f[(0, 1)], f[(0, 2)]], [f[(1, 0)], f[(1, 1)], f[(1, 2)]], [f[(2, 0)], f[(2, 1)], f[(2, 2)]]]);
+                let f = n.frame.map(|f| Matrix3::from_fn(|i, j| f[i][j])).unwrap_or_else(Matrix3::identity)
+                    * rm.transpose();
+                n.frame = Some([
+                    [f[(0, 0)], f[(0, 1)], f[(0, 2)]],
+                    [f[(1, 0)], f[(1, 1)], f[(1, 2)]],
+                    [f[(2, 0)], f[(2, 1)], f[(2, 2)]],
+                ]);
             }
         }
         for b in &mut out.beams {

@@ -156,7 +156,8 @@ struct LoadJ {
 /// Read and validate a frame file.
 pub fn read_frame(path: &Path) -> Result<FrameModel, FrameJsonError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| FrameJsonError { file: file.clone(), message: format!("cannot read: {e}") })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| FrameJsonError { file: file.clone(), message: format!("cannot read: {e}") })?;
     parse_frame(&text, &file)
 }
 
@@ -178,8 +179,14 @@ fn positive(what: String, v: f64) -> Result<f64, String> {
 
 fn section(name: &str, s: &SecJ) -> Result<Section, String> {
     let base = match (s.shape.as_deref(), s.dy, s.dz, s.d) {
-        (_, Some(dy), Some(dz), _) => Some(Section::solid_rectangle(name, positive(format!("section {name:?} dy"), dy)?, positive(format!("section {name:?} dz"), dz)?)),
-        (Some("solid_circle"), _, _, Some(d)) | (None, None, None, Some(d)) => Some(Section::solid_circle(name, positive(format!("section {name:?} d"), d)?)),
+        (_, Some(dy), Some(dz), _) => Some(Section::solid_rectangle(
+            name,
+            positive(format!("section {name:?} dy"), dy)?,
+            positive(format!("section {name:?} dz"), dz)?,
+        )),
+        (Some("solid_circle"), _, _, Some(d)) | (None, None, None, Some(d)) => {
+            Some(Section::solid_circle(name, positive(format!("section {name:?} d"), d)?))
+        }
         _ => None,
     };
     let get = |field: &str, v: Option<f64>, from: Option<f64>| -> Result<f64, String> {
@@ -258,15 +265,20 @@ fn build(fj: FileJ) -> Result<FrameModel, String> {
         }
         node(e.nodes[0], format!("element {}", e.id))?;
         node(e.nodes[1], format!("element {}", e.id))?;
-        let material = *mat_ix.get(&e.material).ok_or_else(|| format!("element {}: unknown material {:?}", e.id, e.material))?;
-        let section = *sec_ix.get(&e.section).ok_or_else(|| format!("element {}: unknown section {:?}", e.id, e.section))?;
+        let material =
+            *mat_ix.get(&e.material).ok_or_else(|| format!("element {}: unknown material {:?}", e.id, e.material))?;
+        let section =
+            *sec_ix.get(&e.section).ok_or_else(|| format!("element {}: unknown section {:?}", e.id, e.section))?;
         model.beams.push(Beam { id: e.id, nodes: e.nodes, section, material, vecxz: e.vecxz });
     }
     for (i, m) in fj.nodal_masses.iter().enumerate() {
         node(m.node, format!("nodal mass {i}"))?;
         let v = m.m.clone().unwrap_or_default();
         if v.len() != 6 && !(v.len() == 3 && m.inertia.is_some()) {
-            return Err(format!("nodal mass {i} (node {}): \"m\" must list 6 values [mx, my, mz, Ixx, Iyy, Izz]", m.node));
+            return Err(format!(
+                "nodal mass {i} (node {}): \"m\" must list 6 values [mx, my, mz, Ixx, Iyy, Izz]",
+                m.node
+            ));
         }
         if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
             return Err(format!("nodal mass {i} (node {}): masses and inertias must be non-negative", m.node));
@@ -280,7 +292,12 @@ fn build(fj: FileJ) -> Result<FrameModel, String> {
         if let Some(j) = m.inertia {
             inertia = j;
         }
-        model.masses.push(NodalMass { node: m.node, mass: [v[0], v[1], v[2]], inertia, offset: m.offset.unwrap_or([0.0; 3]) });
+        model.masses.push(NodalMass {
+            node: m.node,
+            mass: [v[0], v[1], v[2]],
+            inertia,
+            offset: m.offset.unwrap_or([0.0; 3]),
+        });
     }
     for s in &fj.springs {
         node(s.nodes[0], format!("spring {}", s.id))?;
@@ -295,7 +312,9 @@ fn build(fj: FileJ) -> Result<FrameModel, String> {
                 }
                 m
             }
-            _ => return Err(format!("spring {}: give \"dofs\" with one \"k\" per dof, or \"k\" as a 6x6 matrix", s.id)),
+            _ => {
+                return Err(format!("spring {}: give \"dofs\" with one \"k\" per dof, or \"k\" as a 6x6 matrix", s.id))
+            }
         };
         model.springs.push(Spring { id: s.id, nodes: s.nodes, k });
     }
@@ -322,12 +341,16 @@ fn build(fj: FileJ) -> Result<FrameModel, String> {
         for b in &model.beams {
             let m = &model.materials[b.material];
             if m.rho <= 0.0 {
-                return Err(format!("element {}: material {:?} has zero density and there is no nodal mass (singular mass matrix)", b.id, m.name));
+                return Err(format!(
+                    "element {}: material {:?} has zero density and there is no nodal mass (singular mass matrix)",
+                    b.id, m.name
+                ));
             }
         }
     }
     model.validate().map_err(|e| e.to_string())?;
-    crate::fe::Reduction::new(&model, &crate::fe::DofMap::new(&model).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+    crate::fe::Reduction::new(&model, &crate::fe::DofMap::new(&model).map_err(|e| e.to_string())?)
+        .map_err(|e| e.to_string())?;
     Ok(model)
 }
 

@@ -43,7 +43,12 @@ pub fn read_dense(text: &str) -> Result<(usize, usize, Vec<f64>), String> {
     let header = lines.next().ok_or("empty file")?;
     let symmetric = header.contains("symmetric");
     let mut lines = lines.filter(|l| !l.starts_with('%') && !l.trim().is_empty());
-    let size: Vec<usize> = lines.next().ok_or("no size line")?.split_whitespace().map(|t| t.parse().map_err(|e| format!("{e}"))).collect::<Result<_, _>>()?;
+    let size: Vec<usize> = lines
+        .next()
+        .ok_or("no size line")?
+        .split_whitespace()
+        .map(|t| t.parse().map_err(|e| format!("{e}")))
+        .collect::<Result<_, _>>()?;
     if size.len() != 3 {
         return Err("bad size line".into());
     }

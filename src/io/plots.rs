@@ -39,7 +39,8 @@ pub fn accuracy_by_order(path: &Path, response: &str, rows: &[(u8, [f64; 4])]) -
         let names = ["RS", "RAAE", "RMAE", "RMSE"];
         let colors = [BLUE, RED, GREEN, MAGENTA];
         for k in 0..4 {
-            let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.1[k].is_finite()).map(|r| (r.0 as f64, r.1[k])).collect();
+            let pts: Vec<(f64, f64)> =
+                rows.iter().filter(|r| r.1[k].is_finite()).map(|r| (r.0 as f64, r.1[k])).collect();
             let c = colors[k];
             chart
                 .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
@@ -85,7 +86,12 @@ pub fn predicted_vs_actual(path: &Path, title: &str, pairs: &[(f64, f64)]) -> Re
         chart.configure_mesh().x_desc("actual").y_desc("predicted").draw().map_err(err)?;
         chart.draw_series(LineSeries::new(vec![(lo, lo), (hi, hi)], BLACK.stroke_width(1))).map_err(err)?;
         chart
-            .draw_series(pairs.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).map(|&(a, p)| Circle::new((a, p), 3, BLUE.filled())))
+            .draw_series(
+                pairs
+                    .iter()
+                    .filter(|p| p.0.is_finite() && p.1.is_finite())
+                    .map(|&(a, p)| Circle::new((a, p), 3, BLUE.filled())),
+            )
             .map_err(err)?;
         root.present().map_err(err)?;
     }
@@ -100,7 +106,8 @@ pub fn sensitivity_bars(path: &Path, title: &str, names: &[String], series: &[(&
         let w = (140 + 40 * names.len()).max(600) as u32;
         let root = SVGBackend::with_string(&mut svg, (w, 440)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
-        let ymax = series.iter().flat_map(|s| s.1.iter()).copied().filter(|v| v.is_finite()).fold(1.0f64, f64::max) * 1.1;
+        let ymax =
+            series.iter().flat_map(|s| s.1.iter()).copied().filter(|v| v.is_finite()).fold(1.0f64, f64::max) * 1.1;
         let n = names.len();
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 18))
@@ -202,7 +209,8 @@ pub fn heat_map(
         return Err("plot: heat map grid and values do not match".into());
     }
     let finite: Vec<f64> = values.iter().flatten().flatten().copied().filter(|v| v.is_finite()).collect();
-    let (mut vmin, mut vmax) = finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let (mut vmin, mut vmax) =
+        finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     if finite.is_empty() {
         (vmin, vmax) = (0.0, 1.0);
     }

@@ -90,9 +90,7 @@ impl Table {
     /// Write as CSV (header, full float precision) to `path`, atomically.
     pub fn write_csv(&self, path: &Path) -> Result<(), TableError> {
         let mut df = self.frame()?;
-        atomic_write(path, |f| {
-            CsvWriter::new(f).include_header(true).finish(&mut df).map_err(|e| e.to_string())
-        })
+        atomic_write(path, |f| CsvWriter::new(f).include_header(true).finish(&mut df).map_err(|e| e.to_string()))
     }
 
     /// Write as Parquet to `path`, atomically.

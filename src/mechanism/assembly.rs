@@ -75,7 +75,11 @@ pub fn build_from_ik(mech: &Mechanism, ik: IkSolution) -> BuiltMechanism {
         let (l8, l9) = (bars[k].n[7], bars[k].n[8]);
         b.joint(slider, l8, &[rot]);
         b.joint(slider, l9, &[rot]);
-        b.model.constraints.push(Constraint { slave_node: l9, slave_dof: rot, terms: vec![Term { node: l8, dof: rot, coef: 1.0 }] });
+        b.model.constraints.push(Constraint {
+            slave_node: l9,
+            slave_dof: rot,
+            terms: vec![Term { node: l8, dof: rot, coef: 1.0 }],
+        });
         // Eqs. (32)-(33): S joint as 3 translational springs.
         let ks = mech.stiffness.s_joint;
         b.spring(bars[k].n[1], atp.d[k], diag6([ks[0], ks[1], ks[2], 0.0, 0.0, 0.0]));
@@ -116,12 +120,22 @@ pub struct EvalOptions {
 /// Uses the sparse shift-invert Lanczos route: on this model the dense route (Cholesky of M,
 /// standard problem) loses up to 0.5 % on mode 2, because its error scales with
 /// lambda_max / lambda_min and the model's stiff short members make that ratio ~1e8.
-pub fn evaluate(mech: &Mechanism, design: &[(&str, f64)], pose: Pose, n_modes: usize) -> Result<Evaluation, MechanismError> {
+pub fn evaluate(
+    mech: &Mechanism,
+    design: &[(&str, f64)],
+    pose: Pose,
+    n_modes: usize,
+) -> Result<Evaluation, MechanismError> {
     evaluate_with(mech, design, pose, EvalOptions { n_modes, want_shapes: false, method: Method::ShiftInvert })
 }
 
 /// [`evaluate`] with shapes and the eigen route selectable.
-pub fn evaluate_with(mech: &Mechanism, design: &[(&str, f64)], pose: Pose, opts: EvalOptions) -> Result<Evaluation, MechanismError> {
+pub fn evaluate_with(
+    mech: &Mechanism,
+    design: &[(&str, f64)],
+    pose: Pose,
+    opts: EvalOptions,
+) -> Result<Evaluation, MechanismError> {
     let owned;
     let m = if design.is_empty() {
         mech
@@ -135,12 +149,25 @@ pub fn evaluate_with(mech: &Mechanism, design: &[(&str, f64)], pose: Pose, opts:
     // asked to allow them and the mechanism-mode check is made here instead, on the
     // frequencies: a zero-stiffness mode of this model shows up below 1e-3 Hz, its lowest
     // elastic mode is above 10 Hz in every variant.
-    let res = modal::solve(&built.model, &ModalOptions { n_modes: opts.n_modes, want_shapes: opts.want_shapes, method: opts.method, max_rigid_modes: opts.n_modes })?;
+    let res = modal::solve(
+        &built.model,
+        &ModalOptions {
+            n_modes: opts.n_modes,
+            want_shapes: opts.want_shapes,
+            method: opts.method,
+            max_rigid_modes: opts.n_modes,
+        },
+    )?;
     let zero = res.frequencies_hz.iter().filter(|f| **f < ZERO_MODE_HZ).count();
     if zero > 0 {
         return Err(MechanismError::Modal(ModalError::Mechanism { zero_modes: zero, allowed: 0 }));
     }
-    Ok(Evaluation { actuators_m: built.ik.q, frequencies_hz: res.frequencies_hz, shapes: res.shapes, n_free_dofs: res.n_free_dofs })
+    Ok(Evaluation {
+        actuators_m: built.ik.q,
+        frequencies_hz: res.frequencies_hz,
+        shapes: res.shapes,
+        n_free_dofs: res.n_free_dofs,
+    })
 }
 
 /// The reduced M and K of the mechanism at a pose (for export and checks).

@@ -69,7 +69,8 @@ pub fn build(b: &mut Builder, mech: &Mechanism, ik: &IkSolution) -> AtpNodes {
     let mut dn = [0; 4];
     let mut hub = [0; 4];
     for k in 0..4 {
-        let (centre, rh, sec, body) = if k % 2 == 0 { (b.pos(r6), g.hub_radius_ip1, ip1, r6) } else { (b.pos(r5), g.hub_radius_ip2, ip2, r5) };
+        let (centre, rh, sec, body) =
+            if k % 2 == 0 { (b.pos(r6), g.hub_radius_ip1, ip1, r6) } else { (b.pos(r5), g.hub_radius_ip2, ip2, r5) };
         let dir = (ik.d[k] - centre).normalize();
         dn[k] = b.node(ik.d[k], None);
         hub[k] = b.node(centre + dir * rh, None);

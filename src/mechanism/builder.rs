@@ -76,7 +76,13 @@ impl Builder {
                 self.node(pa + (pb - pa) * t, None)
             };
             let id = self.model.beams.len();
-            self.model.beams.push(Beam { id, nodes: [prev, next], section, material: 0, vecxz: [vecxz.x, vecxz.y, vecxz.z] });
+            self.model.beams.push(Beam {
+                id,
+                nodes: [prev, next],
+                section,
+                material: 0,
+                vecxz: [vecxz.x, vecxz.y, vecxz.z],
+            });
             ids.push(id);
             prev = next;
         }
@@ -91,7 +97,11 @@ impl Builder {
         self.model.masses.push(NodalMass {
             node,
             mass: [m; 3],
-            inertia: [[j[(0, 0)], j[(0, 1)], j[(0, 2)]], [j[(1, 0)], j[(1, 1)], j[(1, 2)]], [j[(2, 0)], j[(2, 1)], j[(2, 2)]]],
+            inertia: [
+                [j[(0, 0)], j[(0, 1)], j[(0, 2)]],
+                [j[(1, 0)], j[(1, 1)], j[(1, 2)]],
+                [j[(2, 0)], j[(2, 1)], j[(2, 2)]],
+            ],
             offset: [0.0; 3],
         });
     }

@@ -61,7 +61,12 @@ pub fn workspace_points(limit_deg: i32, step_deg: i32) -> usize {
 /// Inverse kinematics (eqs. (1)-(6)) over the (alpha, beta) grid -limit..=limit by step
 /// (degrees) at height `z` (m), gamma = 0: (points reached within reach and stroke, largest
 /// horizontal distance of an S joint from its limb's vertical line over the reached points, m).
-pub fn workspace_reached(k: &crate::kinematics::KinematicParams, z: f64, limit_deg: i32, step_deg: i32) -> (usize, f64) {
+pub fn workspace_reached(
+    k: &crate::kinematics::KinematicParams,
+    z: f64,
+    limit_deg: i32,
+    step_deg: i32,
+) -> (usize, f64) {
     let mut n = 0;
     let mut off: f64 = 0.0;
     for ia in (-limit_deg..=limit_deg).step_by(step_deg as usize) {
@@ -140,7 +145,14 @@ pub fn objective(m: &Mechanism, poses: &[usize]) -> f64 {
 
 /// Bounded Nelder-Mead minimisation of `f` over the box [lo, hi] (points are projected onto
 /// the box). Standard coefficients (1, 2, 0.5, 0.5); returns (x, f(x), evaluations).
-pub fn nelder_mead(f: &mut dyn FnMut(&[f64]) -> f64, x0: &[f64], lo: &[f64], hi: &[f64], step: f64, max_evals: usize) -> (Vec<f64>, f64, usize) {
+pub fn nelder_mead(
+    f: &mut dyn FnMut(&[f64]) -> f64,
+    x0: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    step: f64,
+    max_evals: usize,
+) -> (Vec<f64>, f64, usize) {
     let n = x0.len();
     let clamp = |x: &mut Vec<f64>| {
         for i in 0..n {
@@ -251,7 +263,10 @@ pub fn calibrate(base: &Mechanism, params: &[CalParam], max_evals: usize, restar
         if TABLE2.iter().any(|r| k.solve(r.pose).is_err()) {
             return 1e2;
         }
-        if WORKSPACE_GRIDS.iter().any(|&z| workspace_reached(&k, z, WORKSPACE_LIMIT_DEG, WORKSPACE_STEP_DEG).0 < workspace_points(WORKSPACE_LIMIT_DEG, WORKSPACE_STEP_DEG)) {
+        if WORKSPACE_GRIDS.iter().any(|&z| {
+            workspace_reached(&k, z, WORKSPACE_LIMIT_DEG, WORKSPACE_STEP_DEG).0
+                < workspace_points(WORKSPACE_LIMIT_DEG, WORKSPACE_STEP_DEG)
+        }) {
             return 1e2;
         }
         objective(&m, &CALIBRATION_POSES)
@@ -271,7 +286,8 @@ pub fn calibrate(base: &Mechanism, params: &[CalParam], max_evals: usize, restar
         step *= 0.5;
     }
     let mechanism = apply(&x);
-    let values = params.iter().zip(x0.iter().zip(&x)).map(|(p, (a, b))| (p.key, a.exp(), b.exp(), p.lo, p.hi)).collect();
+    let values =
+        params.iter().zip(x0.iter().zip(&x)).map(|(p, (a, b))| (p.key, a.exp(), b.exp(), p.lo, p.hi)).collect();
     Calibration { mechanism, values, objective_start, objective_end: fx, evaluations: evals }
 }
 
@@ -290,9 +306,19 @@ pub fn rewrite_toml(text: &str, values: &[(&str, f64)]) -> String {
             let key = format!("{}.{}", section, k.trim());
             if let Some((_, v)) = values.iter().find(|(kk, _)| *kk == key) {
                 let comment = rest.split_once('#').map(|(_, c)| c.trim().to_string()).unwrap_or_default();
-                let comment = comment.replace("# assumed", "").replace(" assumed", "").replace("  # calibrated", "").replace(" # calibrated", "");
+                let comment = comment
+                    .replace("# assumed", "")
+                    .replace(" assumed", "")
+                    .replace("  # calibrated", "")
+                    .replace(" # calibrated", "");
                 // Shortest round-trip representation: the written file reproduces the fit exactly.
-                let val = if key == "stiffness.s_joint" { format!("[{v:e}, {v:e}, {v:e}]") } else if v.abs() >= 1e3 { format!("{v:e}") } else { format!("{v}") };
+                let val = if key == "stiffness.s_joint" {
+                    format!("[{v:e}, {v:e}, {v:e}]")
+                } else if v.abs() >= 1e3 {
+                    format!("{v:e}")
+                } else {
+                    format!("{v}")
+                };
                 let comment = comment.trim_end_matches("# calibrated").trim().trim_end_matches('#').trim().to_string();
                 new_line = format!("{} = {}  # {}  # calibrated", k.trim_end(), val, comment);
             }

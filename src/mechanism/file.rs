@@ -63,34 +63,67 @@ impl Design {
     /// The values in Table 3 order.
     pub fn to_array(&self) -> [f64; 20] {
         [
-            self.d_sc, self.l_sd1, self.h_sd1, self.b_sd1, self.l_sd2, self.h_sd2, self.b_sd2, self.l_b,
-            self.h_b, self.b_b, self.d_sj, self.l_sj, self.l_ip1, self.h_ip1, self.b_ip1, self.l_ip2,
-            self.h_ip2, self.b_ip2, self.d_hj, self.l_hj,
+            self.d_sc, self.l_sd1, self.h_sd1, self.b_sd1, self.l_sd2, self.h_sd2, self.b_sd2, self.l_b, self.h_b,
+            self.b_b, self.d_sj, self.l_sj, self.l_ip1, self.h_ip1, self.b_ip1, self.l_ip2, self.h_ip2, self.b_ip2,
+            self.d_hj, self.l_hj,
         ]
     }
 
     /// From values in Table 3 order.
     pub fn from_array(v: [f64; 20]) -> Self {
         Design {
-            d_sc: v[0], l_sd1: v[1], h_sd1: v[2], b_sd1: v[3], l_sd2: v[4], h_sd2: v[5], b_sd2: v[6],
-            l_b: v[7], h_b: v[8], b_b: v[9], d_sj: v[10], l_sj: v[11], l_ip1: v[12], h_ip1: v[13],
-            b_ip1: v[14], l_ip2: v[15], h_ip2: v[16], b_ip2: v[17], d_hj: v[18], l_hj: v[19],
+            d_sc: v[0],
+            l_sd1: v[1],
+            h_sd1: v[2],
+            b_sd1: v[3],
+            l_sd2: v[4],
+            h_sd2: v[5],
+            b_sd2: v[6],
+            l_b: v[7],
+            h_b: v[8],
+            b_b: v[9],
+            d_sj: v[10],
+            l_sj: v[11],
+            l_ip1: v[12],
+            h_ip1: v[13],
+            b_ip1: v[14],
+            l_ip2: v[15],
+            h_ip2: v[16],
+            b_ip2: v[17],
+            d_hj: v[18],
+            l_hj: v[19],
         }
     }
 
     fn get_mut(&mut self, i: usize) -> &mut f64 {
         match i {
-            0 => &mut self.d_sc, 1 => &mut self.l_sd1, 2 => &mut self.h_sd1, 3 => &mut self.b_sd1,
-            4 => &mut self.l_sd2, 5 => &mut self.h_sd2, 6 => &mut self.b_sd2, 7 => &mut self.l_b,
-            8 => &mut self.h_b, 9 => &mut self.b_b, 10 => &mut self.d_sj, 11 => &mut self.l_sj,
-            12 => &mut self.l_ip1, 13 => &mut self.h_ip1, 14 => &mut self.b_ip1, 15 => &mut self.l_ip2,
-            16 => &mut self.h_ip2, 17 => &mut self.b_ip2, 18 => &mut self.d_hj, _ => &mut self.l_hj,
+            0 => &mut self.d_sc,
+            1 => &mut self.l_sd1,
+            2 => &mut self.h_sd1,
+            3 => &mut self.b_sd1,
+            4 => &mut self.l_sd2,
+            5 => &mut self.h_sd2,
+            6 => &mut self.b_sd2,
+            7 => &mut self.l_b,
+            8 => &mut self.h_b,
+            9 => &mut self.b_b,
+            10 => &mut self.d_sj,
+            11 => &mut self.l_sj,
+            12 => &mut self.l_ip1,
+            13 => &mut self.h_ip1,
+            14 => &mut self.b_ip1,
+            15 => &mut self.l_ip2,
+            16 => &mut self.h_ip2,
+            17 => &mut self.b_ip2,
+            18 => &mut self.d_hj,
+            _ => &mut self.l_hj,
         }
     }
 
     /// Set a parameter by its Table 3 name.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), FileError> {
-        let i = TABLE3.iter().position(|p| p.name == name).ok_or_else(|| FileError::UnknownParameter(name.to_string()))?;
+        let i =
+            TABLE3.iter().position(|p| p.name == name).ok_or_else(|| FileError::UnknownParameter(name.to_string()))?;
         *self.get_mut(i) = value;
         Ok(())
     }
@@ -353,7 +386,11 @@ impl Mechanism {
         }
         nonneg("geometry.out_part_height", g.out_part_height)?;
         if d.l_hj <= g.out_part_height + g.e0 + 0.5 * g.p_hc.abs() {
-            return Err(bad("design.l_hj", d.l_hj, "the central screw must reach in-part 1 for |gamma| <= pi (l_hj > out_part_height + e0 + p_hc / 2)"));
+            return Err(bad(
+                "design.l_hj",
+                d.l_hj,
+                "the central screw must reach in-part 1 for |gamma| <= pi (l_hj > out_part_height + e0 + p_hc / 2)",
+            ));
         }
         Ok(())
     }

@@ -6,14 +6,16 @@
 pub mod assembly;
 pub mod atp;
 pub mod bar;
-pub mod calibrate;
 pub mod builder;
+pub mod calibrate;
 pub mod diagnostics;
 pub mod file;
 pub mod paper;
 pub mod params;
 pub mod translation;
 
-pub use assembly::{build, evaluate, evaluate_with, reduced_system, BuiltMechanism, EvalOptions, Evaluation, MechanismError};
-pub use file::{ColumnTop, Design, FileError, HJointMode, Mechanism};
 pub use crate::kinematics::Pose;
+pub use assembly::{
+    build, evaluate, evaluate_with, reduced_system, BuiltMechanism, EvalOptions, Evaluation, MechanismError,
+};
+pub use file::{ColumnTop, Design, FileError, HJointMode, Mechanism};

@@ -1,12 +1,12 @@
 //! Dense route: `M = L L^T` (faer Cholesky), `C = L^-1 K L^-T`, `C y = lambda y` (faer
 //! self-adjoint eigensolver), `phi = L^-T y`. All with `Par::Seq`.
 
+use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltRegularization};
 use faer::linalg::evd::{self_adjoint_evd, self_adjoint_evd_scratch, ComputeEigenvectors};
 use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::sparse::SparseColMat;
-use faer::diag::Diag;
 use faer::{Mat, Par};
 
 use super::{check_zero_modes, lambda_scale, Eigen, ModalError};
@@ -28,7 +28,8 @@ pub fn cholesky_lower(a: &Mat<f64>) -> Option<Mat<f64>> {
     let n = a.nrows();
     let mut l = a.clone();
     let mut buf = MemBuffer::new(cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default()));
-    cholesky_in_place(l.as_mut(), LltRegularization::default(), Par::Seq, MemStack::new(&mut buf), Default::default()).ok()?;
+    cholesky_in_place(l.as_mut(), LltRegularization::default(), Par::Seq, MemStack::new(&mut buf), Default::default())
+        .ok()?;
     for j in 0..n {
         for i in 0..j {
             l[(i, j)] = 0.0;
@@ -52,7 +53,14 @@ pub fn eigen(
 }
 
 /// [`eigen`] on dense matrices; `scale` is the zero-mode scale (`max K_ii/M_ii`).
-pub fn eigen_dense(k: &Mat<f64>, m: &Mat<f64>, nev: usize, want_vectors: bool, max_rigid_modes: usize, scale: f64) -> Result<Eigen, ModalError> {
+pub fn eigen_dense(
+    k: &Mat<f64>,
+    m: &Mat<f64>,
+    nev: usize,
+    want_vectors: bool,
+    max_rigid_modes: usize,
+    scale: f64,
+) -> Result<Eigen, ModalError> {
     let n = k.nrows();
     if n == 0 {
         return Ok(Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(0, 0)) });
@@ -75,7 +83,8 @@ pub fn eigen_dense(k: &Mat<f64>, m: &Mat<f64>, nev: usize, want_vectors: bool, m
     }
     let mut s = Diag::<f64>::zeros(n);
     let mut u = Mat::<f64>::zeros(n, n);
-    let mut buf = MemBuffer::new(self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, Par::Seq, Default::default()));
+    let mut buf =
+        MemBuffer::new(self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, Par::Seq, Default::default()));
     self_adjoint_evd(c.as_ref(), s.as_mut(), Some(u.as_mut()), Par::Seq, MemStack::new(&mut buf), Default::default())
         .map_err(|_| ModalError::NoConvergence { converged: 0, wanted: nev, steps: 0 })?;
     let all: Vec<f64> = (0..n).map(|i| s.column_vector()[i]).collect();

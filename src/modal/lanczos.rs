@@ -47,12 +47,22 @@ impl SparseLlt {
 pub fn sparse_llt(a: &SparseColMat<usize, f64>, symbolic: Option<&Arc<SymbolicCholesky<usize>>>) -> Option<SparseLlt> {
     let symbolic = match symbolic {
         Some(s) => s.clone(),
-        None => Arc::new(factorize_symbolic_cholesky(a.symbolic(), Side::Lower, Default::default(), Default::default()).ok()?),
+        None => Arc::new(
+            factorize_symbolic_cholesky(a.symbolic(), Side::Lower, Default::default(), Default::default()).ok()?,
+        ),
     };
     let mut values = vec![0.0f64; symbolic.len_val()];
     let mut buf = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()));
     symbolic
-        .factorize_numeric_llt(&mut values, a.as_ref(), Side::Lower, LltRegularization::default(), Par::Seq, MemStack::new(&mut buf), Default::default())
+        .factorize_numeric_llt(
+            &mut values,
+            a.as_ref(),
+            Side::Lower,
+            LltRegularization::default(),
+            Par::Seq,
+            MemStack::new(&mut buf),
+            Default::default(),
+        )
         .ok()?;
     if values.iter().any(|v| !v.is_finite()) {
         return None;
@@ -136,7 +146,8 @@ impl ShiftInvert {
         let (cp, ri) = (a.symbolic().col_ptr(), a.symbolic().row_idx());
         let hit = matches!(&self.cached, Some((c, r, _)) if c.as_slice() == cp && r.as_slice() == ri);
         if !hit {
-            let s = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, Default::default(), Default::default()).ok()?;
+            let s =
+                factorize_symbolic_cholesky(a.symbolic(), Side::Lower, Default::default(), Default::default()).ok()?;
             self.cached = Some((cp.to_vec(), ri.to_vec(), Arc::new(s)));
         }
         sparse_llt(a, self.cached.as_ref().map(|c| &c.2))
@@ -209,7 +220,13 @@ fn m_orthogonalize(w: &mut [f64], q: &[Vec<f64>], mq: &[Vec<f64>]) {
 
 /// Returns the `want` lowest values `1/theta` of the shift-inverted problem, ascending,
 /// optional vectors (columns, M-orthonormal) and the number of Lanczos steps.
-fn lanczos(llt: &SparseLlt, m: &SparseColMat<usize, f64>, n: usize, want: usize, want_vectors: bool) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
+fn lanczos(
+    llt: &SparseLlt,
+    m: &SparseColMat<usize, f64>,
+    n: usize,
+    want: usize,
+    want_vectors: bool,
+) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
     let max_steps = n;
     let mut q: Vec<Vec<f64>> = Vec::new(); // M-orthonormal basis
     let mut mq: Vec<Vec<f64>> = Vec::new(); // M q_j
@@ -258,7 +275,9 @@ fn lanczos(llt: &SparseLlt, m: &SparseColMat<usize, f64>, n: usize, want: usize,
             });
             let eig = nalgebra::SymmetricEigen::new(t);
             let mut idx: Vec<usize> = (0..steps).collect();
-            idx.sort_by(|&a, &c| eig.eigenvalues[c].partial_cmp(&eig.eigenvalues[a]).unwrap_or(std::cmp::Ordering::Equal));
+            idx.sort_by(|&a, &c| {
+                eig.eigenvalues[c].partial_cmp(&eig.eigenvalues[a]).unwrap_or(std::cmp::Ordering::Equal)
+            });
             let top: Vec<usize> = idx.into_iter().take(want).collect();
             let converged = top
                 .iter()

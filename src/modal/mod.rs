@@ -146,7 +146,11 @@ pub fn lambda_scale(k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>) 
     let dk = diag(k);
     let dm = diag(m);
     let s = dk.iter().zip(&dm).filter(|(_, &b)| b > 0.0).map(|(a, b)| a.abs() / b).fold(0.0, f64::max);
-    if s > 0.0 { s } else { 1.0 }
+    if s > 0.0 {
+        s
+    } else {
+        1.0
+    }
 }
 
 /// Diagonal of a sparse matrix.

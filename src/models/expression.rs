@@ -110,10 +110,7 @@ impl Model for ExpressionModel {
         for f in &self.formulas {
             vars.clear();
             vars.extend(f.positions.iter().map(|&i| x[i]));
-            let v = f
-                .expr
-                .eval(&vars)
-                .map_err(|e| EvalError::Model(format!("response {}: {}", f.name, e)))?;
+            let v = f.expr.eval(&vars).map_err(|e| EvalError::Model(format!("response {}: {}", f.name, e)))?;
             y.push(v);
         }
         check_finite(&self.response_names(), y)
@@ -175,11 +172,9 @@ mod tests {
     #[test]
     fn evaluates_by_parameter_name_not_alphabet() {
         // Parameters in non-alphabetical order: b first.
-        let m = ExpressionModel::new(
-            &names(&["b", "a"]),
-            &[("y".into(), "a - 2*b".into()), ("z".into(), "b^2".into())],
-        )
-        .unwrap();
+        let m =
+            ExpressionModel::new(&names(&["b", "a"]), &[("y".into(), "a - 2*b".into()), ("z".into(), "b^2".into())])
+                .unwrap();
         assert_eq!(m.evaluate(&[3.0, 10.0]).unwrap(), vec![4.0, 9.0]);
         assert_eq!(m.response_names(), names(&["y", "z"]));
     }
@@ -202,11 +197,8 @@ mod tests {
 
     #[test]
     fn ishigami_formula_matches_definition() {
-        let m = ExpressionModel::new(
-            &names(&["x1", "x2", "x3"]),
-            &[("f".into(), analytic::ishigami(7.0, 0.1))],
-        )
-        .unwrap();
+        let m =
+            ExpressionModel::new(&names(&["x1", "x2", "x3"]), &[("f".into(), analytic::ishigami(7.0, 0.1))]).unwrap();
         let x: [f64; 3] = [0.3, -1.2, 2.0];
         let want = x[0].sin() + 7.0 * x[1].sin().powi(2) + 0.1 * x[2].powi(4) * x[0].sin();
         assert!((m.evaluate(&x).unwrap()[0] - want).abs() < 1e-12);

@@ -103,8 +103,8 @@ impl Model for PaquadModel {
         let n_modes = self.config.frequencies.iter().copied().max().unwrap_or(1);
         let mut out = Vec::with_capacity(self.config.poses.len() * self.config.frequencies.len());
         for pose in &self.config.poses {
-            let ev = crate::mechanism::evaluate(&mech, &[], *pose, n_modes)
-                .map_err(|e| EvalError::Model(e.to_string()))?;
+            let ev =
+                crate::mechanism::evaluate(&mech, &[], *pose, n_modes).map_err(|e| EvalError::Model(e.to_string()))?;
             for &f in &self.config.frequencies {
                 out.push(ev.frequencies_hz[f - 1]);
             }

@@ -6,9 +6,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::doe::{
-    accuracy, monte_carlo, rank, reliability, select, select_order, stream_seed, Accuracy, DesignSpace,
-    InputMoments, MomentMethod, MonteCarlo, PolynomialBasis, RankBy, RankedVariable, Reliability,
-    ResponseSurface, Selection, SelectionRule, Thresholds,
+    accuracy, monte_carlo, rank, reliability, select, select_order, stream_seed, Accuracy, DesignSpace, InputMoments,
+    MomentMethod, MonteCarlo, PolynomialBasis, RankBy, RankedVariable, Reliability, ResponseSurface, Selection,
+    SelectionRule, Thresholds,
 };
 use crate::mechanism::params::TABLE3;
 
@@ -185,7 +185,11 @@ fn summary(method: &str, r: &Reliability) -> ReliabilitySummary {
 }
 
 /// Run the analysis. `records[i]` is the record of design point `i`.
-pub fn analyze(cfg: &StudyConfig, design: &StudyDesign, records: &[Record]) -> Result<(Analysis, AnalysisDetail), String> {
+pub fn analyze(
+    cfg: &StudyConfig,
+    design: &StudyDesign,
+    records: &[Record],
+) -> Result<(Analysis, AnalysisDetail), String> {
     let t0 = std::time::Instant::now();
     let space = &design.space;
     let dim = space.dim();
@@ -284,18 +288,20 @@ pub fn analyze(cfg: &StudyConfig, design: &StudyDesign, records: &[Record]) -> R
             s
         } else {
             match cfg.surrogate.selection {
-                SelectionKind::Paper => match select_order(&cands, SelectionRule::Paper { thresholds: Thresholds::default() }) {
-                    Some(o) => Some(o),
-                    None => {
-                        let o = by_rmse(&cands).or(fitted.last().copied());
-                        if let Some(o) = o {
-                            notes.push(format!(
+                SelectionKind::Paper => {
+                    match select_order(&cands, SelectionRule::Paper { thresholds: Thresholds::default() }) {
+                        Some(o) => Some(o),
+                        None => {
+                            let o = by_rmse(&cands).or(fitted.last().copied());
+                            if let Some(o) = o {
+                                notes.push(format!(
                                 "{response}: no order meets all Table 4 thresholds; order {o} (smallest validation RMSE) is used"
                             ));
+                            }
+                            o
                         }
-                        o
                     }
-                },
+                }
                 SelectionKind::Rmse => by_rmse(&cands).or(fitted.last().copied()),
             }
         };
@@ -341,7 +347,14 @@ pub fn analyze(cfg: &StudyConfig, design: &StudyDesign, records: &[Record]) -> R
                         .map(|r| r.name)
                         .collect();
                         let mc = (rel.monte_carlo > 0).then(|| {
-                            monte_carlo(surface, space, rel.allowable, &moments, rel.monte_carlo, stream_seed(cfg.seed, MONTE_CARLO_STREAM))
+                            monte_carlo(
+                                surface,
+                                space,
+                                rel.allowable,
+                                &moments,
+                                rel.monte_carlo,
+                                stream_seed(cfg.seed, MONTE_CARLO_STREAM),
+                            )
                         });
                         let rows = (0..dim)
                             .map(|j| SensitivityRow {
@@ -351,7 +364,11 @@ pub fn analyze(cfg: &StudyConfig, design: &StudyDesign, records: &[Record]) -> R
                                 epsilon: chosen.epsilon[j],
                                 epsilon_mean: chosen.epsilon_mean[j],
                                 epsilon_variance: chosen.epsilon_variance[j],
-                                rank: ranked.iter().find(|r| r.name == space.parameters[j].name).map(|r| r.rank).unwrap_or(0),
+                                rank: ranked
+                                    .iter()
+                                    .find(|r| r.name == space.parameters[j].name)
+                                    .map(|r| r.rank)
+                                    .unwrap_or(0),
                                 kappa_fosm: fosm.kappa[j],
                                 sigma_fosm: fosm.sigma[j],
                                 epsilon_fosm: fosm.epsilon[j],
@@ -432,6 +449,11 @@ mod accuracy_nan {
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Accuracy>, D::Error> {
         let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
-        Ok(Option::<Raw>::deserialize(d)?.map(|r| Accuracy { rs: nan(r.rs), raae: nan(r.raae), rmae: nan(r.rmae), rmse: nan(r.rmse) }))
+        Ok(Option::<Raw>::deserialize(d)?.map(|r| Accuracy {
+            rs: nan(r.rs),
+            raae: nan(r.raae),
+            rmae: nan(r.rmae),
+            rmse: nan(r.rmse),
+        }))
     }
 }

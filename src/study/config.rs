@@ -104,11 +104,7 @@ impl<'a> Locator<'a> {
         ConfigError {
             file: self.file.clone(),
             line,
-            location: if field.is_empty() {
-                format!("[{section}] ")
-            } else {
-                format!("[{section}] {field}: ")
-            },
+            location: if field.is_empty() { format!("[{section}] ") } else { format!("[{section}] {field}: ") },
             message: message.into(),
         }
     }
@@ -534,7 +530,11 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
     // [study]
     let name = raw.study.name.trim().to_string();
     if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
-        return Err(loc.err("study", "name", format!("must be a non-empty name without slashes, got {:?}", raw.study.name)));
+        return Err(loc.err(
+            "study",
+            "name",
+            format!("must be a non-empty name without slashes, got {:?}", raw.study.name),
+        ));
     }
 
     // [model]
@@ -547,7 +547,11 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
             let mut poses = Vec::new();
             for p in &poses_raw {
                 if p.len() != 4 || p.iter().any(|v| !v.is_finite()) {
-                    return Err(loc.err("model", "poses", format!("each pose is [z, alpha, beta, gamma] (m, rad), 4 finite numbers, got {p:?}")));
+                    return Err(loc.err(
+                        "model",
+                        "poses",
+                        format!("each pose is [z, alpha, beta, gamma] (m, rad), 4 finite numbers, got {p:?}"),
+                    ));
                 }
                 if p[0] <= 0.0 {
                     return Err(loc.err("model", "poses", format!("z must be > 0 m, got {}", p[0])));
@@ -561,13 +565,26 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
                     for item in a {
                         match item.as_str() {
                             Some(s) => v.push(s.to_string()),
-                            None => return Err(loc.err("model", "responses", format!("expected names like \"f1\", got {item}"))),
+                            None => {
+                                return Err(loc.err(
+                                    "model",
+                                    "responses",
+                                    format!("expected names like \"f1\", got {item}"),
+                                ))
+                            }
                         }
                     }
                     v
                 }
                 Some(other) => {
-                    return Err(loc.err("model", "responses", format!("a paquad model takes a list of frequencies like [\"f1\", \"f2\"], got {}", other.type_str())))
+                    return Err(loc.err(
+                        "model",
+                        "responses",
+                        format!(
+                            "a paquad model takes a list of frequencies like [\"f1\", \"f2\"], got {}",
+                            other.type_str()
+                        ),
+                    ))
                 }
             };
             let mut frequencies = Vec::new();
@@ -576,7 +593,13 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
                 match k {
                     Some(k) if !frequencies.contains(&k) => frequencies.push(k),
                     Some(_) => return Err(loc.err("model", "responses", format!("duplicate response {s:?}"))),
-                    None => return Err(loc.err("model", "responses", format!("unknown response {s:?} (expected f1, f2, ...)"))),
+                    None => {
+                        return Err(loc.err(
+                            "model",
+                            "responses",
+                            format!("unknown response {s:?} (expected f1, f2, ...)"),
+                        ))
+                    }
                 }
             }
             if frequencies.is_empty() {
@@ -590,14 +613,32 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
             }
             let table = match &raw.model.responses {
                 Some(toml::Value::Table(t)) => t.clone(),
-                Some(other) => return Err(loc.err("model", "responses", format!("an expression model takes a table name = \"formula\", got {}", other.type_str()))),
-                None => return Err(loc.err("model", "responses", "an expression model needs responses = { name = \"formula\" }")),
+                Some(other) => {
+                    return Err(loc.err(
+                        "model",
+                        "responses",
+                        format!("an expression model takes a table name = \"formula\", got {}", other.type_str()),
+                    ))
+                }
+                None => {
+                    return Err(loc.err(
+                        "model",
+                        "responses",
+                        "an expression model needs responses = { name = \"formula\" }",
+                    ))
+                }
             };
             let mut responses = Vec::new();
             for (k, v) in &table {
                 match v.as_str() {
                     Some(f) => responses.push((k.clone(), f.to_string())),
-                    None => return Err(loc.err("model.responses", k, format!("formula must be a string, got {}", v.type_str()))),
+                    None => {
+                        return Err(loc.err(
+                            "model.responses",
+                            k,
+                            format!("formula must be a string, got {}", v.type_str()),
+                        ))
+                    }
                 }
             }
             if responses.is_empty() {
@@ -633,12 +674,23 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
             return Err(loc.err("parameters", "include", format!("duplicate parameter {n:?}")));
         }
         if is_paquad && design_parameter(n).is_none() {
-            return Err(loc.err("parameters", "include", format!("unknown parameter {n:?} (the Table 3 names are {})", TABLE3.iter().map(|p| p.name).collect::<Vec<_>>().join(", "))));
+            return Err(loc.err(
+                "parameters",
+                "include",
+                format!(
+                    "unknown parameter {n:?} (the Table 3 names are {})",
+                    TABLE3.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                ),
+            ));
         }
     }
     for k in rp.overrides.keys() {
         if !names.contains(k) {
-            let why = if is_paquad && design_parameter(k).is_none() { "unknown parameter" } else { "parameter not in `include`" };
+            let why = if is_paquad && design_parameter(k).is_none() {
+                "unknown parameter"
+            } else {
+                "parameter not in `include`"
+            };
             return Err(loc.err(&format!("parameters.overrides.{k}"), "", format!("{why} {k:?}")));
         }
     }
@@ -648,7 +700,14 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
         let o = rp.overrides.get(n).cloned().unwrap_or_default();
         let t3 = TABLE3.iter().position(|p| p.name == n);
         let t3 = if is_paquad { t3 } else { None };
-        for (k, v) in [("nominal", o.nominal), ("lower", o.lower), ("upper", o.upper), ("mean", o.mean), ("std_dev", o.std_dev), ("relative_range", o.relative_range)] {
+        for (k, v) in [
+            ("nominal", o.nominal),
+            ("lower", o.lower),
+            ("upper", o.upper),
+            ("mean", o.mean),
+            ("std_dev", o.std_dev),
+            ("relative_range", o.relative_range),
+        ] {
             if let Some(v) = v {
                 if !v.is_finite() {
                     return Err(loc.err(&section, k, format!("must be finite, got {v}")));
@@ -660,15 +719,27 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
         let (nominal, distribution) = match kind.as_str() {
             "uniform" => {
                 if o.mean.is_some() || o.std_dev.is_some() {
-                    return Err(loc.err(&section, if o.mean.is_some() { "mean" } else { "std_dev" }, "a uniform parameter takes lower/upper or relative_range, not mean/std_dev"));
+                    return Err(loc.err(
+                        &section,
+                        if o.mean.is_some() { "mean" } else { "std_dev" },
+                        "a uniform parameter takes lower/upper or relative_range, not mean/std_dev",
+                    ));
                 }
                 match (o.lower, o.upper) {
                     (Some(lo), Some(hi)) => {
                         if o.relative_range.is_some() {
-                            return Err(loc.err(&section, "relative_range", "give either lower/upper or relative_range, not both"));
+                            return Err(loc.err(
+                                &section,
+                                "relative_range",
+                                "give either lower/upper or relative_range, not both",
+                            ));
                         }
                         if lo >= hi {
-                            return Err(loc.err(&section, "lower", format!("lower must be < upper, got lower {lo} >= upper {hi}")));
+                            return Err(loc.err(
+                                &section,
+                                "lower",
+                                format!("lower must be < upper, got lower {lo} >= upper {hi}"),
+                            ));
                         }
                         let nom = o.nominal.or(table_nominal).unwrap_or(0.5 * (lo + hi));
                         (nom, DistributionSpec::Uniform { lower: lo, upper: hi })
@@ -678,15 +749,29 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
                     (None, None) => {
                         let nom = match o.nominal.or(table_nominal) {
                             Some(v) => v,
-                            None => return Err(loc.err(&section, "nominal", format!("parameter {n:?} needs lower/upper, or a nominal value with a relative range"))),
+                            None => {
+                                return Err(loc.err(
+                                    &section,
+                                    "nominal",
+                                    format!(
+                                        "parameter {n:?} needs lower/upper, or a nominal value with a relative range"
+                                    ),
+                                ))
+                            }
                         };
                         let r = match o.relative_range {
-                            Some(r) if !(r > 0.0 && r < 1.0) => return Err(loc.err(&section, "relative_range", format!("must be in (0, 1), got {r}"))),
+                            Some(r) if !(r > 0.0 && r < 1.0) => {
+                                return Err(loc.err(&section, "relative_range", format!("must be in (0, 1), got {r}")))
+                            }
                             Some(r) => r,
                             None => rel,
                         };
                         if nom == 0.0 {
-                            return Err(loc.err(&section, "nominal", "a relative range around a nominal value of 0 is empty: give lower/upper"));
+                            return Err(loc.err(
+                                &section,
+                                "nominal",
+                                "a relative range around a nominal value of 0 is empty: give lower/upper",
+                            ));
                         }
                         let (a, b) = (nom * (1.0 - r), nom * (1.0 + r));
                         (nom, DistributionSpec::Uniform { lower: a.min(b), upper: a.max(b) })
@@ -695,7 +780,17 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
             }
             "normal" => {
                 if o.lower.is_some() || o.upper.is_some() || o.relative_range.is_some() {
-                    return Err(loc.err(&section, if o.lower.is_some() { "lower" } else if o.upper.is_some() { "upper" } else { "relative_range" }, "a normal parameter takes mean/std_dev, not bounds"));
+                    return Err(loc.err(
+                        &section,
+                        if o.lower.is_some() {
+                            "lower"
+                        } else if o.upper.is_some() {
+                            "upper"
+                        } else {
+                            "relative_range"
+                        },
+                        "a normal parameter takes mean/std_dev, not bounds",
+                    ));
                 }
                 let mean = match o.mean.or(o.nominal).or(table_nominal) {
                     Some(m) => m,
@@ -707,7 +802,13 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
                 };
                 (o.nominal.unwrap_or(mean), DistributionSpec::Normal { mean, std_dev: sd })
             }
-            other => return Err(loc.err(&section, "distribution", format!("must be \"uniform\" or \"normal\", got {other:?}"))),
+            other => {
+                return Err(loc.err(
+                    &section,
+                    "distribution",
+                    format!("must be \"uniform\" or \"normal\", got {other:?}"),
+                ))
+            }
         };
         if t3.is_some() {
             // Table 3 parameters are dimensions of the structure (m): every value the design can
@@ -715,13 +816,23 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
             // at least 6 standard deviations above 0, the coded range's edge being 3).
             let (key, low) = match distribution {
                 DistributionSpec::Uniform { lower, .. } => (if o.lower.is_some() { "lower" } else { "nominal" }, lower),
-                DistributionSpec::Normal { mean, std_dev } => (if o.mean.is_some() { "mean" } else { "std_dev" }, mean - 6.0 * std_dev),
+                DistributionSpec::Normal { mean, std_dev } => {
+                    (if o.mean.is_some() { "mean" } else { "std_dev" }, mean - 6.0 * std_dev)
+                }
             };
             if nominal <= 0.0 {
-                return Err(loc.err(&section, "nominal", format!("{n} is a dimension (m) and must be > 0, got {nominal}")));
+                return Err(loc.err(
+                    &section,
+                    "nominal",
+                    format!("{n} is a dimension (m) and must be > 0, got {nominal}"),
+                ));
             }
             if low <= 0.0 {
-                return Err(loc.err(&section, key, format!("{n} is a dimension (m): its range must stay > 0, but it reaches {low}")));
+                return Err(loc.err(
+                    &section,
+                    key,
+                    format!("{n} is a dimension (m): its range must stay > 0, but it reaches {low}"),
+                ));
             }
         }
         let unit = o.unit.clone().unwrap_or_else(|| t3.map(|i| TABLE3[i].unit.to_string()).unwrap_or_default());
@@ -746,7 +857,14 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
                 return Err(loc.err(
                     "model",
                     "poses",
-                    format!("pose {} [{}, {}, {}, {}] is unreachable by the nominal design: {e}", i + 1, p.z, p.alpha, p.beta, p.gamma),
+                    format!(
+                        "pose {} [{}, {}, {}, {}] is unreachable by the nominal design: {e}",
+                        i + 1,
+                        p.z,
+                        p.alpha,
+                        p.beta,
+                        p.gamma
+                    ),
                 ));
             }
         }
@@ -788,12 +906,16 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
     let selection = match rs.selection.as_deref().unwrap_or("paper") {
         "paper" => SelectionKind::Paper,
         "rmse" => SelectionKind::Rmse,
-        other => return Err(loc.err("surrogate", "selection", format!("must be \"paper\" or \"rmse\", got {other:?}"))),
+        other => {
+            return Err(loc.err("surrogate", "selection", format!("must be \"paper\" or \"rmse\", got {other:?}")))
+        }
     };
     let order = match rs.order {
         None => None,
         Some(o) if o >= 1 && o <= 4 && orders.contains(&(o as u8)) => Some(o as u8),
-        Some(o) => return Err(loc.err("surrogate", "order", format!("must be one of the fitted orders {orders:?}, got {o}"))),
+        Some(o) => {
+            return Err(loc.err("surrogate", "order", format!("must be one of the fitted orders {orders:?}, got {o}")))
+        }
     };
 
     // [design]
@@ -802,7 +924,13 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
         "lhs" => SamplerKind::Lhs,
         "maximin" => SamplerKind::Maximin,
         "correlation" => SamplerKind::Correlation,
-        other => return Err(loc.err("design", "sampler", format!("must be \"lhs\", \"maximin\" or \"correlation\", got {other:?}"))),
+        other => {
+            return Err(loc.err(
+                "design",
+                "sampler",
+                format!("must be \"lhs\", \"maximin\" or \"correlation\", got {other:?}"),
+            ))
+        }
     };
     let iterations = rd.iterations.unwrap_or(1000);
     if iterations == 0 && sampler != SamplerKind::Lhs {
@@ -815,7 +943,15 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
         match given {
             Some(v) => {
                 if v.len() != given_orders.len() {
-                    return Err(loc.err("design", key, format!("needs one size per order of [surrogate] orders ({}), got {}", given_orders.len(), v.len())));
+                    return Err(loc.err(
+                        "design",
+                        key,
+                        format!(
+                            "needs one size per order of [surrogate] orders ({}), got {}",
+                            given_orders.len(),
+                            v.len()
+                        ),
+                    ));
                 }
                 if let Some(z) = v.iter().find(|&&n| n == 0) {
                     return Err(loc.err("design", key, format!("sizes must be > 0, got {z}")));
@@ -840,7 +976,11 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
     let total = train_total.zip(val_total).and_then(|(a, b)| a.checked_add(b));
     if total.is_none_or(|t| t > 100_000_000) {
         // Name the field that makes the design too big.
-        let key = match (train_total.unwrap_or(usize::MAX) >= val_total.unwrap_or(usize::MAX), rd.train_size.is_some(), rd.validation_size.is_some()) {
+        let key = match (
+            train_total.unwrap_or(usize::MAX) >= val_total.unwrap_or(usize::MAX),
+            rd.train_size.is_some(),
+            rd.validation_size.is_some(),
+        ) {
             (true, true, _) => "train_size",
             (true, false, _) => "train_factor",
             (false, _, true) => "validation_size",
@@ -856,7 +996,17 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
         Some(r) => {
             let idx = match responses.iter().position(|n| *n == r.response) {
                 Some(i) => i,
-                None => return Err(loc.err("reliability", "response", format!("unknown response {:?} (the model's responses are {})", r.response, responses.join(", ")))),
+                None => {
+                    return Err(loc.err(
+                        "reliability",
+                        "response",
+                        format!(
+                            "unknown response {:?} (the model's responses are {})",
+                            r.response,
+                            responses.join(", ")
+                        ),
+                    ))
+                }
             };
             if !r.allowable.is_finite() {
                 return Err(loc.err("reliability", "allowable", format!("must be finite, got {}", r.allowable)));
@@ -865,22 +1015,45 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
                 "distribution" => MomentsSource::Distribution,
                 "table3" => {
                     if let Some(p) = parameters.iter().find(|p| p.table3.is_none()) {
-                        return Err(loc.err("reliability", "moments", format!("\"table3\" needs Table 3 parameters, but {:?} is not one", p.name)));
+                        return Err(loc.err(
+                            "reliability",
+                            "moments",
+                            format!("\"table3\" needs Table 3 parameters, but {:?} is not one", p.name),
+                        ));
                     }
                     MomentsSource::Table3
                 }
-                other => return Err(loc.err("reliability", "moments", format!("must be \"distribution\" or \"table3\", got {other:?}"))),
+                other => {
+                    return Err(loc.err(
+                        "reliability",
+                        "moments",
+                        format!("must be \"distribution\" or \"table3\", got {other:?}"),
+                    ))
+                }
             };
             let method = match r.method.as_deref().unwrap_or("exact") {
                 "exact" => MethodKind::Exact,
                 "fosm" => MethodKind::Fosm,
-                other => return Err(loc.err("reliability", "method", format!("must be \"exact\" or \"fosm\", got {other:?}"))),
+                other => {
+                    return Err(loc.err(
+                        "reliability",
+                        "method",
+                        format!("must be \"exact\" or \"fosm\", got {other:?}"),
+                    ))
+                }
             };
             let mc = r.monte_carlo.unwrap_or(100_000);
             if mc > 100_000_000 {
                 return Err(loc.err("reliability", "monte_carlo", format!("at most 100000000, got {mc}")));
             }
-            Some(ReliabilitySpec { response: r.response.clone(), response_index: idx, allowable: r.allowable, moments, method, monte_carlo: mc })
+            Some(ReliabilitySpec {
+                response: r.response.clone(),
+                response_index: idx,
+                allowable: r.allowable,
+                moments,
+                method,
+                monte_carlo: mc,
+            })
         }
     };
 
@@ -901,7 +1074,13 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
         "global" => RankingKind::Global,
         "mean" => RankingKind::Mean,
         "variance" => RankingKind::Variance,
-        other => return Err(loc.err("export", "ranking", format!("must be \"global\", \"mean\" or \"variance\", got {other:?}"))),
+        other => {
+            return Err(loc.err(
+                "export",
+                "ranking",
+                format!("must be \"global\", \"mean\" or \"variance\", got {other:?}"),
+            ))
+        }
     };
 
     Ok(StudyConfig {
@@ -973,13 +1152,22 @@ mod tests {
     fn design_sizes_that_overflow_are_errors() {
         // Found while fuzzing: the unchecked sum of the set sizes wrapped around below the limit.
         let big = i64::MAX;
-        let e = parse(&format!("{BASE}\n[surrogate]\norders = [1, 2]\n[design]\ntrain_size = [{big}, {big}]\nvalidation_size = [1, 1]\n")).unwrap_err();
-        assert!(e.to_string().contains(&format!("[design] train_size: the design has more than {} points", usize::MAX)), "{e}");
+        let e = parse(&format!(
+            "{BASE}\n[surrogate]\norders = [1, 2]\n[design]\ntrain_size = [{big}, {big}]\nvalidation_size = [1, 1]\n"
+        ))
+        .unwrap_err();
+        assert!(
+            e.to_string().contains(&format!("[design] train_size: the design has more than {} points", usize::MAX)),
+            "{e}"
+        );
         let e = parse(&format!("{BASE}\n[surrogate]\norders = [1, 2]\n[design]\ntrain_factor = 1e300\n")).unwrap_err();
         assert_eq!(e.line, 11, "{e}");
         assert!(e.to_string().contains("[design] train_factor: the design has more than"), "{e}");
         let e = parse(&format!("{BASE}\n[design]\nvalidation_size = [100000000, 1]\n")).unwrap_err();
-        assert!(e.to_string().contains("[design] validation_size: the design has 100000505 points; at most 100000000"), "{e}");
+        assert!(
+            e.to_string().contains("[design] validation_size: the design has 100000505 points; at most 100000000"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! the parameters' distributions. Every design point has a global index: the sets are laid end
 //! to end in the order `train_1, val_1, train_2, val_2, ...` (increasing order).
 
-use crate::doe::{sample, stream_seed, Criterion, DesignSpace, DoeError, Distribution, Parameter, Sampler};
+use crate::doe::{sample, stream_seed, Criterion, DesignSpace, Distribution, DoeError, Parameter, Sampler};
 
 use super::config::{DistributionSpec, SamplerKind, SetSpec, StudyConfig};
 

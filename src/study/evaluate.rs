@@ -98,10 +98,19 @@ pub fn evaluate(
             }
             let (set, x) = design.point(i).ok_or(EvaluateError::BadIndex(i))?;
             let rec = match evaluate_point(model, x) {
-                Ok(y) => Record { index: i, set: set.spec.name.clone(), x: x.to_vec(), status: Status::Ok, y, error: None },
+                Ok(y) => {
+                    Record { index: i, set: set.spec.name.clone(), x: x.to_vec(), status: Status::Ok, y, error: None }
+                }
                 Err(e) => {
                     failed.fetch_add(1, Ordering::Relaxed);
-                    Record { index: i, set: set.spec.name.clone(), x: x.to_vec(), status: Status::Failed, y: vec![], error: Some(e.to_string()) }
+                    Record {
+                        index: i,
+                        set: set.spec.name.clone(),
+                        x: x.to_vec(),
+                        status: Status::Failed,
+                        y: vec![],
+                        error: Some(e.to_string()),
+                    }
                 }
             };
             writer

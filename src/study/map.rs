@@ -232,15 +232,28 @@ fn evaluate_point(mech: &Mechanism, spec: &MapSpec, i: usize) -> MapPoint {
                 _ => PointStatus::Failed,
             };
             // Record the travels when the kinematics did solve (the solve itself failed).
-            let actuators_m = if status == PointStatus::Failed { mech.kinematics().solve(pose).ok().map(|s| s.q) } else { None };
-            MapPoint { alpha_deg: a, beta_deg: b, status, actuators_m, frequencies_hz: Vec::new(), error: Some(e.to_string()) }
+            let actuators_m =
+                if status == PointStatus::Failed { mech.kinematics().solve(pose).ok().map(|s| s.q) } else { None };
+            MapPoint {
+                alpha_deg: a,
+                beta_deg: b,
+                status,
+                actuators_m,
+                frequencies_hz: Vec::new(),
+                error: Some(e.to_string()),
+            }
         }
     }
 }
 
 /// Evaluate the map of `mech` (design already applied) in a pool of `threads` threads,
 /// reporting each finished point to `progress`. Results are identical for any `threads`.
-pub fn compute_map(mech: &Mechanism, spec: &MapSpec, threads: usize, progress: &dyn Progress) -> Result<WorkspaceMap, MapError> {
+pub fn compute_map(
+    mech: &Mechanism,
+    spec: &MapSpec,
+    threads: usize,
+    progress: &dyn Progress,
+) -> Result<WorkspaceMap, MapError> {
     spec.validate()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))

@@ -22,14 +22,14 @@ pub const DEFAULT_REL_STEP: f64 = 1e-3;
 
 /// The paper's Table 5 global index `epsilon_j` of f1 (eq. (46)), in Table 3 order.
 pub const TABLE5_EPSILON_F1: [f64; 20] = [
-    0.0017, 0.0004, 0.0004, 0.0005, 0.0058, 0.0029, 0.0105, 0.0013, 0.0052, 0.0318, 0.0483, 0.0008, 0.0013, 0.0076, 0.0087,
-    0.0625, 1.0, 0.0752, 0.2474, 0.0005,
+    0.0017, 0.0004, 0.0004, 0.0005, 0.0058, 0.0029, 0.0105, 0.0013, 0.0052, 0.0318, 0.0483, 0.0008, 0.0013, 0.0076,
+    0.0087, 0.0625, 1.0, 0.0752, 0.2474, 0.0005,
 ];
 
 /// The paper's Table 5 mean-value index `kappa_j` of f1 (eq. (44)), in Table 3 order.
 pub const TABLE5_KAPPA_F1: [f64; 20] = [
-    0.0024, -0.0005, 0.0006, -0.0006, 0.0082, 0.0041, 0.0148, 0.0019, 0.0073, 0.0449, 0.0684, 0.0011, 0.0018, 0.0107, 0.0123,
-    0.0884, 1.4142, 0.1063, 0.3499, 0.0007,
+    0.0024, -0.0005, 0.0006, -0.0006, 0.0082, 0.0041, 0.0148, 0.0019, 0.0073, 0.0449, 0.0684, 0.0011, 0.0018, 0.0107,
+    0.0123, 0.0884, 1.4142, 0.1063, 0.3499, 0.0007,
 ];
 
 /// The elasticities at one pose.
@@ -76,7 +76,12 @@ fn freqs(mech: &Mechanism, j: usize, value: f64, pose: Pose, n_modes: usize) -> 
 
 /// Elasticities of f1..f`n_modes` to the 20 parameters of `mech` at `pose` (3 x 20 + 1
 /// evaluations, sequential).
-pub fn elasticities(mech: &Mechanism, pose: Pose, n_modes: usize, rel_step: f64) -> Result<Elasticities, MechanismError> {
+pub fn elasticities(
+    mech: &Mechanism,
+    pose: Pose,
+    n_modes: usize,
+    rel_step: f64,
+) -> Result<Elasticities, MechanismError> {
     let nominal = mech.design.to_array();
     let f0 = evaluate(mech, &[], pose, n_modes)?.frequencies_hz;
     let h = rel_step;
@@ -125,7 +130,8 @@ pub fn energy_shares(mech: &Mechanism, pose: Pose, n_modes: usize) -> Result<Ene
     use crate::modal::{self, Method, ModalOptions};
     let built = crate::mechanism::build(mech, pose)?;
     let model = &built.model;
-    let res = modal::solve(model, &ModalOptions { n_modes, want_shapes: true, method: Method::Auto, max_rigid_modes: 0 })?;
+    let res =
+        modal::solve(model, &ModalOptions { n_modes, want_shapes: true, method: Method::Auto, max_rigid_modes: 0 })?;
     let shapes = res.shapes.clone().unwrap_or_default();
     let s_joint: Vec<[usize; 2]> = (0..4).map(|k| [built.bars[k].n[1], built.atp.d[k]]).collect();
     let mass_group = |node: usize| {

@@ -87,7 +87,11 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
     );
     for (resp, sel) in &a.selected {
         let fits: Vec<_> = a.fits.iter().filter(|f| &f.response == resp).collect();
-        let _ = writeln!(s, "### {resp} (selected order: {})\n", sel.map(|o| o.to_string()).unwrap_or_else(|| "none".into()));
+        let _ = writeln!(
+            s,
+            "### {resp} (selected order: {})\n",
+            sel.map(|o| o.to_string()).unwrap_or_else(|| "none".into())
+        );
         // The paper's Table 4 is for the first natural frequency (of the PaQuad model).
         let paper = resp == "f1" && matches!(cfg.model, super::config::ModelSpec::Paquad { .. });
         let mut head = "| metric (accepted level) |".to_string();
@@ -101,8 +105,12 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
             }
         }
         let _ = writeln!(s, "{head}\n{sep}");
-        let rows: [(&str, fn(&crate::doe::Accuracy) -> f64); 4] =
-            [("RS (> 0.9)", |a| a.rs), ("RAAE (< 0.2)", |a| a.raae), ("RMAE (< 0.3)", |a| a.rmae), ("RMSE (< 0.2)", |a| a.rmse)];
+        let rows: [(&str, fn(&crate::doe::Accuracy) -> f64); 4] = [
+            ("RS (> 0.9)", |a| a.rs),
+            ("RAAE (< 0.2)", |a| a.raae),
+            ("RMAE (< 0.3)", |a| a.rmae),
+            ("RMSE (< 0.2)", |a| a.rmse),
+        ];
         for (k, (label, get)) in rows.iter().enumerate() {
             let mut line = format!("| {label} |");
             for f in &fits {
@@ -148,7 +156,14 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
             g(Some(sen.fosm.mu_g)), g(Some(sen.fosm.sigma_g)), g(Some(sen.fosm.beta)), g(Some(sen.fosm.rp)),
         );
         if let Some(mc) = sen.monte_carlo {
-            let _ = writeln!(s, "Monte Carlo on the surrogate ({} samples): R_p = {} (95 % interval {} to {}).\n", mc.n, g(Some(mc.rp)), g(Some(mc.ci_low)), g(Some(mc.ci_high)));
+            let _ = writeln!(
+                s,
+                "Monte Carlo on the surrogate ({} samples): R_p = {} (95 % interval {} to {}).\n",
+                mc.n,
+                g(Some(mc.rp)),
+                g(Some(mc.ci_low)),
+                g(Some(mc.ci_high))
+            );
         }
         let _ = writeln!(
             s,
@@ -166,7 +181,12 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
             let _ = writeln!(
                 s,
                 "| {} | {:.4e} | {:.4e} | {:.4} | {:.4} | {} | {pk} | {ps} | {pe} |",
-                r.parameter, r.kappa, r.sigma * 1e3, r.epsilon, r.epsilon_mean, r.rank
+                r.parameter,
+                r.kappa,
+                r.sigma * 1e3,
+                r.epsilon,
+                r.epsilon_mean,
+                r.rank
             );
         }
         let _ = writeln!(s, "\nExported design variables ({}): {}\n", sen.ranking, sen.exported.join(", "));

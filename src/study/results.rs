@@ -198,7 +198,11 @@ fn write_manifest(dir: &Path, m: &Manifest) -> Result<(), StudyError> {
 
 /// All records of a results directory (every `records/part-*.jsonl`), one per design point in
 /// design order (`None`: not evaluated), and the number of lines dropped.
-pub fn collect_records(dir: &Path, design: &StudyDesign, n_responses: usize) -> Result<(Vec<Option<Record>>, usize), StudyError> {
+pub fn collect_records(
+    dir: &Path,
+    design: &StudyDesign,
+    n_responses: usize,
+) -> Result<(Vec<Option<Record>>, usize), StudyError> {
     let files: Vec<PathBuf> = list_records(dir, "part-", ".jsonl").into_iter().map(|(p, _, _)| p).collect();
     read_records(&files, design, n_responses)
 }
@@ -225,7 +229,11 @@ pub fn list_records(dir: &Path, prefix: &str, suffix: &str) -> Vec<(PathBuf, usi
 
 /// The records of these files, one slot per design point (first valid record wins), and the
 /// number of dropped lines.
-pub fn read_records(files: &[PathBuf], design: &StudyDesign, n_responses: usize) -> Result<(Vec<Option<Record>>, usize), StudyError> {
+pub fn read_records(
+    files: &[PathBuf],
+    design: &StudyDesign,
+    n_responses: usize,
+) -> Result<(Vec<Option<Record>>, usize), StudyError> {
     let mut out: Vec<Option<Record>> = vec![None; design.len()];
     let mut dropped = 0;
     for f in files {
@@ -347,7 +355,14 @@ impl PartWork<'_> {
     /// Evaluates the missing samples in parallel, appending their records to the part file;
     /// returns the evaluation time in seconds. An interruption names `resume`, the command that
     /// continues.
-    fn evaluate(&self, label: &str, resume: &str, threads: usize, progress: &dyn Progress, stop: &AtomicBool) -> Result<f64, StudyError> {
+    fn evaluate(
+        &self,
+        label: &str,
+        resume: &str,
+        threads: usize,
+        progress: &dyn Progress,
+        stop: &AtomicBool,
+    ) -> Result<f64, StudyError> {
         let (k, n) = (self.k, self.n);
         let todo: Vec<usize> = (0..self.design.len()).filter(|i| i % n == k && self.recs[*i].is_none()).collect();
         let mine = (0..self.design.len()).filter(|i| i % n == k).count();
@@ -394,7 +409,12 @@ fn clear_outputs(dir: &Path) -> Result<(), StudyError> {
 }
 
 /// `paquad run`: evaluate what is missing of the study into `opts.out`, then analyze.
-pub fn run(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop: &AtomicBool) -> Result<Manifest, StudyError> {
+pub fn run(
+    cfg: &StudyConfig,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+    stop: &AtomicBool,
+) -> Result<Manifest, StudyError> {
     let t_all = Instant::now();
     let dir = &opts.out;
     let (k, n) = opts.shard;
@@ -451,7 +471,8 @@ pub fn run(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop: 
             )));
         }
     }
-    std::fs::create_dir_all(dir).map_err(|e| StudyError::Input(format!("{}: cannot create the results directory: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| StudyError::Input(format!("{}: cannot create the results directory: {e}", dir.display())))?;
 
     let mut timings = Timings { design: design_seconds, ..Default::default() };
 
@@ -528,9 +549,13 @@ pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>) -> Result<Manif
         Some(n) => (0, n),
         None => {
             let manifest = read_manifest(dir)?;
-            let text = std::fs::read_to_string(&study_path).map_err(|e| StudyError::Input(format!("{}: {e}", study_path.display())))?;
+            let text = std::fs::read_to_string(&study_path)
+                .map_err(|e| StudyError::Input(format!("{}: {e}", study_path.display())))?;
             if sha256_hex(&text) != manifest.study_sha256 {
-                return Err(StudyError::Input(format!("{}: does not match the hash in manifest.json", study_path.display())));
+                return Err(StudyError::Input(format!(
+                    "{}: does not match the hash in manifest.json",
+                    study_path.display()
+                )));
             }
             (manifest.threads, manifest.shards)
         }
@@ -597,7 +622,12 @@ fn write_json(p: &Path, m: &Manifest) -> Result<(), StudyError> {
 /// `records/part-K-of-N.jsonl`, with its own `records/manifest-K-of-N.json` and
 /// `records/study-K-of-N.toml`: no two shards write the same file. `paquad analyze` combines
 /// the parts and writes the directory's tables, `study.toml` and `manifest.json`.
-fn run_shard(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop: &AtomicBool) -> Result<Manifest, StudyError> {
+fn run_shard(
+    cfg: &StudyConfig,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+    stop: &AtomicBool,
+) -> Result<Manifest, StudyError> {
     let t_all = Instant::now();
     let dir = &opts.out;
     let (k, n) = opts.shard;
@@ -605,12 +635,16 @@ fn run_shard(cfg: &StudyConfig, opts: &RunOptions, progress: &dyn Progress, stop
     // Everything already in the directory must come from this study, seed and sharding.
     if let Ok(m) = read_manifest(dir) {
         if m.study_sha256 != sha || m.seed != cfg.seed {
-            return Err(StudyError::Input(format!("{}: made by another study file or seed; not adding a shard", dir.display())));
+            return Err(StudyError::Input(format!(
+                "{}: made by another study file or seed; not adding a shard",
+                dir.display()
+            )));
         }
     }
     for (p, _, pn) in list_records(dir, "manifest-", ".json") {
         let text = std::fs::read_to_string(&p).map_err(|e| io_fail(&p, e))?;
-        let m: Manifest = serde_json::from_str(&text).map_err(|e| StudyError::Input(format!("{}: invalid shard manifest: {e}", p.display())))?;
+        let m: Manifest = serde_json::from_str(&text)
+            .map_err(|e| StudyError::Input(format!("{}: invalid shard manifest: {e}", p.display())))?;
         if m.study_sha256 != sha || m.seed != cfg.seed {
             return Err(StudyError::Input(format!("{}: a shard of another study file or seed", p.display())));
         }
@@ -689,7 +723,8 @@ fn combine_shards(dir: &Path) -> Result<Option<usize>, StudyError> {
     let mut first: Option<(String, u64)> = None;
     for (p, k, _) in &manifests {
         let text = std::fs::read_to_string(p).map_err(|e| io_fail(p, e))?;
-        let m: Manifest = serde_json::from_str(&text).map_err(|e| StudyError::Input(format!("{}: invalid shard manifest: {e}", p.display())))?;
+        let m: Manifest = serde_json::from_str(&text)
+            .map_err(|e| StudyError::Input(format!("{}: invalid shard manifest: {e}", p.display())))?;
         match &first {
             None => first = Some((m.study_sha256.clone(), m.seed)),
             Some((sha, seed)) => {
@@ -704,7 +739,8 @@ fn combine_shards(dir: &Path) -> Result<Option<usize>, StudyError> {
             return Err(StudyError::Input(format!("{}: does not match its shard manifest", st.display())));
         }
         if *k == 0 {
-            atomic_write_bytes(&dir.join("study.toml"), text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))?;
+            atomic_write_bytes(&dir.join("study.toml"), text.as_bytes())
+                .map_err(|e| StudyError::Failure(e.to_string()))?;
         }
     }
     Ok(Some(n))
@@ -713,8 +749,9 @@ fn combine_shards(dir: &Path) -> Result<Option<usize>, StudyError> {
 /// Read `analysis.json` of a results directory.
 pub fn read_analysis(dir: &Path) -> Result<Analysis, StudyError> {
     let p = dir.join("analysis.json");
-    let text = std::fs::read_to_string(&p)
-        .map_err(|e| StudyError::Input(format!("{}: no analysis in this directory ({e}); run `paquad analyze` first", p.display())))?;
+    let text = std::fs::read_to_string(&p).map_err(|e| {
+        StudyError::Input(format!("{}: no analysis in this directory ({e}); run `paquad analyze` first", p.display()))
+    })?;
     serde_json::from_str(&text).map_err(|e| StudyError::Input(format!("{}: invalid analysis: {e}", p.display())))
 }
 
@@ -742,7 +779,10 @@ pub fn write_outputs(
         t = t.opt_f64(name, recs.iter().map(|r| if r.status == Status::Ok { Some(r.y[k]) } else { None }).collect());
     }
     t = t
-        .str("status", recs.iter().map(|r| if r.status == Status::Ok { "ok".to_string() } else { "failed".to_string() }).collect())
+        .str(
+            "status",
+            recs.iter().map(|r| if r.status == Status::Ok { "ok".to_string() } else { "failed".to_string() }).collect(),
+        )
         .opt_str("error", recs.iter().map(|r| r.error.clone()).collect());
     t.write_parquet(&dir.join("samples.parquet")).map_err(tw)?;
     t.write_csv(&dir.join("samples.csv")).map_err(tw)?;
@@ -773,7 +813,9 @@ pub fn write_outputs(
     let acc = |g: fn(&crate::doe::Accuracy) -> f64| fits.iter().map(|f| f.accuracy.as_ref().map(g)).collect::<Vec<_>>();
     let th = crate::doe::Thresholds::default();
     let flag = |g: fn(&crate::doe::AccuracyFlags) -> bool| {
-        fits.iter().map(|f| f.accuracy.as_ref().map(|a| if g(&a.flags(&th)) { "ok".to_string() } else { "fail".to_string() })).collect::<Vec<_>>()
+        fits.iter()
+            .map(|f| f.accuracy.as_ref().map(|a| if g(&a.flags(&th)) { "ok".to_string() } else { "fail".to_string() }))
+            .collect::<Vec<_>>()
     };
     Table::new("accuracy")
         .str("response", fits.iter().map(|f| f.response.clone()).collect())
@@ -841,7 +883,8 @@ pub fn write_outputs(
                 .write_csv(&sens_path)
                 .map_err(tw)?;
             let r = &s.ranked;
-            let unit = |name: &str| cfg.parameters.iter().find(|p| p.name == name).map(|p| p.unit.clone()).unwrap_or_default();
+            let unit =
+                |name: &str| cfg.parameters.iter().find(|p| p.name == name).map(|p| p.unit.clone()).unwrap_or_default();
             Table::new("design_variables")
                 .u64("rank", r.iter().map(|v| v.rank as u64).collect())
                 .str("parameter", r.iter().map(|v| v.name.clone()).collect())

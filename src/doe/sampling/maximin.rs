@@ -63,10 +63,7 @@ pub fn optimize<R: rand::Rng>(mut points: Vec<Vec<f64>>, iterations: usize, rng:
     let n = points.len();
     let initial = min_distance(&points);
     if n < 3 || points[0].is_empty() || iterations == 0 {
-        return Design {
-            points,
-            criterion: Some(Criterion { name: "min_distance".into(), value: initial, initial }),
-        };
+        return Design { points, criterion: Some(Criterion { name: "min_distance".into(), value: initial, initial }) };
     }
     let d = points[0].len();
     // Squared distance matrix (full, symmetric).

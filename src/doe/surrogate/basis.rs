@@ -85,7 +85,11 @@ impl PolynomialBasis {
                 t.iter()
                     .map(|&(i, p)| {
                         let n = names.get(i).copied().map(str::to_string).unwrap_or_else(|| format!("x{}", i + 1));
-                        if p == 1 { n } else { format!("{n}^{p}") }
+                        if p == 1 {
+                            n
+                        } else {
+                            format!("{n}^{p}")
+                        }
                     })
                     .collect::<Vec<_>>()
                     .join("*")

@@ -48,7 +48,12 @@ pub fn fit(basis: PolynomialBasis, x_coded: &[Vec<f64>], y: &[f64]) -> Result<Re
 /// Errors: [`DoeError::TooFewPoints`] when n < p, [`DoeError::LengthMismatch`] for wrong
 /// lengths, [`DoeError::NonFinite`] for NaN/inf data, [`DoeError::RankDeficient`] when the
 /// condition number exceeds [`MAX_CONDITION`].
-pub fn fit_with(basis: PolynomialBasis, x_coded: &[Vec<f64>], y: &[f64], par: Par) -> Result<ResponseSurface, DoeError> {
+pub fn fit_with(
+    basis: PolynomialBasis,
+    x_coded: &[Vec<f64>],
+    y: &[f64],
+    par: Par,
+) -> Result<ResponseSurface, DoeError> {
     let n = x_coded.len();
     let p = basis.n_terms();
     let d = basis.dim();
