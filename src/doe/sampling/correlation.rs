@@ -87,12 +87,7 @@ pub fn optimize<R: rand::Rng>(mut points: Vec<Vec<f64>>, iterations: usize, rng:
     let mut t = t0;
     let mut dc = vec![0.0; d];
     for _ in 0..iterations {
-        let k = rng.random_range(0..d);
-        let a = rng.random_range(0..n);
-        let mut b = rng.random_range(0..n - 1);
-        if b >= a {
-            b += 1;
-        }
+        let (k, a, b) = super::random_swap(rng, n, d);
         let diff = z[b][k] - z[a][k];
         let mut delta = 0.0;
         for l in 0..d {

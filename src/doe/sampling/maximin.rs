@@ -89,12 +89,7 @@ pub fn optimize<R: rand::Rng>(mut points: Vec<Vec<f64>>, iterations: usize, rng:
     let mut new_a = vec![0.0; n];
     let mut new_b = vec![0.0; n];
     for _ in 0..iterations {
-        let k = rng.random_range(0..d);
-        let a = rng.random_range(0..n);
-        let mut b = rng.random_range(0..n - 1);
-        if b >= a {
-            b += 1;
-        }
+        let (k, a, b) = super::random_swap(rng, n, d);
         let (xa, xb) = (points[a][k], points[b][k]);
         let mut delta = 0.0;
         for m in 0..n {

@@ -23,6 +23,19 @@ use super::error::DoeError;
 /// The RNG used by the samplers.
 pub type DoeRng = rand::rngs::Xoshiro256PlusPlus;
 
+/// A swap proposal of the LHS optimizers (maximin, correlation): a column k and two distinct
+/// rows a != b, uniformly. Exchanging two entries of one column keeps the Latin hypercube.
+pub(crate) fn random_swap<R: rand::Rng>(rng: &mut R, n: usize, d: usize) -> (usize, usize, usize) {
+    use rand::RngExt;
+    let k = rng.random_range(0..d);
+    let a = rng.random_range(0..n);
+    let mut b = rng.random_range(0..n - 1);
+    if b >= a {
+        b += 1;
+    }
+    (k, a, b)
+}
+
 /// A design: n points in the unit hypercube, plus the optimization criterion if any.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Design {
