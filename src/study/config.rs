@@ -286,24 +286,8 @@ pub struct RawExport {
 // Validated form
 // ---------------------------------------------------------------------------------------------
 
-/// The distribution of one parameter (physical units).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum DistributionSpec {
-    /// Uniform on [lower, upper].
-    Uniform {
-        /// Lower bound.
-        lower: f64,
-        /// Upper bound.
-        upper: f64,
-    },
-    /// Normal with this mean and standard deviation.
-    Normal {
-        /// Mean.
-        mean: f64,
-        /// Standard deviation.
-        std_dev: f64,
-    },
-}
+/// The distribution of one parameter (physical units): the design space's own type.
+pub type DistributionSpec = crate::doe::Distribution;
 
 /// One varied parameter.
 #[derive(Debug, Clone, PartialEq)]

@@ -7,9 +7,9 @@
 //! the parameters' distributions. Every design point has a global index: the sets are laid end
 //! to end in the order `train_1, val_1, train_2, val_2, ...` (increasing order).
 
-use crate::doe::{sample, stream_seed, Criterion, DesignSpace, Distribution, DoeError, Parameter, Sampler};
+use crate::doe::{sample, stream_seed, Criterion, DesignSpace, DoeError, Parameter, Sampler};
 
-use super::config::{DistributionSpec, SamplerKind, SetSpec, StudyConfig};
+use super::config::{SamplerKind, SetSpec, StudyConfig};
 
 /// One set of design points.
 #[derive(Debug, Clone)]
@@ -44,10 +44,7 @@ pub fn design_space(cfg: &StudyConfig) -> Result<DesignSpace, DoeError> {
                 name: p.name.clone(),
                 unit: p.unit.clone(),
                 nominal: p.nominal,
-                distribution: match p.distribution {
-                    DistributionSpec::Uniform { lower, upper } => Distribution::Uniform { lower, upper },
-                    DistributionSpec::Normal { mean, std_dev } => Distribution::Normal { mean, std_dev },
-                },
+                distribution: p.distribution,
             })
             .collect(),
     )
