@@ -6,9 +6,9 @@
 use super::ik::load_mechanism;
 use super::table2::mode_name;
 use super::{CliError, CliResult};
-use crate::mechanism::calibrate::{calibrate, default_params, rewrite_toml};
+use crate::mechanism::calibrate::{calibrate_with, default_params, rewrite_toml};
 use crate::mechanism::file::DEFAULT_TOML;
-use crate::mechanism::paper::compare;
+use crate::mechanism::paper::{compare_with, Matching};
 use crate::mechanism::HJointMode;
 use std::path::PathBuf;
 
@@ -32,6 +32,15 @@ pub struct CalibrateArgs {
     /// values replaced and marked `# calibrated`).
     #[arg(long)]
     pub write: Option<PathBuf>,
+    /// How our modes are paired with the paper's columns: `order` (ascending frequency) or
+    /// `family` (lateral, torsion, vertical, as Section 4.2 describes them).
+    #[arg(long = "match", value_enum, default_value_t = Matching::Order)]
+    pub matching: Matching,
+    /// Also calibrate these `section.key` constants, `KEY=LO:HI` (SI units); repeatable.
+    /// Keys: those of `paquad calibrate`'s JSON plus geometry.column_height,
+    /// geometry.out_part_height, geometry.e0, geometry.p_hc, stiffness.h_joint_rotation.
+    #[arg(long = "extra", value_name = "KEY=LO:HI")]
+    pub extra: Vec<String>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -56,9 +65,24 @@ pub fn run(args: CalibrateArgs) -> CliResult {
     if args.evaluations < 10 {
         return Err(CliError::input("--evaluations must be at least 10"));
     }
-    let params = default_params(base.options.h_joint);
-    let cal = calibrate(&base, &params, args.evaluations, args.restarts);
-    let cmp = compare(&cal.mechanism);
+    let mut params = default_params(base.options.h_joint);
+    for x in &args.extra {
+        let bad = || CliError::input(format!("--extra `{x}`: expected KEY=LO:HI with 0 < LO < HI"));
+        let (k, r) = x.split_once('=').ok_or_else(bad)?;
+        let (lo, hi) = r.split_once(':').ok_or_else(bad)?;
+        let (lo, hi): (f64, f64) = (lo.trim().parse().map_err(|_| bad())?, hi.trim().parse().map_err(|_| bad())?);
+        if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+            return Err(bad());
+        }
+        let key: &'static str = Box::leak(k.trim().to_string().into_boxed_str());
+        if crate::mechanism::calibrate::get(&base, key).is_none() {
+            return Err(CliError::input(format!("--extra: `{key}` is not a calibratable key")));
+        }
+        params.retain(|p| p.key != key);
+        params.push(crate::mechanism::calibrate::CalParam { key, lo, hi, why: "given with --extra" });
+    }
+    let cal = calibrate_with(&base, &params, args.evaluations, args.restarts, args.matching);
+    let cmp = compare_with(&cal.mechanism, args.matching);
     if let Some(path) = &args.write {
         let text = match &args.mechanism {
             Some(p) => std::fs::read_to_string(p).map_err(|e| CliError::input(format!("{}: {e}", p.display())))?,
@@ -91,6 +115,7 @@ pub fn run(args: CalibrateArgs) -> CliResult {
     if !args.quiet {
         let out = serde_json::json!({
             "h_joint": mode_name(base.options.h_joint),
+            "matching": args.matching,
             "objective_start": cal.objective_start,
             "objective_end": cal.objective_end,
             "evaluations": cal.evaluations,

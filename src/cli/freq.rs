@@ -29,6 +29,10 @@ pub struct FreqArgs {
     /// Write the reduced M and K as Matrix Market files into this directory.
     #[arg(long)]
     pub export: Option<PathBuf>,
+    /// Describe each mode (kinetic energy by limb and part, slider and ATP motion), as in the
+    /// paper's Section 4.2; adds the JSON key `modes`.
+    #[arg(long)]
+    pub describe: bool,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -97,7 +101,8 @@ pub fn run(args: FreqArgs) -> CliResult {
     if args.quiet {
         return Ok(());
     }
-    let out = serde_json::json!({
+    let modes = if args.describe { Some(describe_modes(&mech, pose, args.modes)?) } else { None };
+    let mut out = serde_json::json!({
         "pose": {"z": pose.z, "alpha": pose.alpha, "beta": pose.beta, "gamma": pose.gamma},
         "actuators_m": ev.actuators_m,
         "frequencies_hz": ev.frequencies_hz,
@@ -105,6 +110,28 @@ pub fn run(args: FreqArgs) -> CliResult {
         "h_joint": mech.options.h_joint,
         "design": sets.iter().map(|(n, v)| (n.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
     });
+    if let Some(m) = modes {
+        out["modes"] = m;
+    }
     println!("{}", serde_json::to_string_pretty(&out).map_err(|e| CliError::failure(e.to_string()))?);
     Ok(())
+}
+
+/// Mode descriptions of `paquad freq --describe` (frequency, summary and the numbers behind it).
+fn describe_modes(mech: &Mechanism, pose: crate::kinematics::Pose, n: usize) -> CliResult<serde_json::Value> {
+    let built = crate::mechanism::build(mech, pose).map_err(mech_error)?;
+    let res = crate::modal::solve(
+        &built.model,
+        &crate::modal::ModalOptions { n_modes: n, want_shapes: true, method: Method::ShiftInvert, max_rigid_modes: n },
+    )
+    .map_err(|e| CliError::failure(e.to_string()))?;
+    let shapes = res.shapes.unwrap_or_default();
+    let mut out = Vec::new();
+    for (f, phi) in res.frequencies_hz.iter().zip(&shapes) {
+        let d = crate::mechanism::diagnostics::describe_mode(&built, phi).map_err(|e| CliError::failure(e.to_string()))?;
+        let mut v = serde_json::to_value(&d).map_err(|e| CliError::failure(e.to_string()))?;
+        v["frequency_hz"] = serde_json::json!(f);
+        out.push(v);
+    }
+    Ok(serde_json::Value::Array(out))
 }

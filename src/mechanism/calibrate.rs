@@ -9,7 +9,7 @@
 //! Jacobians of crossing eigenvalues; no well-kept Rust crate in the dependency set provides one).
 
 use super::file::{HJointMode, Mechanism};
-use super::paper::{CALIBRATION_POSES, TABLE2};
+use super::paper::{matched_frequencies, Matching, CALIBRATION_POSES, TABLE2};
 
 /// One calibrated constant: its mechanism-file key and bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,12 +128,17 @@ pub fn set(m: &mut Mechanism, key: &str, v: f64) -> bool {
 /// Mean squared log-ratio of our first six frequencies to the analytical column of Table 2
 /// over `poses` (indices into [`TABLE2`]); an unreachable pose or a failed solve costs 10.
 pub fn objective(m: &Mechanism, poses: &[usize]) -> f64 {
+    objective_with(m, poses, Matching::Order)
+}
+
+/// [`objective`] with the pairing of our modes with the paper's columns selectable.
+pub fn objective_with(m: &Mechanism, poses: &[usize], matching: Matching) -> f64 {
     let mut s = 0.0;
     for &p in poses {
-        match super::evaluate(m, &[], TABLE2[p].pose, 6) {
-            Ok(ev) if ev.frequencies_hz.len() >= 6 => {
+        match matched_frequencies(m, TABLE2[p].pose, matching) {
+            Ok(f) => {
                 for k in 0..6 {
-                    let r = (ev.frequencies_hz[k] / TABLE2[p].analytical[k]).ln();
+                    let r = (f[k] / TABLE2[p].analytical[k]).ln();
                     s += r * r;
                 }
             }
@@ -242,6 +247,17 @@ pub struct Calibration {
 /// best point) to the analytical frequencies at poses I, III, V, VII, keeping all eight Table 2
 /// poses and the [`WORKSPACE_GRIDS`] reachable.
 pub fn calibrate(base: &Mechanism, params: &[CalParam], max_evals: usize, restarts: usize) -> Calibration {
+    calibrate_with(base, params, max_evals, restarts, Matching::Order)
+}
+
+/// [`calibrate`] with the pairing of modes ([`Matching`]) selectable.
+pub fn calibrate_with(
+    base: &Mechanism,
+    params: &[CalParam],
+    max_evals: usize,
+    restarts: usize,
+    matching: Matching,
+) -> Calibration {
     let lo: Vec<f64> = params.iter().map(|p| p.lo.ln()).collect();
     let hi: Vec<f64> = params.iter().map(|p| p.hi.ln()).collect();
     let x0: Vec<f64> = params.iter().map(|p| get(base, p.key).unwrap_or(p.lo).clamp(p.lo, p.hi).ln()).collect();
@@ -269,7 +285,7 @@ pub fn calibrate(base: &Mechanism, params: &[CalParam], max_evals: usize, restar
         }) {
             return 1e2;
         }
-        objective(&m, &CALIBRATION_POSES)
+        objective_with(&m, &CALIBRATION_POSES, matching)
     };
     let objective_start = f(&x0);
     let mut x = x0.clone();

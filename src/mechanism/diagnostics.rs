@@ -3,6 +3,7 @@
 //! out-part rotation of [`super::HJointMode`]). Pure functions of a built model and a mode
 //! shape; no I/O.
 
+use super::assembly::BuiltMechanism;
 use crate::fe::assemble::{beam_blocks, DofMap};
 use crate::fe::{FeError, FrameModel};
 use nalgebra::{Matrix3, Vector3};
@@ -70,4 +71,316 @@ pub fn strain_energy(model: &FrameModel, shape: &[f64]) -> Result<EnergyShares, 
         total += en;
     }
     Ok(EnergyShares { beams, springs, total })
+}
+
+/// Kinetic energy of one mode shape split by part: beam sections (consistent mass) and lumped
+/// masses, each labelled by its substructure ("limb 2 carriage", "ATP in-part 1", ...).
+/// With an M-orthonormal shape the shares add up to 1/2 (unit modal mass).
+pub fn kinetic_energy(built: &BuiltMechanism, shape: &[f64]) -> Result<BTreeMap<String, f64>, FeError> {
+    let model = &built.model;
+    let map = DofMap::new(model)?;
+    let limb_of = limb_of_beams(built);
+    let mut out = BTreeMap::new();
+    for e in 0..model.beams.len() {
+        let (nodes, _, me, _) = beam_blocks(model, &map, e)?;
+        let u: Vec<f64> = (0..12).map(|r| shape[6 * nodes[r / 6] + r % 6]).collect();
+        let mut en = 0.0;
+        for r in 0..12 {
+            for c in 0..12 {
+                en += 0.5 * u[r] * me[(r, c)] * u[c];
+            }
+        }
+        let sec = &model.sections[model.beams[e].section].name;
+        let label = match limb_of[e] {
+            Some(k) => format!("limb {} {sec}", k + 1),
+            None => format!("ATP {sec}"),
+        };
+        *out.entry(label).or_insert(0.0) += en;
+    }
+    for nm in &model.masses {
+        let p = map.node_or(nm.node, "nodal mass")?;
+        let label = if nm.node == built.atp.r7[2] {
+            "ATP out-part (R8)"
+        } else if nm.node == built.atp.r5 {
+            "ATP in-part 2 (R5)"
+        } else if nm.node == built.atp.r6 {
+            "ATP in-part 1 (R6)"
+        } else {
+            "other lumped mass"
+        };
+        let g = to_global(model, p, &shape[6 * p..6 * p + 6]);
+        let u = [g[0].x, g[0].y, g[0].z, g[1].x, g[1].y, g[1].z];
+        let mm = crate::fe::assemble::lumped_mass_matrix(nm);
+        let mut en = 0.0;
+        for r in 0..6 {
+            for c in 0..6 {
+                en += 0.5 * u[r] * mm[(r, c)] * u[c];
+            }
+        }
+        *out.entry(label.to_string()).or_insert(0.0) += en;
+    }
+    Ok(out)
+}
+
+/// Limb (0..4) of each beam of a built mechanism, `None` for the ATP's beams. Beams split by
+/// the mesh option inherit the limb of a neighbour sharing a node.
+fn limb_of_beams(built: &BuiltMechanism) -> Vec<Option<usize>> {
+    let model = &built.model;
+    let mut node_limb: BTreeMap<usize, Option<usize>> = BTreeMap::new();
+    for k in 0..4 {
+        for &n in built.translation[k].n.iter().chain(built.bars[k].n.iter()) {
+            node_limb.insert(n, Some(k));
+        }
+        node_limb.insert(built.atp.d[k], None);
+        node_limb.insert(built.atp.hub[k], None);
+    }
+    for n in [built.atp.r5, built.atp.r6, built.atp.r7[0], built.atp.r7[1], built.atp.r7[2]] {
+        node_limb.insert(n, None);
+    }
+    let mut out: Vec<Option<Option<usize>>> = vec![None; model.beams.len()];
+    loop {
+        let mut changed = false;
+        for (e, b) in model.beams.iter().enumerate() {
+            if out[e].is_some() {
+                continue;
+            }
+            // an S-joint end D_i belongs to the ATP but the bar's own nodes decide first
+            let found = b.nodes.iter().filter_map(|n| node_limb.get(n).copied()).find(|l| l.is_some());
+            let found = found.or_else(|| b.nodes.iter().filter_map(|n| node_limb.get(n).copied()).next());
+            if let Some(l) = found {
+                out[e] = Some(l);
+                for n in b.nodes {
+                    node_limb.entry(n).or_insert(l);
+                }
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    out.into_iter().map(|l| l.flatten()).collect()
+}
+
+/// What a mode looks like, in the terms of the paper's Section 4.2 (which limbs move, along
+/// which axis, and what the ATP does).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ModeDescription {
+    /// Share of the kinetic energy in each limb (translation plus bar substructure), limbs 1..4.
+    pub limb_share: [f64; 4],
+    /// Share of the kinetic energy in the ATP (in-parts, out-part, central screw).
+    pub atp_share: f64,
+    /// Kinetic energy shares by part ("limb 2 carriage", "ATP out-part (R8)", ...), sorted
+    /// by decreasing share, those above 1 %.
+    pub parts: Vec<(String, f64)>,
+    /// Motion of each slider's R-joint centre iN7 in the limb's (radial, tangential,
+    /// vertical) axes, m per unit modal amplitude.
+    pub slider_rtz: [[f64; 3]; 4],
+    /// Rigid motion of in-part 2 (node R5) in global axes: translation x, y, z (m) and
+    /// rotation about x, y, z (rad), per unit modal amplitude.
+    pub atp_motion: [f64; 6],
+    /// Rotation of the out-part relative to in-part 2 about the central screw axis w, rad.
+    pub out_part_spin: f64,
+    /// The mode's family (Section 4.2's terms) and the shares of the S-joint centres' motion
+    /// in the lateral, torsion, vertical and other patterns ([`classify_mode`]).
+    pub family: ModeFamily,
+    /// Shares (lateral, torsion, vertical, other), summing to 1.
+    pub family_shares: [f64; 4],
+    /// A short description built from the numbers above, e.g. "limbs 1, 3 radial; ATP x".
+    pub summary: String,
+}
+
+/// Describe a mode shape of a built mechanism (see [`ModeDescription`]).
+pub fn describe_mode(built: &BuiltMechanism, shape: &[f64]) -> Result<ModeDescription, FeError> {
+    let model = &built.model;
+    let map = DofMap::new(model)?;
+    let ke = kinetic_energy(built, shape)?;
+    let total: f64 = ke.values().sum();
+    let total = if total > 0.0 { total } else { 1.0 };
+    let mut limb_share = [0.0; 4];
+    let mut atp_share = 0.0;
+    for (label, v) in &ke {
+        if let Some(rest) = label.strip_prefix("limb ") {
+            let k: usize = rest[..1].parse().unwrap_or(1);
+            limb_share[k - 1] += v / total;
+        } else {
+            atp_share += v / total;
+        }
+    }
+    let mut parts: Vec<(String, f64)> =
+        ke.iter().map(|(k, v)| (k.clone(), v / total)).filter(|(_, s)| *s >= 0.01).collect();
+    parts.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let mut slider_rtz = [[0.0; 3]; 4];
+    for k in 0..4 {
+        let p = map.node_or(built.translation[k].n[6], "slider")?;
+        let g = to_global(model, p, &shape[6 * p..6 * p + 6])[0];
+        let (r, t) = (crate::kinematics::radial(k), crate::kinematics::r_axis(k));
+        slider_rtz[k] = [g.dot(&r), g.dot(&t), g.z];
+    }
+    let p5 = map.node_or(built.atp.r5, "R5")?;
+    let g5 = to_global(model, p5, &shape[6 * p5..6 * p5 + 6]);
+    let atp_motion = [g5[0].x, g5[0].y, g5[0].z, g5[1].x, g5[1].y, g5[1].z];
+    let p8 = map.node_or(built.atp.r7[2], "R8")?;
+    // node DoF 3 of R5 and R8 is the rotation about w (their frames are (w, u, v))
+    let out_part_spin = shape[6 * p8 + 3] - shape[6 * p5 + 3];
+    let summary = summarize(&limb_share, atp_share, &slider_rtz, &atp_motion, out_part_spin, built);
+    let (family, family_shares) = classify_mode(built, shape)?;
+    Ok(ModeDescription {
+        limb_share,
+        atp_share,
+        parts,
+        slider_rtz,
+        atp_motion,
+        out_part_spin,
+        family,
+        family_shares,
+        summary,
+    })
+}
+
+fn summarize(
+    limb_share: &[f64; 4],
+    atp_share: f64,
+    slider: &[[f64; 3]; 4],
+    atp: &[f64; 6],
+    spin: f64,
+    built: &BuiltMechanism,
+) -> String {
+    let axes = ["radial", "tangential", "vertical"];
+    let mut limbs = Vec::new();
+    let max_share = limb_share.iter().cloned().fold(0.0, f64::max);
+    for k in 0..4 {
+        if limb_share[k] >= 0.3 * max_share && limb_share[k] >= 0.05 {
+            let s = slider[k];
+            let i = (0..3).max_by(|&a, &b| s[a].abs().total_cmp(&s[b].abs())).unwrap_or(0);
+            limbs.push(format!("{} {}", k + 1, axes[i]));
+        }
+    }
+    // ATP: the larger of its translation (scaled by the in-part half length) and rotation
+    let half = (built.ik.d[0] - built.ik.d[2]).norm() / 2.0;
+    let names = ["x", "y", "z", "rot x", "rot y", "rot z"];
+    let scaled: Vec<f64> = (0..6).map(|i| if i < 3 { atp[i].abs() } else { atp[i].abs() * half }).collect();
+    let i = (0..6).max_by(|&a, &b| scaled[a].total_cmp(&scaled[b])).unwrap_or(0);
+    let mut s = String::new();
+    if !limbs.is_empty() {
+        s += &format!("limbs {}", limbs.join(", "));
+    }
+    let spin_dominates = (spin.abs() * half) > scaled[i];
+    if atp_share >= 0.1 {
+        if !s.is_empty() {
+            s += "; ";
+        }
+        if spin_dominates {
+            s += "out-part turns about w";
+        } else {
+            s += &format!("ATP {}", names[i]);
+        }
+    }
+    s += &format!(" (ATP {:.0} % of kinetic energy)", 100.0 * atp_share);
+    s
+}
+
+/// The kind of a mode, in the terms of the paper's Section 4.2 ("the first two modes are the
+/// motions of opposite PRS limbs along x and y, the third and fourth the torsion of opposite
+/// limbs with the in-parts, the fifth and sixth along z").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModeFamily {
+    /// The S-joint centres D_i move along x or y, or rock about x or y (opposite limbs along
+    /// x and y).
+    Lateral,
+    /// The D_i move tangentially: the in-parts turn about the vertical (torsion of opposite
+    /// limbs with the in-parts).
+    Torsion,
+    /// The D_i move vertically: together, or in-part 1 against in-part 2 (along z).
+    Vertical,
+    /// The out-part turns about the central screw while the D_i hardly move.
+    Spin,
+    /// None of the above dominates (radial breathing or shear of the four D_i).
+    Other,
+}
+
+/// Shares of a mode's S-joint-centre motion in each [`ModeFamily`]'s patterns.
+///
+/// The displacements of the four in-part ends D_1..D_4 (12 numbers) are projected on
+/// orthonormal patterns of a square of four points: lateral (all along x, all along y, rocking
+/// about x, rocking about y), torsion (all four tangential, the two pairs counter-rotating),
+/// vertical (all up, the pairs opposite); the rest (radial breathing, shears) is "other".
+/// Returns the family and the four shares (lateral, torsion, vertical, other), summing to 1.
+pub fn classify_mode(built: &BuiltMechanism, shape: &[f64]) -> Result<(ModeFamily, [f64; 4]), FeError> {
+    let model = &built.model;
+    let map = DofMap::new(model)?;
+    let mut d = [Vector3::zeros(); 4];
+    let mut pos = [Vector3::zeros(); 4];
+    for k in 0..4 {
+        let p = map.node_or(built.atp.d[k], "D_i")?;
+        d[k] = to_global(model, p, &shape[6 * p..6 * p + 6])[0];
+        pos[k] = Vector3::from(model.nodes[p].xyz);
+    }
+    let c = (pos[0] + pos[1] + pos[2] + pos[3]) / 4.0;
+    // horizontal unit vectors from the centre to each D_i, and the tangential ones
+    let rho: [Vector3<f64>; 4] = std::array::from_fn(|k| {
+        let h = Vector3::new(pos[k].x - c.x, pos[k].y - c.y, 0.0);
+        if h.norm() > 0.0 {
+            h.normalize()
+        } else {
+            crate::kinematics::radial(k)
+        }
+    });
+    let ez = Vector3::z();
+    let tau: [Vector3<f64>; 4] = std::array::from_fn(|k| ez.cross(&rho[k]));
+    let sign = |k: usize| if k % 2 == 0 { 1.0 } else { -1.0 };
+    let pat = |f: &dyn Fn(usize) -> Vector3<f64>| -> [Vector3<f64>; 4] { std::array::from_fn(f) };
+    let families: [Vec<[Vector3<f64>; 4]>; 3] = [
+        vec![
+            pat(&|_| Vector3::x()),
+            pat(&|_| Vector3::y()),
+            pat(&|k| ez * rho[k].x),
+            pat(&|k| ez * rho[k].y),
+        ],
+        vec![pat(&|k| tau[k]), pat(&|k| tau[k] * sign(k))],
+        vec![pat(&|_| ez), pat(&|k| ez * sign(k))],
+    ];
+    let total: f64 = d.iter().map(|v| v.norm_squared()).sum();
+    let mut shares = [0.0; 4];
+    if total > 0.0 {
+        // Gram-Schmidt over all patterns in order (they are orthogonal for a square; this keeps
+        // the shares exact for a distorted one).
+        let mut basis: Vec<[Vector3<f64>; 4]> = Vec::new();
+        let dot = |a: &[Vector3<f64>; 4], b: &[Vector3<f64>; 4]| -> f64 { (0..4).map(|k| a[k].dot(&b[k])).sum() };
+        for (fi, fam) in families.iter().enumerate() {
+            for p in fam {
+                let mut v = *p;
+                for b in &basis {
+                    let s = dot(&v, b);
+                    for k in 0..4 {
+                        v[k] -= b[k] * s;
+                    }
+                }
+                let n = dot(&v, &v).sqrt();
+                if n < 1e-9 {
+                    continue;
+                }
+                for k in 0..4 {
+                    v[k] /= n;
+                }
+                shares[fi] += dot(&v, &d).powi(2) / total;
+                basis.push(v);
+            }
+        }
+        shares[3] = (1.0 - shares[0] - shares[1] - shares[2]).max(0.0);
+    }
+    // Spin: the out-part's rotation about w carries the mode and the D_i hardly move.
+    let p5 = map.node_or(built.atp.r5, "R5")?;
+    let p8 = map.node_or(built.atp.r7[2], "R8")?;
+    let spin = (shape[6 * p8 + 3] - shape[6 * p5 + 3]).abs();
+    let half = (pos[0] - pos[2]).norm() / 2.0;
+    let dmax = d.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let family = if spin * half > 3.0 * dmax {
+        ModeFamily::Spin
+    } else {
+        let i = (0..4).max_by(|&a, &b| shares[a].total_cmp(&shares[b])).unwrap_or(3);
+        [ModeFamily::Lateral, ModeFamily::Torsion, ModeFamily::Vertical, ModeFamily::Other][i]
+    };
+    Ok((family, shares))
 }

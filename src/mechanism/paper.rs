@@ -126,6 +126,9 @@ pub const HELD_OUT_POSES: [usize; 4] = [1, 3, 5, 7];
 pub struct Table2Comparison {
     /// Our first six frequencies per pose (Hz), `None` where the evaluation failed.
     pub ours: Vec<Result<[f64; 6], String>>,
+    /// Per pose, our modes below the highest paired one that were paired with no column
+    /// (frequency in Hz, family), empty when paired by order.
+    pub unmatched: Vec<Vec<(f64, String)>>,
     /// Mean absolute relative error against the analytical column, poses I, III, V, VII.
     pub mean_err_calibration: f64,
     /// Mean absolute relative error against the analytical column, poses II, IV, VI, VIII.
@@ -145,20 +148,109 @@ pub fn rel_err(ours: f64, reference: f64) -> f64 {
     (ours - reference) / reference
 }
 
-/// Evaluate a mechanism at the eight Table 2 poses and compare with the analytical column.
-pub fn compare(mech: &super::Mechanism) -> Table2Comparison {
-    let ours: Vec<Result<[f64; 6], String>> = TABLE2
-        .iter()
-        .map(|r| {
-            super::evaluate(mech, &[], r.pose, 6).map_err(|e| e.to_string()).and_then(|ev| {
-                if ev.frequencies_hz.len() < 6 {
-                    Err("fewer than 6 modes".to_string())
-                } else {
-                    Ok(std::array::from_fn(|i| ev.frequencies_hz[i]))
+/// How our modes are paired with the paper's six Table 2 columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Matching {
+    /// Our lowest six frequencies in ascending order against the columns in their order.
+    #[default]
+    Order,
+    /// By mode family (Section 4.2): columns 1-2 against our two lowest lateral modes, 3-4
+    /// against the two lowest torsion modes, 5-6 against the two lowest vertical modes
+    /// ([`super::diagnostics::classify_mode`]). The paper's columns are evidently ordered by
+    /// mode, not by frequency: column 4 exceeds column 5 at poses I, II, V (94.6 > 92.7 Hz).
+    Family,
+}
+
+/// How many modes are searched for the two of each family in [`Matching::Family`].
+pub const FAMILY_SEARCH_MODES: usize = 16;
+
+/// Our frequencies paired with the paper's six columns at one pose.
+pub fn matched_frequencies(mech: &super::Mechanism, pose: Pose, matching: Matching) -> Result<[f64; 6], String> {
+    matched_with_unmatched(mech, pose, matching).map(|(f, _)| f)
+}
+
+/// [`matched_frequencies`] and, for [`Matching::Family`], our modes below the highest matched
+/// one that no column was paired with (frequency, family name): e.g. the out-part's spin
+/// mode of the faithful treatment, or a third lateral mode below the second vertical one.
+pub fn matched_with_unmatched(
+    mech: &super::Mechanism,
+    pose: Pose,
+    matching: Matching,
+) -> Result<([f64; 6], Vec<(f64, String)>), String> {
+    match matching {
+        Matching::Order => super::evaluate(mech, &[], pose, 6).map_err(|e| e.to_string()).and_then(|ev| {
+            if ev.frequencies_hz.len() < 6 {
+                Err("fewer than 6 modes".to_string())
+            } else {
+                Ok((std::array::from_fn(|i| ev.frequencies_hz[i]), Vec::new()))
+            }
+        }),
+        Matching::Family => {
+            use super::diagnostics::{classify_mode, ModeFamily};
+            let built = super::build(mech, pose).map_err(|e| e.to_string())?;
+            let res = crate::modal::solve(
+                &built.model,
+                &crate::modal::ModalOptions {
+                    n_modes: FAMILY_SEARCH_MODES,
+                    want_shapes: true,
+                    method: crate::modal::Method::ShiftInvert,
+                    max_rigid_modes: FAMILY_SEARCH_MODES,
+                },
+            )
+            .map_err(|e| e.to_string())?;
+            if res.frequencies_hz.iter().any(|f| *f < super::assembly::ZERO_MODE_HZ) {
+                return Err("the model has a zero-frequency (mechanism) mode".into());
+            }
+            let shapes = res.shapes.unwrap_or_default();
+            let mut found: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+            let mut skipped = Vec::new();
+            for (f, phi) in res.frequencies_hz.iter().zip(&shapes) {
+                let (fam, _) = classify_mode(&built, phi).map_err(|e| e.to_string())?;
+                let slot = match fam {
+                    ModeFamily::Lateral => Some(0),
+                    ModeFamily::Torsion => Some(1),
+                    ModeFamily::Vertical => Some(2),
+                    _ => None,
+                };
+                match slot {
+                    Some(i) if found[i].len() < 2 => found[i].push(*f),
+                    _ => skipped.push((*f, fam)),
                 }
-            })
-        })
-        .collect();
+                if found.iter().all(|v| v.len() == 2) {
+                    break;
+                }
+            }
+            let names = ["lateral", "torsion", "vertical"];
+            for (i, v) in found.iter().enumerate() {
+                if v.len() < 2 {
+                    return Err(format!(
+                        "fewer than 2 {} modes among the lowest {FAMILY_SEARCH_MODES}",
+                        names[i]
+                    ));
+                }
+            }
+            let unmatched = skipped
+                .into_iter()
+                .map(|(f, fam)| (f, serde_json::to_value(fam).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()))
+                .collect();
+            Ok(([found[0][0], found[0][1], found[1][0], found[1][1], found[2][0], found[2][1]], unmatched))
+        }
+    }
+}
+
+/// Evaluate a mechanism at the eight Table 2 poses and compare with the analytical column,
+/// modes paired by order.
+pub fn compare(mech: &super::Mechanism) -> Table2Comparison {
+    compare_with(mech, Matching::Order)
+}
+
+/// [`compare`] with the pairing of modes selectable.
+pub fn compare_with(mech: &super::Mechanism, matching: Matching) -> Table2Comparison {
+    let both: Vec<Result<([f64; 6], Vec<(f64, String)>), String>> =
+        TABLE2.iter().map(|r| matched_with_unmatched(mech, r.pose, matching)).collect();
+    let unmatched = both.iter().map(|r| r.as_ref().map(|x| x.1.clone()).unwrap_or_default()).collect();
+    let ours: Vec<Result<[f64; 6], String>> = both.into_iter().map(|r| r.map(|x| x.0)).collect();
     let errs = |idx: &[usize]| -> (f64, f64) {
         let mut s = 0.0;
         let mut n = 0usize;
@@ -195,6 +287,7 @@ pub fn compare(mech: &super::Mechanism) -> Table2Comparison {
     };
     Table2Comparison {
         ours,
+        unmatched,
         mean_err_calibration: mc,
         mean_err_held_out: mh,
         max_err_held_out: xh,
