@@ -41,12 +41,12 @@ fn strain_energy_split_adds_up_to_omega_squared_over_two() {
     }
 }
 
-/// Stiffened default: mode 1 is the out-part turning about w, its strain energy sits in the
+/// Stiffened treatment: mode 1 is the out-part turning about w, its strain energy sits in the
 /// H-joint torsional spring (the last spring added, between R8 and R5), not in the structure.
 #[test]
 fn stiffened_mode1_lives_in_the_h_joint_spring() {
-    let m = Mechanism::default();
-    assert_eq!(m.options.h_joint, HJointMode::Stiffened);
+    let mut m = Mechanism::default();
+    m.options.h_joint = HJointMode::Stiffened;
     let (_, e, built, phi) = mode1(&m, 0);
     let hs =
         built.model.springs.iter().position(|s| s.nodes == [built.atp.r7[2], built.atp.r5]).expect("H-joint spring");

@@ -98,13 +98,13 @@ fn rigid_motions_are_classified_exactly() {
     }
 }
 
-/// The stiffened default's first mode is the out-part's spin; it is left out of the
+/// The stiffened treatment's first mode is the out-part's spin; it is left out of the
 /// family pairing and reported as unmatched. Paired frequencies are modes of the model,
 /// ascending within each family.
 #[test]
 fn family_pairing_skips_the_spin_mode_and_keeps_order_within_families() {
-    let m = Mechanism::default();
-    assert_eq!(m.options.h_joint, HJointMode::Stiffened);
+    let mut m = Mechanism::default();
+    m.options.h_joint = HJointMode::Stiffened;
     let (built, f, shapes) = modes(&m, 0, 12);
     assert_eq!(classify_mode(&built, &shapes[0]).unwrap().0, ModeFamily::Spin);
     let (paired, unmatched) = matched_with_unmatched(&m, TABLE2[0].pose, Matching::Family).unwrap();

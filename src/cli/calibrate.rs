@@ -22,12 +22,19 @@ pub struct CalibrateArgs {
     /// (default: the file's).
     #[arg(long = "h-joint")]
     pub h_joint: Option<String>,
+    /// Rail-column top end to calibrate: free, fixed or rigid (default: the file's).
+    #[arg(long = "column-top")]
+    pub column_top: Option<String>,
     /// Objective evaluations (each solves the 4 calibration poses).
     #[arg(long, default_value_t = 1500)]
     pub evaluations: usize,
     /// Nelder-Mead restarts from the best point.
     #[arg(long, default_value_t = 2)]
     pub restarts: usize,
+    /// Rounds: the whole search (evaluations and restarts, the simplex step reset to its
+    /// initial size) is repeated this many times, each round from the previous one's result.
+    #[arg(long, default_value_t = 1)]
+    pub rounds: usize,
     /// Write the calibrated mechanism file here (the starting file's text with the fitted
     /// values replaced and marked `# calibrated`).
     #[arg(long)]
@@ -62,6 +69,14 @@ pub fn run(args: CalibrateArgs) -> CliResult {
             }
         };
     }
+    if let Some(c) = &args.column_top {
+        base.options.column_top = match c.as_str() {
+            "free" => crate::mechanism::ColumnTop::Free,
+            "fixed" => crate::mechanism::ColumnTop::Fixed,
+            "rigid" => crate::mechanism::ColumnTop::Rigid,
+            _ => return Err(CliError::input(format!("--column-top `{c}`: expected free, fixed or rigid"))),
+        };
+    }
     if args.evaluations < 10 {
         return Err(CliError::input("--evaluations must be at least 10"));
     }
@@ -81,7 +96,21 @@ pub fn run(args: CalibrateArgs) -> CliResult {
         params.retain(|p| p.key != key);
         params.push(crate::mechanism::calibrate::CalParam { key, lo, hi, why: "given with --extra" });
     }
-    let cal = calibrate_with(&base, &params, args.evaluations, args.restarts, args.matching);
+    if args.rounds == 0 {
+        return Err(CliError::input("--rounds must be at least 1"));
+    }
+    let mut cal = calibrate_with(&base, &params, args.evaluations, args.restarts, args.matching);
+    for _ in 1..args.rounds {
+        let next = calibrate_with(&cal.mechanism, &params, args.evaluations, args.restarts, args.matching);
+        // report the start of the first round, the values relative to the starting file
+        cal = crate::mechanism::calibrate::Calibration {
+            values: cal.values.iter().zip(&next.values).map(|(a, b)| (a.0, a.1, b.2, a.3, a.4)).collect(),
+            objective_start: cal.objective_start,
+            evaluations: cal.evaluations + next.evaluations,
+            objective_end: next.objective_end,
+            mechanism: next.mechanism,
+        };
+    }
     let cmp = compare_with(&cal.mechanism, args.matching);
     if let Some(path) = &args.write {
         let text = match &args.mechanism {
@@ -91,14 +120,19 @@ pub fn run(args: CalibrateArgs) -> CliResult {
         let vals: Vec<(&str, f64)> = cal.values.iter().map(|v| (v.0, v.2)).collect();
         let mut out = rewrite_toml(&text, &vals);
         let h = mode_name(base.options.h_joint);
+        let top = match base.options.column_top {
+            crate::mechanism::ColumnTop::Free => "free",
+            crate::mechanism::ColumnTop::Fixed => "fixed",
+            crate::mechanism::ColumnTop::Rigid => "rigid",
+        };
+        let keep_comment = |l: &str| l.split_once('#').map(|(_, c)| format!("     #{c}")).unwrap_or_default();
         out = out
             .lines()
             .map(|l| {
                 if l.starts_with("h_joint = ") {
-                    format!(
-                        "h_joint = \"{h}\"{}",
-                        l.split_once('#').map(|(_, c)| format!("     #{c}")).unwrap_or_default()
-                    )
+                    format!("h_joint = \"{h}\"{}", keep_comment(l))
+                } else if l.starts_with("column_top = ") {
+                    format!("column_top = \"{top}\"{}", keep_comment(l))
                 } else {
                     l.to_string()
                 }
@@ -108,7 +142,12 @@ pub fn run(args: CalibrateArgs) -> CliResult {
             + "\n";
         if out.starts_with("# PaQuad PM mechanism file, UNCALIBRATED") {
             let first = out.find('\n').unwrap_or(out.len());
-            out.replace_range(..first, &format!("# PaQuad PM mechanism file, calibrated by `paquad calibrate --h-joint {h} --evaluations {} --restarts {}` from mechanisms/paquad-start.toml.", args.evaluations, args.restarts));
+            let matching = match args.matching {
+                Matching::Order => "order",
+                Matching::Family => "family",
+            };
+            let extra: String = args.extra.iter().map(|x| format!(" --extra {x}")).collect();
+            out.replace_range(..first, &format!("# PaQuad PM mechanism file, calibrated by `paquad calibrate --h-joint {h} --column-top {top} --match {matching}{extra} --evaluations {} --restarts {} --rounds {}` from mechanisms/paquad-start.toml.", args.evaluations, args.restarts, args.rounds));
         }
         std::fs::write(path, out).map_err(|e| CliError::input(format!("--write {}: {e}", path.display())))?;
     }
@@ -116,6 +155,7 @@ pub fn run(args: CalibrateArgs) -> CliResult {
         let out = serde_json::json!({
             "h_joint": mode_name(base.options.h_joint),
             "matching": args.matching,
+            "column_top": base.options.column_top,
             "objective_start": cal.objective_start,
             "objective_end": cal.objective_end,
             "evaluations": cal.evaluations,

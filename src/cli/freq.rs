@@ -126,9 +126,20 @@ fn describe_modes(mech: &Mechanism, pose: crate::kinematics::Pose, n: usize) -> 
     )
     .map_err(|e| CliError::failure(e.to_string()))?;
     let shapes = res.shapes.unwrap_or_default();
+    let fail = |e: crate::fe::FeError| CliError::failure(e.to_string());
+    let families = crate::mechanism::diagnostics::classify_modes(
+        &built,
+        &res.frequencies_hz,
+        &shapes,
+        crate::mechanism::paper::CLUSTER_TOL,
+    )
+    .map_err(fail)?;
     let mut out = Vec::new();
-    for (f, phi) in res.frequencies_hz.iter().zip(&shapes) {
-        let d = crate::mechanism::diagnostics::describe_mode(&built, phi).map_err(|e| CliError::failure(e.to_string()))?;
+    for ((f, phi), (family, shares)) in res.frequencies_hz.iter().zip(&shapes).zip(families) {
+        let mut d = crate::mechanism::diagnostics::describe_mode(&built, phi).map_err(fail)?;
+        // near-degenerate modes are classified as a cluster (see `classify_modes`)
+        d.family = family;
+        d.family_shares = shares;
         let mut v = serde_json::to_value(&d).map_err(|e| CliError::failure(e.to_string()))?;
         v["frequency_hz"] = serde_json::json!(f);
         out.push(v);

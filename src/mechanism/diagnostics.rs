@@ -307,18 +307,97 @@ pub enum ModeFamily {
 /// about x, rocking about y), torsion (all four tangential, the two pairs counter-rotating),
 /// vertical (all up, the pairs opposite); the rest (radial breathing, shears) is "other".
 /// Returns the family and the four shares (lateral, torsion, vertical, other), summing to 1.
+/// A mode whose out-part turns about w while the D_i hardly move is [`ModeFamily::Spin`].
 pub fn classify_mode(built: &BuiltMechanism, shape: &[f64]) -> Result<(ModeFamily, [f64; 4]), FeError> {
-    let model = &built.model;
-    let map = DofMap::new(model)?;
-    let mut d = [Vector3::zeros(); 4];
-    let mut pos = [Vector3::zeros(); 4];
-    for k in 0..4 {
-        let p = map.node_or(built.atp.d[k], "D_i")?;
-        d[k] = to_global(model, p, &shape[6 * p..6 * p + 6])[0];
-        pos[k] = Vector3::from(model.nodes[p].xyz);
+    let f = DField::new(built, shape)?;
+    let basis = family_basis(&f.pos);
+    let shares = family_shares(&f.d, &basis);
+    Ok((if f.is_spin() { ModeFamily::Spin } else { family_of(&shares) }, shares))
+}
+
+/// [`classify_mode`] for a set of modes (frequencies ascending), robust to near-degenerate
+/// modes: within a cluster of consecutive non-spin modes whose frequencies differ by less than
+/// `cluster_tol` (relative), the solver's eigenvectors are an arbitrary basis of the cluster's
+/// space, so each mode's S-joint motion is replaced by the cluster's combinations that
+/// separate the families best (the generalized eigenvectors of the family-weighted projector
+/// over the cluster's D_i motions), and those are classified.
+pub fn classify_modes(
+    built: &BuiltMechanism,
+    frequencies_hz: &[f64],
+    shapes: &[Vec<f64>],
+    cluster_tol: f64,
+) -> Result<Vec<(ModeFamily, [f64; 4])>, FeError> {
+    let fields: Vec<DField> = shapes.iter().map(|s| DField::new(built, s)).collect::<Result<_, _>>()?;
+    let mut out: Vec<(ModeFamily, [f64; 4])> = Vec::with_capacity(fields.len());
+    let mut i = 0;
+    while i < fields.len() {
+        let basis = family_basis(&fields[i].pos);
+        if fields[i].is_spin() {
+            out.push((ModeFamily::Spin, family_shares(&fields[i].d, &basis)));
+            i += 1;
+            continue;
+        }
+        let mut j = i + 1;
+        while j < fields.len()
+            && !fields[j].is_spin()
+            && (frequencies_hz[j] - frequencies_hz[j - 1]).abs() <= cluster_tol * frequencies_hz[j - 1].abs()
+        {
+            j += 1;
+        }
+        if j - i == 1 {
+            let sh = family_shares(&fields[i].d, &basis);
+            out.push((family_of(&sh), sh));
+        } else {
+            for d in purify(&fields[i..j], &basis) {
+                let sh = family_shares(&d, &basis);
+                out.push((family_of(&sh), sh));
+            }
+        }
+        i = j;
     }
+    Ok(out)
+}
+
+/// The D_i motions of a mode (global axes) and the D_i positions, with the spin test.
+struct DField {
+    d: [Vector3<f64>; 4],
+    pos: [Vector3<f64>; 4],
+    spin_motion: f64,
+}
+
+impl DField {
+    fn new(built: &BuiltMechanism, shape: &[f64]) -> Result<Self, FeError> {
+        let model = &built.model;
+        let map = DofMap::new(model)?;
+        let mut d = [Vector3::zeros(); 4];
+        let mut pos = [Vector3::zeros(); 4];
+        for k in 0..4 {
+            let p = map.node_or(built.atp.d[k], "D_i")?;
+            d[k] = to_global(model, p, &shape[6 * p..6 * p + 6])[0];
+            pos[k] = Vector3::from(model.nodes[p].xyz);
+        }
+        // node DoF 3 of R5 and R8 is the rotation about w (their frames are (w, u, v))
+        let p5 = map.node_or(built.atp.r5, "R5")?;
+        let p8 = map.node_or(built.atp.r7[2], "R8")?;
+        let spin = (shape[6 * p8 + 3] - shape[6 * p5 + 3]).abs();
+        let half = (pos[0] - pos[2]).norm() / 2.0;
+        Ok(DField { d, pos, spin_motion: spin * half })
+    }
+
+    /// The out-part's spin (times the in-part half length) exceeds three times the largest
+    /// D_i motion.
+    fn is_spin(&self) -> bool {
+        let dmax = self.d.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        self.spin_motion > 3.0 * dmax
+    }
+}
+
+type Pattern = [Vector3<f64>; 4];
+
+/// Orthonormal patterns (Gram-Schmidt, in the order lateral, torsion, vertical) with their
+/// family index 0..3; exact for a square of D_i, kept orthonormal for a distorted one.
+fn family_basis(pos: &[Vector3<f64>; 4]) -> Vec<(Pattern, usize)> {
     let c = (pos[0] + pos[1] + pos[2] + pos[3]) / 4.0;
-    // horizontal unit vectors from the centre to each D_i, and the tangential ones
     let rho: [Vector3<f64>; 4] = std::array::from_fn(|k| {
         let h = Vector3::new(pos[k].x - c.x, pos[k].y - c.y, 0.0);
         if h.norm() > 0.0 {
@@ -330,57 +409,94 @@ pub fn classify_mode(built: &BuiltMechanism, shape: &[f64]) -> Result<(ModeFamil
     let ez = Vector3::z();
     let tau: [Vector3<f64>; 4] = std::array::from_fn(|k| ez.cross(&rho[k]));
     let sign = |k: usize| if k % 2 == 0 { 1.0 } else { -1.0 };
-    let pat = |f: &dyn Fn(usize) -> Vector3<f64>| -> [Vector3<f64>; 4] { std::array::from_fn(f) };
-    let families: [Vec<[Vector3<f64>; 4]>; 3] = [
-        vec![
-            pat(&|_| Vector3::x()),
-            pat(&|_| Vector3::y()),
-            pat(&|k| ez * rho[k].x),
-            pat(&|k| ez * rho[k].y),
-        ],
-        vec![pat(&|k| tau[k]), pat(&|k| tau[k] * sign(k))],
-        vec![pat(&|_| ez), pat(&|k| ez * sign(k))],
+    let raw: Vec<(Pattern, usize)> = vec![
+        ([Vector3::x(); 4], 0),
+        ([Vector3::y(); 4], 0),
+        (std::array::from_fn(|k| ez * rho[k].x), 0),
+        (std::array::from_fn(|k| ez * rho[k].y), 0),
+        (tau, 1),
+        (std::array::from_fn(|k| tau[k] * sign(k)), 1),
+        ([ez; 4], 2),
+        (std::array::from_fn(|k| ez * sign(k)), 2),
     ];
-    let total: f64 = d.iter().map(|v| v.norm_squared()).sum();
+    let mut basis: Vec<(Pattern, usize)> = Vec::new();
+    for (p, fi) in raw {
+        let mut v = p;
+        for (b, _) in &basis {
+            let s = pdot(&v, b);
+            for k in 0..4 {
+                v[k] -= b[k] * s;
+            }
+        }
+        let n = pdot(&v, &v).sqrt();
+        if n < 1e-9 {
+            continue;
+        }
+        for k in 0..4 {
+            v[k] /= n;
+        }
+        basis.push((v, fi));
+    }
+    basis
+}
+
+fn pdot(a: &Pattern, b: &Pattern) -> f64 {
+    (0..4).map(|k| a[k].dot(&b[k])).sum()
+}
+
+fn family_shares(d: &Pattern, basis: &[(Pattern, usize)]) -> [f64; 4] {
+    let total = pdot(d, d);
     let mut shares = [0.0; 4];
     if total > 0.0 {
-        // Gram-Schmidt over all patterns in order (they are orthogonal for a square; this keeps
-        // the shares exact for a distorted one).
-        let mut basis: Vec<[Vector3<f64>; 4]> = Vec::new();
-        let dot = |a: &[Vector3<f64>; 4], b: &[Vector3<f64>; 4]| -> f64 { (0..4).map(|k| a[k].dot(&b[k])).sum() };
-        for (fi, fam) in families.iter().enumerate() {
-            for p in fam {
-                let mut v = *p;
-                for b in &basis {
-                    let s = dot(&v, b);
-                    for k in 0..4 {
-                        v[k] -= b[k] * s;
-                    }
-                }
-                let n = dot(&v, &v).sqrt();
-                if n < 1e-9 {
-                    continue;
-                }
-                for k in 0..4 {
-                    v[k] /= n;
-                }
-                shares[fi] += dot(&v, &d).powi(2) / total;
-                basis.push(v);
-            }
+        for (b, fi) in basis {
+            shares[*fi] += pdot(b, d).powi(2) / total;
         }
         shares[3] = (1.0 - shares[0] - shares[1] - shares[2]).max(0.0);
     }
-    // Spin: the out-part's rotation about w carries the mode and the D_i hardly move.
-    let p5 = map.node_or(built.atp.r5, "R5")?;
-    let p8 = map.node_or(built.atp.r7[2], "R8")?;
-    let spin = (shape[6 * p8 + 3] - shape[6 * p5 + 3]).abs();
-    let half = (pos[0] - pos[2]).norm() / 2.0;
-    let dmax = d.iter().map(|v| v.norm()).fold(0.0, f64::max);
-    let family = if spin * half > 3.0 * dmax {
-        ModeFamily::Spin
-    } else {
-        let i = (0..4).max_by(|&a, &b| shares[a].total_cmp(&shares[b])).unwrap_or(3);
-        [ModeFamily::Lateral, ModeFamily::Torsion, ModeFamily::Vertical, ModeFamily::Other][i]
+    shares
+}
+
+fn family_of(shares: &[f64; 4]) -> ModeFamily {
+    let i = (0..4).max_by(|&a, &b| shares[a].total_cmp(&shares[b])).unwrap_or(3);
+    [ModeFamily::Lateral, ModeFamily::Torsion, ModeFamily::Vertical, ModeFamily::Other][i]
+}
+
+/// Combinations of a cluster's D_i motions that separate the families: with D the 12 x n
+/// matrix of the motions and W = sum_f w_f P_f the projector onto each family's patterns
+/// weighted w = 1, 2, 3, 4 (lateral, torsion, vertical, other), the generalized eigenvectors
+/// of (D^T W D) q = lambda (D^T D) q. A cluster spanned by pure-family motions gives them back
+/// exactly. Returned in ascending lambda (no frequency order exists inside a cluster).
+fn purify(fields: &[DField], basis: &[(Pattern, usize)]) -> Vec<Pattern> {
+    use nalgebra::DMatrix;
+    let n = fields.len();
+    let flat = |p: &Pattern| -> Vec<f64> { p.iter().flat_map(|v| [v.x, v.y, v.z]).collect() };
+    let dm = DMatrix::from_fn(12, n, |r, c| flat(&fields[c].d)[r]);
+    // W = sum_f w_f b b^T over the family patterns, plus 4 (I - sum b b^T) for "other"
+    let mut w = DMatrix::<f64>::identity(12, 12) * 4.0;
+    for (b, fi) in basis {
+        let v = nalgebra::DVector::from_vec(flat(b));
+        w += (v.clone() * v.transpose()) * ((*fi as f64 + 1.0) - 4.0);
+    }
+    let a = dm.transpose() * &w * &dm;
+    let bm = dm.transpose() * &dm;
+    let Some(chol) = bm.clone().cholesky() else {
+        return fields.iter().map(|f| f.d).collect();
     };
-    Ok((family, shares))
+    let l = chol.l();
+    let Some(linv) = l.clone().try_inverse() else {
+        return fields.iter().map(|f| f.d).collect();
+    };
+    let c = &linv * a * linv.transpose();
+    let c = (&c + c.transpose()) * 0.5;
+    let eig = c.symmetric_eigen();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&x, &y| eig.eigenvalues[x].total_cmp(&eig.eigenvalues[y]));
+    order
+        .into_iter()
+        .map(|k| {
+            let q = linv.transpose() * eig.eigenvectors.column(k);
+            let v = &dm * q;
+            std::array::from_fn(|p| Vector3::new(v[3 * p], v[3 * p + 1], v[3 * p + 2]))
+        })
+        .collect()
 }

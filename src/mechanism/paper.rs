@@ -162,6 +162,10 @@ pub enum Matching {
     Family,
 }
 
+/// Modes whose frequencies differ by less than this (relative) are classified as one cluster
+/// ([`super::diagnostics::classify_modes`]).
+pub const CLUSTER_TOL: f64 = 0.005;
+
 /// How many modes are searched for the two of each family in [`Matching::Family`].
 pub const FAMILY_SEARCH_MODES: usize = 16;
 
@@ -187,7 +191,7 @@ pub fn matched_with_unmatched(
             }
         }),
         Matching::Family => {
-            use super::diagnostics::{classify_mode, ModeFamily};
+            use super::diagnostics::ModeFamily;
             let built = super::build(mech, pose).map_err(|e| e.to_string())?;
             let res = crate::modal::solve(
                 &built.model,
@@ -203,10 +207,12 @@ pub fn matched_with_unmatched(
                 return Err("the model has a zero-frequency (mechanism) mode".into());
             }
             let shapes = res.shapes.unwrap_or_default();
+            let families = super::diagnostics::classify_modes(&built, &res.frequencies_hz, &shapes, CLUSTER_TOL)
+                .map_err(|e| e.to_string())?;
             let mut found: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
             let mut skipped = Vec::new();
-            for (f, phi) in res.frequencies_hz.iter().zip(&shapes) {
-                let (fam, _) = classify_mode(&built, phi).map_err(|e| e.to_string())?;
+            for (f, (fam, _)) in res.frequencies_hz.iter().zip(&families) {
+                let fam = *fam;
                 let slot = match fam {
                     ModeFamily::Lateral => Some(0),
                     ModeFamily::Torsion => Some(1),
