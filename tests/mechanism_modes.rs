@@ -119,3 +119,35 @@ fn family_pairing_skips_the_spin_mode_and_keeps_order_within_families() {
     let (by_order, none) = matched_with_unmatched(&m, TABLE2[0].pose, Matching::Order).unwrap();
     assert!((by_order[0] - f[0]).abs() < 1e-9 && none.is_empty());
 }
+
+/// Near-degenerate modes: the solver may return any rotation of a cluster's basis. Two pure
+/// motions (along x: lateral; along z: vertical) mixed by a rotation are classified as mixed
+/// one by one, and separated again when classified as a cluster.
+#[test]
+fn a_mixed_degenerate_pair_is_separated_into_its_families() {
+    use paquad::mechanism::diagnostics::classify_modes;
+    let m = Mechanism::default();
+    let built = build(&m, TABLE2[0].pose).unwrap();
+    let c = built.ik.d.iter().fold(Vector3::zeros(), |a, d| a + d) / 4.0;
+    let z = Vector3::zeros();
+    let lat = rigid_shape(&built, Vector3::x(), z, c);
+    // scale the second one: cluster members need not have equal D_i norms
+    let ver: Vec<f64> = rigid_shape(&built, Vector3::z(), z, c).iter().map(|v| 0.3 * v).collect();
+    let (co, si) = (0.6f64, 0.8f64);
+    let a: Vec<f64> = lat.iter().zip(&ver).map(|(l, v)| co * l + si * v).collect();
+    let b: Vec<f64> = lat.iter().zip(&ver).map(|(l, v)| -si * l + co * v).collect();
+    let one_by_one = [classify_mode(&built, &a).unwrap(), classify_mode(&built, &b).unwrap()];
+    assert!(one_by_one.iter().all(|(_, s)| s[0] < 0.99 && s[2] < 0.99), "{one_by_one:?}");
+    let shapes = vec![a, b];
+    let fams = classify_modes(&built, &[100.0, 100.1], &shapes, 0.005).unwrap();
+    let mut got: Vec<ModeFamily> = fams.iter().map(|f| f.0).collect();
+    got.sort();
+    assert_eq!(got, vec![ModeFamily::Lateral, ModeFamily::Vertical]);
+    for (f, s) in &fams {
+        let i = if *f == ModeFamily::Lateral { 0 } else { 2 };
+        assert!(s[i] > 1.0 - 1e-9, "{f:?}: {s:?}");
+    }
+    // apart by more than the tolerance they are classified one by one (and stay mixed)
+    let apart = classify_modes(&built, &[100.0, 110.0], &shapes, 0.005).unwrap();
+    assert!(apart.iter().all(|(_, s)| s[0] < 0.99 && s[2] < 0.99));
+}

@@ -39,10 +39,10 @@ pub struct CalibrateArgs {
     /// values replaced and marked `# calibrated`).
     #[arg(long)]
     pub write: Option<PathBuf>,
-    /// How our modes are paired with the paper's columns: `order` (ascending frequency) or
-    /// `family` (lateral, torsion, vertical, as Section 4.2 describes them).
-    #[arg(long = "match", value_enum, default_value_t = Matching::Order)]
-    pub matching: Matching,
+    /// How our modes are paired with the paper's columns: `family` (lateral, torsion,
+    /// vertical, as Section 4.2 describes them) or `order` (ascending frequency).
+    #[arg(long = "match", default_value = "family")]
+    pub matching: String,
     /// Also calibrate these `section.key` constants, `KEY=LO:HI` (SI units); repeatable.
     /// Keys: those of `paquad calibrate`'s JSON plus geometry.column_height,
     /// geometry.out_part_height, geometry.e0, geometry.p_hc, stiffness.h_joint_rotation.
@@ -80,6 +80,8 @@ pub fn run(args: CalibrateArgs) -> CliResult {
     if args.evaluations < 10 {
         return Err(CliError::input("--evaluations must be at least 10"));
     }
+    let matching = Matching::from_name(&args.matching)
+        .ok_or_else(|| CliError::input(format!("--match `{}`: expected family or order", args.matching)))?;
     let mut params = default_params(base.options.h_joint);
     for x in &args.extra {
         let bad = || CliError::input(format!("--extra `{x}`: expected KEY=LO:HI with 0 < LO < HI"));
@@ -99,9 +101,9 @@ pub fn run(args: CalibrateArgs) -> CliResult {
     if args.rounds == 0 {
         return Err(CliError::input("--rounds must be at least 1"));
     }
-    let mut cal = calibrate_with(&base, &params, args.evaluations, args.restarts, args.matching);
+    let mut cal = calibrate_with(&base, &params, args.evaluations, args.restarts, matching);
     for _ in 1..args.rounds {
-        let next = calibrate_with(&cal.mechanism, &params, args.evaluations, args.restarts, args.matching);
+        let next = calibrate_with(&cal.mechanism, &params, args.evaluations, args.restarts, matching);
         // report the start of the first round, the values relative to the starting file
         cal = crate::mechanism::calibrate::Calibration {
             values: cal.values.iter().zip(&next.values).map(|(a, b)| (a.0, a.1, b.2, a.3, a.4)).collect(),
@@ -111,7 +113,7 @@ pub fn run(args: CalibrateArgs) -> CliResult {
             mechanism: next.mechanism,
         };
     }
-    let cmp = compare_with(&cal.mechanism, args.matching);
+    let cmp = compare_with(&cal.mechanism, matching);
     if let Some(path) = &args.write {
         let text = match &args.mechanism {
             Some(p) => std::fs::read_to_string(p).map_err(|e| CliError::input(format!("{}: {e}", p.display())))?,
@@ -142,10 +144,7 @@ pub fn run(args: CalibrateArgs) -> CliResult {
             + "\n";
         if out.starts_with("# PaQuad PM mechanism file, UNCALIBRATED") {
             let first = out.find('\n').unwrap_or(out.len());
-            let matching = match args.matching {
-                Matching::Order => "order",
-                Matching::Family => "family",
-            };
+            let matching = matching.name();
             let extra: String = args.extra.iter().map(|x| format!(" --extra {x}")).collect();
             out.replace_range(..first, &format!("# PaQuad PM mechanism file, calibrated by `paquad calibrate --h-joint {h} --column-top {top} --match {matching}{extra} --evaluations {} --restarts {} --rounds {}` from mechanisms/paquad-start.toml.", args.evaluations, args.restarts, args.rounds));
         }
@@ -154,7 +153,7 @@ pub fn run(args: CalibrateArgs) -> CliResult {
     if !args.quiet {
         let out = serde_json::json!({
             "h_joint": mode_name(base.options.h_joint),
-            "matching": args.matching,
+            "matching": matching.name(),
             "column_top": base.options.column_top,
             "objective_start": cal.objective_start,
             "objective_end": cal.objective_end,

@@ -186,6 +186,9 @@ pub struct ModeDescription {
     pub family: ModeFamily,
     /// Shares (lateral, torsion, vertical, other), summing to 1.
     pub family_shares: [f64; 4],
+    /// The ATP is nearly at rest (less than [`LIMB_MODE_ATP_SHARE`] of the kinetic energy):
+    /// a local mode of the limbs.
+    pub limb_local: bool,
     /// A short description built from the numbers above, e.g. "limbs 1, 3 radial; ATP x".
     pub summary: String,
 }
@@ -234,6 +237,7 @@ pub fn describe_mode(built: &BuiltMechanism, shape: &[f64]) -> Result<ModeDescri
         out_part_spin,
         family,
         family_shares,
+        limb_local: atp_share < LIMB_MODE_ATP_SHARE,
         summary,
     })
 }
@@ -300,6 +304,14 @@ pub enum ModeFamily {
     Other,
 }
 
+/// A mode with less than this share of its kinetic energy in the ATP is flagged
+/// [`ModeDescription::limb_local`]: the limbs vibrate with the ATP nearly at rest. Such modes
+/// keep the family of their D_i motion: excluding them from the pairing with the paper's
+/// columns leaves no second vertical mode below 200 Hz, whereas the paper's sixth column is
+/// at 140-158 Hz (the paper's model has the same limbs, and Section 4.2 describes its modes
+/// by the limbs' motion).
+pub const LIMB_MODE_ATP_SHARE: f64 = 0.02;
+
 /// Shares of a mode's S-joint-centre motion in each [`ModeFamily`]'s patterns.
 ///
 /// The displacements of the four in-part ends D_1..D_4 (12 numbers) are projected on
@@ -312,15 +324,18 @@ pub fn classify_mode(built: &BuiltMechanism, shape: &[f64]) -> Result<(ModeFamil
     let f = DField::new(built, shape)?;
     let basis = family_basis(&f.pos);
     let shares = family_shares(&f.d, &basis);
-    Ok((if f.is_spin() { ModeFamily::Spin } else { family_of(&shares) }, shares))
+    Ok((f.special().unwrap_or_else(|| family_of(&shares)), shares))
 }
 
 /// [`classify_mode`] for a set of modes (frequencies ascending), robust to near-degenerate
-/// modes: within a cluster of consecutive non-spin modes whose frequencies differ by less than
-/// `cluster_tol` (relative), the solver's eigenvectors are an arbitrary basis of the cluster's
-/// space, so each mode's S-joint motion is replaced by the cluster's combinations that
-/// separate the families best (the generalized eigenvectors of the family-weighted projector
-/// over the cluster's D_i motions), and those are classified.
+/// modes: a cluster is a run of consecutive non-spin modes within `cluster_tol` (relative) of
+/// its lowest frequency. Inside a cluster the solver's eigenvectors are an arbitrary basis of
+/// the cluster's space (and small asymmetries mix the modes of a symmetric structure), so the
+/// modes' S-joint motions are replaced by the cluster's combinations that separate the
+/// families best (the generalized eigenvectors of the family-weighted projector over the
+/// cluster's D_i motions), and each mode is given the one it overlaps most (within a cluster
+/// a frequency is only loosely tied to a family: the pairing error this allows is at most
+/// `cluster_tol`).
 pub fn classify_modes(
     built: &BuiltMechanism,
     frequencies_hz: &[f64],
@@ -332,15 +347,15 @@ pub fn classify_modes(
     let mut i = 0;
     while i < fields.len() {
         let basis = family_basis(&fields[i].pos);
-        if fields[i].is_spin() {
-            out.push((ModeFamily::Spin, family_shares(&fields[i].d, &basis)));
+        if let Some(fam) = fields[i].special() {
+            out.push((fam, family_shares(&fields[i].d, &basis)));
             i += 1;
             continue;
         }
         let mut j = i + 1;
         while j < fields.len()
-            && !fields[j].is_spin()
-            && (frequencies_hz[j] - frequencies_hz[j - 1]).abs() <= cluster_tol * frequencies_hz[j - 1].abs()
+            && fields[j].special().is_none()
+            && (frequencies_hz[j] - frequencies_hz[i]).abs() <= cluster_tol * frequencies_hz[i].abs()
         {
             j += 1;
         }
@@ -348,8 +363,26 @@ pub fn classify_modes(
             let sh = family_shares(&fields[i].d, &basis);
             out.push((family_of(&sh), sh));
         } else {
-            for d in purify(&fields[i..j], &basis) {
-                let sh = family_shares(&d, &basis);
+            // give each original mode the purified motion it overlaps most (greedy, largest
+            // |cosine| first), so that a mode keeps its family when the cluster was pure
+            let pure = purify(&fields[i..j], &basis);
+            let n = j - i;
+            let cos = |a: &Pattern, b: &Pattern| pdot(a, b).abs() / (pdot(a, a) * pdot(b, b)).sqrt().max(1e-300);
+            let mut pairs: Vec<(f64, usize, usize)> = (0..n)
+                .flat_map(|m| (0..n).map(move |p| (m, p)))
+                .map(|(m, p)| (cos(&fields[i + m].d, &pure[p]), m, p))
+                .collect();
+            pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
+            let mut given: Vec<Option<usize>> = vec![None; n];
+            let mut used = vec![false; n];
+            for (_, m, p) in pairs {
+                if given[m].is_none() && !used[p] {
+                    given[m] = Some(p);
+                    used[p] = true;
+                }
+            }
+            for g in given {
+                let sh = family_shares(&pure[g.unwrap_or(0)], &basis);
                 out.push((family_of(&sh), sh));
             }
         }
@@ -382,6 +415,11 @@ impl DField {
         let spin = (shape[6 * p8 + 3] - shape[6 * p5 + 3]).abs();
         let half = (pos[0] - pos[2]).norm() / 2.0;
         Ok(DField { d, pos, spin_motion: spin * half })
+    }
+
+    /// A spin mode, classified before the D_i patterns.
+    fn special(&self) -> Option<ModeFamily> {
+        self.is_spin().then_some(ModeFamily::Spin)
     }
 
     /// The out-part's spin (times the in-part half length) exceeds three times the largest

@@ -149,22 +149,42 @@ pub fn rel_err(ours: f64, reference: f64) -> f64 {
 }
 
 /// How our modes are paired with the paper's six Table 2 columns.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Matching {
     /// Our lowest six frequencies in ascending order against the columns in their order.
-    #[default]
     Order,
     /// By mode family (Section 4.2): columns 1-2 against our two lowest lateral modes, 3-4
     /// against the two lowest torsion modes, 5-6 against the two lowest vertical modes
     /// ([`super::diagnostics::classify_mode`]). The paper's columns are evidently ordered by
     /// mode, not by frequency: column 4 exceeds column 5 at poses I, II, V (94.6 > 92.7 Hz).
+    /// The default: the embedded mechanism file is calibrated with it.
+    #[default]
     Family,
 }
 
-/// Modes whose frequencies differ by less than this (relative) are classified as one cluster
+impl Matching {
+    /// Parse `order` or `family`.
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "order" => Some(Matching::Order),
+            "family" => Some(Matching::Family),
+            _ => None,
+        }
+    }
+
+    /// `order` or `family`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Matching::Order => "order",
+            Matching::Family => "family",
+        }
+    }
+}
+
+/// Modes within this (relative) of a cluster's lowest frequency are classified as one cluster
 /// ([`super::diagnostics::classify_modes`]).
-pub const CLUSTER_TOL: f64 = 0.005;
+pub const CLUSTER_TOL: f64 = 0.02;
 
 /// How many modes are searched for the two of each family in [`Matching::Family`].
 pub const FAMILY_SEARCH_MODES: usize = 16;
@@ -230,15 +250,14 @@ pub fn matched_with_unmatched(
             let names = ["lateral", "torsion", "vertical"];
             for (i, v) in found.iter().enumerate() {
                 if v.len() < 2 {
-                    return Err(format!(
-                        "fewer than 2 {} modes among the lowest {FAMILY_SEARCH_MODES}",
-                        names[i]
-                    ));
+                    return Err(format!("fewer than 2 {} modes among the lowest {FAMILY_SEARCH_MODES}", names[i]));
                 }
             }
             let unmatched = skipped
                 .into_iter()
-                .map(|(f, fam)| (f, serde_json::to_value(fam).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()))
+                .map(|(f, fam)| {
+                    (f, serde_json::to_value(fam).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default())
+                })
                 .collect();
             Ok(([found[0][0], found[0][1], found[1][0], found[1][1], found[2][0], found[2][1]], unmatched))
         }
