@@ -1,5 +1,5 @@
 //! Failed samples of a PaQuad study (`studies/faults/unreachable.toml`): bar lengths l_b in
-//! [0.17, 0.24] m for which pose [1.5, 0, 0, 0] puts an actuator past the end of its stroke.
+//! [0.17, 0.24] m for which pose [1.516, 0, 0, 0] puts an actuator past the end of its stroke.
 //! The run must go on, record each failure with its status and message, exclude it from the
 //! fits (checked by refitting the linear surface by least squares on the successful points only),
 //! count it in the manifest and the report, and the fits must say how many points they used.
@@ -84,7 +84,7 @@ fn unreachable_poses_fail_samples_that_are_recorded_excluded_and_counted() {
 
     // Each sample failed exactly when the inverse kinematics of its design rejects the pose
     // (an independent check at the kinematics level, without the FE model).
-    let pose = paquad::kinematics::Pose::new(1.5, 0.0, 0.0, 0.0);
+    let pose = paquad::kinematics::Pose::new(1.516, 0.0, 0.0, 0.0);
     let mut n_failed = 0;
     for r in &samples {
         let mech = Mechanism::default()

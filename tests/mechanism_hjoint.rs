@@ -7,6 +7,13 @@ use paquad::mechanism::{build, evaluate, HJointMode, Mechanism};
 use paquad::modal::{self, Method, ModalOptions};
 use std::f64::consts::PI;
 
+/// The stiffened mechanism file (the default when this analysis was made, docs/mechanism.md
+/// "The faithful first mode"): its constants give the faithful chain the numbers quoted there.
+fn stiffened_file() -> Mechanism {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/mechanisms/paquad-stiffened.toml");
+    Mechanism::from_file(std::path::Path::new(path)).unwrap()
+}
+
 fn mode1(
     m: &Mechanism,
     pose: usize,
@@ -45,7 +52,7 @@ fn strain_energy_split_adds_up_to_omega_squared_over_two() {
 /// H-joint torsional spring (the last spring added, between R8 and R5), not in the structure.
 #[test]
 fn stiffened_mode1_lives_in_the_h_joint_spring() {
-    let mut m = Mechanism::default();
+    let mut m = stiffened_file();
     m.options.h_joint = HJointMode::Stiffened;
     let (_, e, built, phi) = mode1(&m, 0);
     let hs =
@@ -65,7 +72,7 @@ fn stiffened_mode1_lives_in_the_h_joint_spring() {
 /// 41 Hz unless d_hj is larger or R7E2 shorter.
 #[test]
 fn faithful_f1_is_bounded_by_the_central_screw_torsion() {
-    let mut m = Mechanism::default();
+    let mut m = stiffened_file();
     m.options.h_joint = HJointMode::Faithful;
     for (pose, row) in TABLE2.iter().enumerate() {
         let ik = m.kinematics().solve(row.pose).unwrap();
@@ -89,7 +96,7 @@ fn faithful_f1_is_bounded_by_the_central_screw_torsion() {
 /// the energy, no spring of the H joint.
 #[test]
 fn faithful_mode1_obeys_the_helical_relation_and_loads_the_structure() {
-    let mut m = Mechanism::default();
+    let mut m = stiffened_file();
     m.options.h_joint = HJointMode::Faithful;
     let (_, e, built, phi) = mode1(&m, 0);
     let a = built.atp;
@@ -108,7 +115,7 @@ fn faithful_mode1_obeys_the_helical_relation_and_loads_the_structure() {
 #[test]
 fn faithful_f1_falls_as_the_screw_torsion_path_grows() {
     use paquad::mechanism::calibrate::{get, set};
-    let mut m = Mechanism::default();
+    let mut m = stiffened_file();
     m.options.h_joint = HJointMode::Faithful;
     m.geometry.p_hc = 0.08;
     m.stiffness.guide_rotation = 1e6;

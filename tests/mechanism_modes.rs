@@ -105,7 +105,7 @@ fn rigid_motions_are_classified_exactly() {
 fn family_pairing_skips_the_spin_mode_and_keeps_order_within_families() {
     let mut m = Mechanism::default();
     m.options.h_joint = HJointMode::Stiffened;
-    let (built, f, shapes) = modes(&m, 0, 12);
+    let (built, f, shapes) = modes(&m, 0, paquad::mechanism::paper::FAMILY_SEARCH_MODES);
     assert_eq!(classify_mode(&built, &shapes[0]).unwrap().0, ModeFamily::Spin);
     let (paired, unmatched) = matched_with_unmatched(&m, TABLE2[0].pose, Matching::Family).unwrap();
     assert!(unmatched.iter().any(|(x, fam)| (x - f[0]).abs() < 1e-9 && fam == "spin"), "{unmatched:?}");

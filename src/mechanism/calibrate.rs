@@ -52,6 +52,29 @@ pub const WORKSPACE_LIMIT_DEG: i32 = 40;
 /// Step of the workspace grid, degrees (as `paquad map`'s default).
 pub const WORKSPACE_STEP_DEG: i32 = 5;
 
+/// Relative half-width of the design box on the kinematic lengths l_b, l_ip1, l_ip2 that the
+/// calibration keeps feasible (the paper's Section 5 study varies every parameter by +-10 %).
+pub const DESIGN_BOX: f64 = 0.1;
+
+/// Every corner of +-[`DESIGN_BOX`] on l_b, l_ip1, l_ip2 around `m`'s design reaches all eight
+/// Table 2 poses, with every bar within 30 deg of vertical at pose I (far from the reach
+/// singularity of eq. (6)). Kinematics only.
+pub fn design_box_reaches_table2(m: &Mechanism) -> bool {
+    (0..8).all(|s| {
+        let f = |bit: usize| if s >> bit & 1 == 1 { 1.0 + DESIGN_BOX } else { 1.0 - DESIGN_BOX };
+        let mut c = m.clone();
+        c.design.l_b *= f(0);
+        c.design.l_ip1 *= f(1);
+        c.design.l_ip2 *= f(2);
+        let k = c.kinematics();
+        let bars_ok = match k.solve(TABLE2[0].pose) {
+            Ok(sol) => sol.s3.iter().all(|s3| s3.z >= 30f64.to_radians().cos() - 1e-12),
+            Err(_) => false,
+        };
+        bars_ok && TABLE2.iter().all(|r| k.solve(r.pose).is_ok())
+    })
+}
+
 /// Number of points of the square (alpha, beta) grid -limit..=limit by step (degrees).
 pub fn workspace_points(limit_deg: i32, step_deg: i32) -> usize {
     let n = (2 * limit_deg / step_deg + 1) as usize;
@@ -245,7 +268,8 @@ pub struct Calibration {
 
 /// Fit `params` of `base` (log-space, bounded Nelder-Mead with `restarts` restarts from the
 /// best point) to the analytical frequencies at poses I, III, V, VII, keeping all eight Table 2
-/// poses and the [`WORKSPACE_GRIDS`] reachable.
+/// poses and the [`WORKSPACE_GRIDS`] reachable, also for the designs of
+/// [`design_box_reaches_table2`].
 pub fn calibrate(base: &Mechanism, params: &[CalParam], max_evals: usize, restarts: usize) -> Calibration {
     calibrate_with(base, params, max_evals, restarts, Matching::Order)
 }
@@ -277,6 +301,9 @@ pub fn calibrate_with(
         // frequencies are not used), and so must the workspace grids of `WORKSPACE_GRIDS`.
         let k = m.kinematics();
         if TABLE2.iter().any(|r| k.solve(r.pose).is_err()) {
+            return 1e2;
+        }
+        if !design_box_reaches_table2(&m) {
             return 1e2;
         }
         if WORKSPACE_GRIDS.iter().any(|&z| {
