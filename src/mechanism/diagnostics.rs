@@ -36,6 +36,12 @@ fn to_global(model: &FrameModel, p: usize, u: &[f64]) -> [Vector3<f64>; 2] {
     }
 }
 
+/// `u^T A u / 2` of a beam's 12 node DoFs taken from a whole-model shape.
+fn beam_energy(nodes: &[usize; 2], a: &nalgebra::SMatrix<f64, 12, 12>, shape: &[f64]) -> f64 {
+    let u = nalgebra::SVector::<f64, 12>::from_fn(|r, _| shape[6 * nodes[r / 6] + r % 6]);
+    0.5 * u.dot(&(a * u))
+}
+
 /// Strain energy of a shape (all node DoFs, node order, node DoF axes, as returned by
 /// [`crate::modal::solve`]) by beam section and by spring.
 pub fn strain_energy(model: &FrameModel, shape: &[f64]) -> Result<EnergyShares, FeError> {
@@ -44,13 +50,7 @@ pub fn strain_energy(model: &FrameModel, shape: &[f64]) -> Result<EnergyShares, 
     let mut total = 0.0;
     for e in 0..model.beams.len() {
         let (nodes, ke, _, _) = beam_blocks(model, &map, e)?;
-        let u: Vec<f64> = (0..12).map(|r| shape[6 * nodes[r / 6] + r % 6]).collect();
-        let mut en = 0.0;
-        for r in 0..12 {
-            for c in 0..12 {
-                en += 0.5 * u[r] * ke[(r, c)] * u[c];
-            }
-        }
+        let en = beam_energy(&nodes, &ke, shape);
         *beams.entry(model.sections[model.beams[e].section].name.clone()).or_insert(0.0) += en;
         total += en;
     }
@@ -83,13 +83,7 @@ pub fn kinetic_energy(built: &BuiltMechanism, shape: &[f64]) -> Result<BTreeMap<
     let mut out = BTreeMap::new();
     for e in 0..model.beams.len() {
         let (nodes, _, me, _) = beam_blocks(model, &map, e)?;
-        let u: Vec<f64> = (0..12).map(|r| shape[6 * nodes[r / 6] + r % 6]).collect();
-        let mut en = 0.0;
-        for r in 0..12 {
-            for c in 0..12 {
-                en += 0.5 * u[r] * me[(r, c)] * u[c];
-            }
-        }
+        let en = beam_energy(&nodes, &me, shape);
         let sec = &model.sections[model.beams[e].section].name;
         let label = match limb_of[e] {
             Some(k) => format!("limb {} {sec}", k + 1),
