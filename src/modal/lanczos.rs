@@ -18,6 +18,8 @@ use std::sync::Arc;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky};
+
+use super::pattern::SymbolicCache;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Mat, MatMut, Par, Side};
 
@@ -127,11 +129,14 @@ pub fn shifted(k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>, tau: 
     SparseColMat::new(sym, val)
 }
 
-/// Shift-invert Lanczos solver that keeps the symbolic Cholesky of `K - sigma M` for reuse
-/// across evaluations with the same sparsity pattern (e.g. the samples of a design study).
+/// Shift-invert Lanczos solver that keeps the symbolic Cholesky of `K - sigma M` (and of M,
+/// for the positive-definiteness check) for reuse across evaluations with the same sparsity
+/// pattern (e.g. the samples of a design study). The cached symbolic factorizations are
+/// deterministic functions of the patterns, so reuse does not change any result.
 #[derive(Default)]
 pub struct ShiftInvert {
-    cached: Option<(Vec<usize>, Vec<usize>, Arc<SymbolicCholesky<usize>>)>,
+    shifted: SymbolicCache,
+    mass: SymbolicCache,
     /// Lanczos steps taken by the last call.
     pub last_steps: usize,
 }
@@ -143,14 +148,8 @@ impl ShiftInvert {
     }
 
     fn factor(&mut self, a: &SparseColMat<usize, f64>) -> Option<SparseLlt> {
-        let (cp, ri) = (a.symbolic().col_ptr(), a.symbolic().row_idx());
-        let hit = matches!(&self.cached, Some((c, r, _)) if c.as_slice() == cp && r.as_slice() == ri);
-        if !hit {
-            let s =
-                factorize_symbolic_cholesky(a.symbolic(), Side::Lower, Default::default(), Default::default()).ok()?;
-            self.cached = Some((cp.to_vec(), ri.to_vec(), Arc::new(s)));
-        }
-        sparse_llt(a, self.cached.as_ref().map(|c| &c.2))
+        let s = self.shifted.get(a)?;
+        sparse_llt(a, Some(&s))
     }
 
     /// Lowest `nev` eigenpairs of `K phi = lambda M phi` (reduced matrices, both triangles).
@@ -167,7 +166,8 @@ impl ShiftInvert {
             return Ok(Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(n, 0)) });
         }
         // M must be positive definite (cheap sparse check; the Lanczos uses its inner product)
-        if sparse_llt(m, None).is_none() {
+        let ms = self.mass.get(m).ok_or(ModalError::MassNotPositiveDefinite)?;
+        if sparse_llt(m, Some(&ms)).is_none() {
             return Err(ModalError::MassNotPositiveDefinite);
         }
         let scale = lambda_scale(k, m);

@@ -20,6 +20,7 @@
 
 pub mod dense;
 pub mod lanczos;
+pub mod pattern;
 
 use faer::sparse::SparseColMat;
 
@@ -118,8 +119,18 @@ impl ReducedSystem {
         let asm = assemble(model)?;
         let map = DofMap::new(model)?;
         let reduction = Reduction::new(model, &map)?;
-        let k = reduction.reduce_matrix(&asm.k);
-        let m = reduction.reduce_matrix(&asm.m);
+        // Same matrices as `reduction.reduce_matrix` (bit for bit), with the CSC structure of
+        // the last pattern seen on this thread reused instead of re-sorting the triplets.
+        let (k, m) = ASSEMBLY.with(|c| {
+            let c = &mut *c.borrow_mut();
+            let n = reduction.n_reduced;
+            reduction.reduce_into(&asm.k, &mut c.idx, &mut c.val);
+            let k = c.k.build(n, &c.idx, &c.val);
+            reduction.reduce_into(&asm.m, &mut c.idx, &mut c.val);
+            let m = c.m.build(n, &c.idx, &c.val);
+            k.zip(m)
+        })
+        .expect("reduced indices are in bounds");
         let f = reduction.reduce_vector(&asm.f);
         if k.val().iter().chain(m.val()).chain(f.iter()).any(|v| !v.is_finite()) {
             return Err(ModalError::NonFinite);
@@ -130,6 +141,21 @@ impl ReducedSystem {
     pub fn n(&self) -> usize {
         self.reduction.n_reduced
     }
+}
+
+/// Per-thread reusable buffers and CSC structures of [`ReducedSystem::new`].
+#[derive(Default)]
+struct AssemblyCache {
+    idx: Vec<faer::sparse::Pair<usize, usize>>,
+    val: Vec<f64>,
+    k: pattern::CscBuilder,
+    m: pattern::CscBuilder,
+}
+
+thread_local! {
+    static ASSEMBLY: std::cell::RefCell<AssemblyCache> = std::cell::RefCell::new(AssemblyCache::default());
+    /// The sparse solver of [`eigen_reduced`], with its symbolic factorizations, per thread.
+    static SHIFT_INVERT: std::cell::RefCell<lanczos::ShiftInvert> = std::cell::RefCell::new(lanczos::ShiftInvert::new());
 }
 
 /// Eigenpairs in reduced coordinates.
@@ -197,7 +223,7 @@ pub fn eigen_reduced(
     if dense {
         dense::eigen(k, m, nev, want_vectors, max_rigid_modes)
     } else {
-        lanczos::ShiftInvert::new().eigen(k, m, nev, want_vectors, max_rigid_modes)
+        SHIFT_INVERT.with(|si| si.borrow_mut().eigen(k, m, nev, want_vectors, max_rigid_modes))
     }
 }
 
