@@ -140,17 +140,6 @@ fn vec_to_node_axes<const N: usize>(model: &FrameModel, nodes: &[usize], f: &mut
     }
 }
 
-fn push_block<const N: usize>(out: &mut Vec<(usize, usize, f64)>, nodes: &[usize], a: &SMatrix<f64, N, N>) {
-    for r in 0..N {
-        for c in 0..N {
-            let v = a[(r, c)];
-            if v != 0.0 {
-                out.push((6 * nodes[r / 6] + r % 6, 6 * nodes[c / 6] + c % 6, v));
-            }
-        }
-    }
-}
-
 /// Element matrices of beam `e` in the nodes' DoF axes, with its node positions.
 pub fn beam_blocks(
     model: &FrameModel,
@@ -180,17 +169,70 @@ pub fn beam_blocks(
 }
 
 /// Assemble K, M and F of a validated model (call [`FrameModel::validate`] first for the
-/// value checks; this function checks only references and geometry).
+/// value checks; this function checks only references and geometry). Entries that are exactly
+/// zero are left out of the triplets.
 pub fn assemble(model: &FrameModel) -> Result<Assembled, FeError> {
+    assemble_with(model, false)
+}
+
+/// [`assemble`], optionally keeping the exact zeros of the element blocks: the triplets'
+/// positions then depend on the model's topology only (every entry of every block), not on
+/// values that happen to vanish (an axis-aligned beam, a zero spring term), so that the
+/// sparsity pattern, and what is cached for it, stays the same across the designs and poses
+/// of a study. The sums are the same (adding `+0.0` is exact).
+pub fn assemble_with(model: &FrameModel, keep_zeros: bool) -> Result<Assembled, FeError> {
     let map = DofMap::new(model)?;
     let n = map.n_dofs();
     let mut k = Vec::with_capacity(model.beams.len() * 144 + model.springs.len() * 144);
     let mut m = Vec::with_capacity(model.beams.len() * 144 + model.masses.len() * 36);
     let mut f = vec![0.0; n];
+    assemble_stream(model, &map, &mut f, &mut |t, i, j, v| {
+        if keep_zeros || v != 0.0 {
+            match t {
+                Target::K => k.push((i, j, v)),
+                Target::M => m.push((i, j, v)),
+            }
+        }
+    })?;
+    Ok(Assembled { n, k, m, f })
+}
+
+/// The global matrix an assembled entry belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Target {
+    /// Stiffness.
+    K,
+    /// Mass.
+    M,
+}
+
+/// The assembly as a stream: every entry of every element block (exact zeros included, in a
+/// fixed order: beams with their K then M blocks row by row, lumped masses, springs) is passed
+/// to `sink(target, row, col, value)` with full DoF indices, and the loads are added to `f`
+/// (length `map.n_dofs()`, not cleared). The sequence of `(target, row, col)` depends only on
+/// the element list and its node positions.
+pub fn assemble_stream(
+    model: &FrameModel,
+    map: &DofMap,
+    f: &mut [f64],
+    sink: &mut impl FnMut(Target, usize, usize, f64),
+) -> Result<(), FeError> {
+    fn block<const N: usize>(
+        t: Target,
+        nodes: &[usize],
+        a: &SMatrix<f64, N, N>,
+        sink: &mut impl FnMut(Target, usize, usize, f64),
+    ) {
+        for r in 0..N {
+            for c in 0..N {
+                sink(t, 6 * nodes[r / 6] + r % 6, 6 * nodes[c / 6] + c % 6, a[(r, c)]);
+            }
+        }
+    }
     for e in 0..model.beams.len() {
-        let (nodes, ke, me, bm) = beam_blocks(model, &map, e)?;
-        push_block(&mut k, &nodes, &ke);
-        push_block(&mut m, &nodes, &me);
+        let (nodes, ke, me, bm) = beam_blocks(model, map, e)?;
+        block(Target::K, &nodes, &ke, sink);
+        block(Target::M, &nodes, &me, sink);
         if let Some(g) = model.gravity {
             let b = &model.beams[e];
             let (rho, a) = (model.materials[b.material].rho, model.sections[b.section].a);
@@ -205,7 +247,7 @@ pub fn assemble(model: &FrameModel) -> Result<Assembled, FeError> {
         let p = map.node_or(nm.node, "nodal mass")?;
         let mut mm = lumped_mass_matrix(nm);
         to_node_axes(model, &[p], &mut mm);
-        push_block(&mut m, &[p], &mm);
+        block(Target::M, &[p], &mm, sink);
         if let Some(g) = model.gravity {
             // the weight D g acts at the mass centre: node force D g, moment c x (D g) = A^T D g
             let dg = Vector3::from(nm.mass).component_mul(&Vector3::from(g));
@@ -226,7 +268,7 @@ pub fn assemble(model: &FrameModel) -> Result<Assembled, FeError> {
         kk.fixed_view_mut::<6, 6>(0, 6).copy_from(&(-ks));
         kk.fixed_view_mut::<6, 6>(6, 0).copy_from(&(-ks));
         to_node_axes(model, &[pa, pb], &mut kk);
-        push_block(&mut k, &[pa, pb], &kk);
+        block(Target::K, &[pa, pb], &kk, sink);
     }
     for (id, load) in &model.loads {
         let p = map.node_or(*id, "load")?;
@@ -234,7 +276,28 @@ pub fn assemble(model: &FrameModel) -> Result<Assembled, FeError> {
             f[6 * p + d] += load[d];
         }
     }
-    Ok(Assembled { n, k, m, f })
+    Ok(())
+}
+
+/// The positions that [`assemble_stream`] visits, as a key: two models with equal keys produce
+/// the same `(target, row, col)` sequence (node positions of every element, in order).
+pub fn topology_key(model: &FrameModel, map: &DofMap, key: &mut Vec<usize>) -> Result<(), FeError> {
+    key.push(map.n_dofs());
+    key.push(model.beams.len());
+    for b in &model.beams {
+        key.push(map.node_or(b.nodes[0], "element")?);
+        key.push(map.node_or(b.nodes[1], "element")?);
+    }
+    key.push(model.masses.len());
+    for nm in &model.masses {
+        key.push(map.node_or(nm.node, "nodal mass")?);
+    }
+    key.push(model.springs.len());
+    for s in &model.springs {
+        key.push(map.node_or(s.nodes[0], "spring")?);
+        key.push(map.node_or(s.nodes[1], "spring")?);
+    }
+    Ok(())
 }
 
 #[cfg(test)]

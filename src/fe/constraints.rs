@@ -7,7 +7,7 @@
 //! are resolved recursively; cycles, a slave constrained twice, a fixed slave and references
 //! to missing nodes or DoFs are [`FeError`]s.
 
-use faer::sparse::{Pair, SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, Triplet};
 
 use super::assemble::DofMap;
 use super::error::FeError;
@@ -103,22 +103,6 @@ impl Reduction {
             }
         }
         out
-    }
-
-    /// The triplets of [`Reduction::reduce_triplets`], in the same order, split into indices
-    /// and values and appended to reusable buffers (cleared first).
-    pub fn reduce_into(&self, a: &[(usize, usize, f64)], idx: &mut Vec<Pair<usize, usize>>, val: &mut Vec<f64>) {
-        idx.clear();
-        val.clear();
-        for &(i, j, v) in a {
-            let (ri, rj) = (&self.rows[i], &self.rows[j]);
-            for &(p, tp) in ri {
-                for &(q, tq) in rj {
-                    idx.push(Pair { row: p, col: q });
-                    val.push(tp * v * tq);
-                }
-            }
-        }
     }
 
     /// `T^T A T` as a sparse matrix (duplicates summed).

@@ -17,9 +17,9 @@ use std::sync::Arc;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky, SymbolicCholeskyRaw};
 
-use super::pattern::SymbolicCache;
+use super::ldl::{Ldl, OrderingCache};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Mat, MatMut, Par, Side};
 
@@ -37,7 +37,49 @@ pub struct SparseLlt {
 impl SparseLlt {
     /// Solve `A x = b` in place.
     pub fn solve_in_place(&self, x: &mut [f64]) {
+        let mut work = Vec::new();
+        self.solve_in_place_with(x, &mut work);
+    }
+
+    /// [`SparseLlt::solve_in_place`] with a reusable work vector. A simplicial factor (the
+    /// case of frame models, whose factors are very sparse) is solved by a direct loop over
+    /// its columns: `x <- P^T L^-T L^-1 P x`, the same operations as faer's generic routine
+    /// without its per-call scratch allocation and dispatch (a 316-DoF solve took 5 us that
+    /// way, 2-3x the flop count); a supernodal one by faer.
+    pub fn solve_in_place_with(&self, x: &mut [f64], work: &mut Vec<f64>) {
         let n = x.len();
+        if let SymbolicCholeskyRaw::Simplicial(s) = self.symbolic.raw() {
+            let (cp, ri, v) = (s.col_ptr(), s.row_idx(), self.values.as_slice());
+            work.clear();
+            match self.symbolic.perm() {
+                Some(perm) => work.extend(perm.arrays().0.iter().map(|&f| x[f])),
+                None => work.extend_from_slice(x),
+            }
+            let y = work.as_mut_slice();
+            // L y' = y (diagonal first in each column)
+            for j in 0..n {
+                let p0 = cp[j];
+                let yj = y[j] / v[p0];
+                y[j] = yj;
+                for p in p0 + 1..cp[j + 1] {
+                    y[ri[p]] -= v[p] * yj;
+                }
+            }
+            // L^T z = y'
+            for j in (0..n).rev() {
+                let p0 = cp[j];
+                let mut t = y[j];
+                for p in p0 + 1..cp[j + 1] {
+                    t -= v[p] * y[ri[p]];
+                }
+                y[j] = t / v[p0];
+            }
+            match self.symbolic.perm() {
+                Some(perm) => perm.arrays().1.iter().zip(x.iter_mut()).for_each(|(&i, xi)| *xi = y[i]),
+                None => x.copy_from_slice(y),
+            }
+            return;
+        }
         let llt = faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, &self.values);
         let mut buf = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
         let rhs = MatMut::from_column_major_slice_mut(x, n, 1);
@@ -80,6 +122,25 @@ pub fn solve_spd(k: &SparseColMat<usize, f64>, f: &[f64]) -> Option<Vec<f64>> {
     Some(x)
 }
 
+/// The same matrix without its explicitly stored zeros (row order kept).
+pub fn drop_zeros(a: &SparseColMat<usize, f64>) -> SparseColMat<usize, f64> {
+    let (cp, ri, v) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+    let mut ncp = Vec::with_capacity(cp.len());
+    let mut nri = Vec::with_capacity(ri.len());
+    let mut nv = Vec::with_capacity(v.len());
+    ncp.push(0);
+    for j in 0..a.ncols() {
+        for p in cp[j]..cp[j + 1] {
+            if v[p] != 0.0 {
+                nri.push(ri[p]);
+                nv.push(v[p]);
+            }
+        }
+        ncp.push(nri.len());
+    }
+    SparseColMat::new(SymbolicSparseColMat::new_checked(a.nrows(), a.ncols(), ncp, None, nri), nv)
+}
+
 /// `y = A x` for a sparse matrix storing both triangles.
 pub fn matvec(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
     let (cp, ri, v) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
@@ -97,6 +158,11 @@ pub fn matvec(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
 /// `K + tau M` on the union pattern (columns merged; row indices are sorted in faer CSC).
 pub fn shifted(k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>, tau: f64) -> SparseColMat<usize, f64> {
     let n = k.ncols();
+    if k.symbolic().col_ptr() == m.symbolic().col_ptr() && k.symbolic().row_idx() == m.symbolic().row_idx() {
+        // one pattern (what ReducedSystem builds): entry by entry
+        let val = k.val().iter().zip(m.val()).map(|(a, b)| a + tau * b).collect();
+        return SparseColMat::new(k.symbolic().to_owned().expect("allocation"), val);
+    }
     let (kc, kr, kv) = (k.symbolic().col_ptr(), k.symbolic().row_idx(), k.val());
     let (mc, mr, mv) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
     let mut cp = Vec::with_capacity(n + 1);
@@ -129,27 +195,25 @@ pub fn shifted(k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>, tau: 
     SparseColMat::new(sym, val)
 }
 
-/// Shift-invert Lanczos solver that keeps the symbolic Cholesky of `K - sigma M` (and of M,
-/// for the positive-definiteness check) for reuse across evaluations with the same sparsity
-/// pattern (e.g. the samples of a design study). The cached symbolic factorizations are
-/// deterministic functions of the patterns, so reuse does not change any result.
+/// Shift-invert Lanczos solver. Holds the work buffers of its `L D L^T` factorizations
+/// ([`super::ldl`]) and the AMD ordering of the last pattern for reuse across calls; nothing it
+/// keeps changes a result (the ordering is a function of the pattern, the factors are computed
+/// from the matrices at hand).
 #[derive(Default)]
 pub struct ShiftInvert {
-    shifted: SymbolicCache,
-    mass: SymbolicCache,
+    main: Ldl,
+    aux: Ldl,
+    ordering: OrderingCache,
     /// Lanczos steps taken by the last call.
     pub last_steps: usize,
+    /// Nonzeros below the diagonal of the last factor of `K - sigma M`.
+    pub last_nnz_l: usize,
 }
 
 impl ShiftInvert {
-    /// A solver with no cached factorization.
+    /// A solver with empty buffers.
     pub fn new() -> Self {
         Self::default()
-    }
-
-    fn factor(&mut self, a: &SparseColMat<usize, f64>) -> Option<SparseLlt> {
-        let s = self.shifted.get(a)?;
-        sparse_llt(a, Some(&s))
     }
 
     /// Lowest `nev` eigenpairs of `K phi = lambda M phi` (reduced matrices, both triangles).
@@ -165,35 +229,115 @@ impl ShiftInvert {
         if nev == 0 || n == 0 {
             return Ok(Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(n, 0)) });
         }
-        // M must be positive definite (cheap sparse check; the Lanczos uses its inner product)
-        let ms = self.mass.get(m).ok_or(ModalError::MassNotPositiveDefinite)?;
-        if sparse_llt(m, Some(&ms)).is_none() {
-            return Err(ModalError::MassNotPositiveDefinite);
-        }
         let scale = lambda_scale(k, m);
         let tau0 = 1e-8 * scale;
-        // always factor on the union pattern so the symbolic part can be reused
-        let (llt, sigma) = if max_rigid_modes == 0 {
-            match self.factor(&shifted(k, m, 0.0)) {
-                Some(l) => (l, 0.0),
-                None => (self.factor(&shifted(k, m, tau0)).ok_or(ModalError::NonFinite)?, -tau0),
-            }
+        // every factor uses one ordering, of the union pattern of K and M
+        let a0 = shifted(k, m, 0.0);
+        let perm = self.ordering.get(a0.symbolic());
+        let ok = self.main.set_perm(perm) && self.aux.set_perm(perm);
+        debug_assert!(ok, "AMD returns a permutation");
+        // M must be positive definite (the Lanczos uses its inner product): all pivots > 0
+        if !(self.aux.factor(m) && self.aux.d().iter().all(|&d| d > 0.0)) {
+            return Err(ModalError::MassNotPositiveDefinite);
+        }
+        let pd = |l: &mut Ldl, a: &SparseColMat<usize, f64>| l.factor(a) && l.d().iter().all(|&d| d > 0.0);
+        let sigma = if max_rigid_modes == 0 && pd(&mut self.main, &a0) {
+            0.0
+        } else if pd(&mut self.main, &shifted(k, m, tau0)) {
+            -tau0
         } else {
-            (self.factor(&shifted(k, m, tau0)).ok_or(ModalError::NonFinite)?, -tau0)
+            return Err(ModalError::NonFinite);
         };
+        self.last_nnz_l = self.main.nnz_l();
+        // M without stored zeros for the products of the Lanczos steps
+        let m_nz = drop_zeros(m);
         // enough modes to count the zero modes that are not allowed
-        let want = nev.max(max_rigid_modes + 1).min(n);
-        let (values, vectors, steps) = lanczos(&llt, m, n, want, want_vectors)?;
-        self.last_steps = steps;
-        let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
+        let mut want = nev.max(max_rigid_modes + 1).min(n);
+        let mut total_steps = 0;
+        let mut rounds = 0;
+        let (values, vectors) = loop {
+            let (values, vectors, steps) = lanczos(&self.main, &m_nz, n, want, want_vectors)?;
+            total_steps += steps;
+            let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
+            if want == n {
+                break (values, vectors);
+            }
+            // Sturm check: no eigenvalue below the highest one found may be missing (a
+            // single-vector Lanczos finds the copies of a multiple eigenvalue only through
+            // rounding, late, and a residual test cannot tell that one is missing)
+            let top = values[want - 1];
+            let count = self.count_below(k, m, top + STURM_MARGIN * top.abs().max(tau0))?;
+            if count <= want {
+                break (values, vectors);
+            }
+            rounds += 1;
+            if rounds > 8 {
+                return Err(ModalError::NoConvergence { converged: want, wanted: count, steps: total_steps });
+            }
+            want = count.min(n);
+        };
+        self.last_steps = total_steps;
         check_zero_modes(&values, scale, max_rigid_modes)?;
         let vectors = vectors.map(|v| v.subcols(0, nev).to_owned());
         Ok(Eigen { values: values[..nev].to_vec(), vectors })
     }
+
+    /// Number of eigenvalues of `K phi = lambda M phi` below `mu`: the number of negative
+    /// pivots of `K - mu M = L D L^T` (Sylvester's law of inertia; the Sturm sequence check of
+    /// FE eigensolvers, Bathe, Finite Element Procedures, 11.4.3), with the ordering of the
+    /// last [`ShiftInvert::eigen`] call if the size matches (AMD of the union pattern
+    /// otherwise). If a pivot is exactly zero or not finite (mu on an eigenvalue), mu is moved
+    /// up by a relative 1e-9 and tried again.
+    pub fn count_below(
+        &mut self,
+        k: &SparseColMat<usize, f64>,
+        m: &SparseColMat<usize, f64>,
+        mu: f64,
+    ) -> Result<usize, ModalError> {
+        let n = k.ncols();
+        if self.aux.d().len() != n {
+            let perm = self.ordering.get(shifted(k, m, 0.0).symbolic());
+            if !self.aux.set_perm(perm) {
+                return Err(ModalError::NonFinite);
+            }
+        }
+        let mut mu = mu;
+        for _ in 0..3 {
+            if self.aux.factor(&shifted(k, m, -mu)) {
+                return Ok(self.aux.d().iter().filter(|&&d| d < 0.0).count());
+            }
+            mu += 1e-9 * mu.abs().max(f64::MIN_POSITIVE);
+        }
+        Err(ModalError::NonFinite)
+    }
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+/// Relative margin above the highest eigenvalue found at which the Sturm check counts
+/// (copies of a multiple eigenvalue agree to rounding, ~1e-13).
+pub const STURM_MARGIN: f64 = 1e-7;
+
+/// Dot product with eight independent partial sums (vectorizable; a fixed summation order,
+/// so the result does not depend on the thread or the call site).
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    debug_assert_eq!(a.len(), b.len());
+    let mut acc = [0.0f64; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..8 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let mut s = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+/// `y += a x`.
+fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    y.iter_mut().zip(x).for_each(|(u, v)| *u += a * v);
 }
 
 /// Deterministic pseudo-random start vector (xorshift; no global RNG).
@@ -209,50 +353,189 @@ fn start_vector(n: usize, seed: u64) -> Vec<f64> {
         .collect()
 }
 
-fn m_orthogonalize(w: &mut [f64], q: &[Vec<f64>], mq: &[Vec<f64>]) {
-    for _ in 0..2 {
-        for (qi, mqi) in q.iter().zip(mq) {
-            let c = dot(mqi, w);
-            w.iter_mut().zip(qi).for_each(|(a, b)| *a -= c * b);
+/// The Lanczos basis: `q` and `M q` as columns of two contiguous column-major arrays.
+struct Basis {
+    n: usize,
+    q: Vec<f64>,
+    mq: Vec<f64>,
+    /// Scratch for the projection coefficients.
+    c: Vec<f64>,
+}
+
+impl Basis {
+    fn len(&self) -> usize {
+        self.q.len() / self.n
+    }
+    fn q(&self, j: usize) -> &[f64] {
+        &self.q[j * self.n..(j + 1) * self.n]
+    }
+    fn mq(&self, j: usize) -> &[f64] {
+        &self.mq[j * self.n..(j + 1) * self.n]
+    }
+    fn push(&mut self, w: &[f64], mw: &[f64], scale: f64) {
+        self.q.extend(w.iter().map(|v| v / scale));
+        self.mq.extend(mw.iter().map(|v| v / scale));
+    }
+    /// Classical Gram-Schmidt twice ("CGS2", M inner product): `w <- (I - Q Q^T M)^2 w`,
+    /// as stable as modified Gram-Schmidt and made of independent dot products and axpys.
+    fn m_orthogonalize(&mut self, w: &mut [f64]) {
+        let k = self.len();
+        for _ in 0..2 {
+            self.c.clear();
+            for i in 0..k {
+                let c = dot(self.mq(i), w);
+                self.c.push(c);
+            }
+            for i in 0..k {
+                let c = self.c[i];
+                axpy(-c, &self.q[i * self.n..(i + 1) * self.n], w);
+            }
         }
     }
 }
 
+/// Eigenvalues of the symmetric tridiagonal matrix with diagonal `d` and off-diagonal `e`
+/// (`e[i]` couples i and i+1; `e.len() == d.len()`, the last entry is scratch) by the implicit
+/// QL method with Wilkinson shifts (EISPACK `tql2`, as in Numerical Recipes' `tqli`), applying
+/// the rotations to the `rows` rows of `z` (row-major, `rows x d.len()`): start with the
+/// identity for all eigenvectors, or with its last row for only the last components (what the
+/// Lanczos convergence test needs, O(m^2) instead of O(m^3)). Eigenvalues come unsorted in `d`,
+/// eigenvector `i` in column `i` of `z`. Hand-written because nalgebra and faer expose no
+/// tridiagonal eigensolver: their dense routes first re-tridiagonalize an m x m matrix and
+/// always form all eigenvectors. Returns false if an eigenvalue needs more than 60 sweeps.
+pub fn tridiagonal_eigen(d: &mut [f64], e: &mut [f64], z: &mut [f64], rows: usize) -> bool {
+    let n = d.len();
+    debug_assert!(e.len() == n && z.len() == rows * n);
+    if n == 0 {
+        return true;
+    }
+    e[n - 1] = 0.0;
+    for l in 0..n {
+        let mut iter = 0;
+        loop {
+            let mut m = l;
+            while m + 1 < n {
+                let dd = d[m].abs() + d[m + 1].abs();
+                if e[m].abs() <= f64::EPSILON * dd {
+                    break;
+                }
+                m += 1;
+            }
+            if m == l {
+                break;
+            }
+            iter += 1;
+            if iter > 60 {
+                return false;
+            }
+            let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
+            let mut r = (g * g + 1.0).sqrt();
+            g = d[m] - d[l] + e[l] / (g + r.copysign(g));
+            let (mut s, mut c, mut p) = (1.0f64, 1.0f64, 0.0f64);
+            let mut i = m;
+            let mut deflated = false;
+            while i > l {
+                i -= 1;
+                let f = s * e[i];
+                let b = c * e[i];
+                r = (f * f + g * g).sqrt();
+                e[i + 1] = r;
+                if r == 0.0 {
+                    d[i + 1] -= p;
+                    e[m] = 0.0;
+                    deflated = true;
+                    break;
+                }
+                s = f / r;
+                c = g / r;
+                g = d[i + 1] - p;
+                r = (d[i] - g) * s + 2.0 * c * b;
+                p = s * r;
+                d[i + 1] = g + p;
+                g = c * r - b;
+                for k in 0..rows {
+                    let row = &mut z[k * n..(k + 1) * n];
+                    let fz = row[i + 1];
+                    row[i + 1] = s * row[i] + c * fz;
+                    row[i] = c * row[i] - s * fz;
+                }
+            }
+            if deflated {
+                continue;
+            }
+            d[l] -= p;
+            e[l] = g;
+            e[m] = 0.0;
+        }
+    }
+    true
+}
+
+/// Ritz values of the Lanczos tridiagonal `T_m` (diagonal `alpha`, off-diagonal `beta`) and the
+/// last components of their eigenvectors; all eigenvectors (column-major `m x m`) with `full`.
+fn ritz(alpha: &[f64], beta: &[f64], full: bool) -> Result<(Vec<f64>, Vec<f64>), ModalError> {
+    let m = alpha.len();
+    // scale to O(1) entries (the QL rotations then neither overflow nor underflow)
+    let s = alpha.iter().chain(&beta[..m - 1]).fold(0.0f64, |a, v| a.max(v.abs()));
+    let s = if s > 0.0 { s } else { 1.0 };
+    let mut d: Vec<f64> = alpha.iter().map(|v| v / s).collect();
+    let mut e: Vec<f64> = beta[..m - 1].iter().map(|v| v / s).collect();
+    e.push(0.0);
+    let rows = if full { m } else { 1 };
+    let mut z = vec![0.0; rows * m];
+    if full {
+        (0..m).for_each(|i| z[i * m + i] = 1.0);
+    } else {
+        z[m - 1] = 1.0;
+    }
+    if !tridiagonal_eigen(&mut d, &mut e, &mut z, rows) {
+        return Err(ModalError::NoConvergence { converged: 0, wanted: m, steps: m });
+    }
+    d.iter_mut().for_each(|v| *v *= s);
+    Ok((d, z))
+}
+
 /// Returns the `want` lowest values `1/theta` of the shift-inverted problem, ascending,
 /// optional vectors (columns, M-orthonormal) and the number of Lanczos steps.
+///
+/// Convergence is first tested after `2 want + 6` steps (fewer never converged the PaQuad
+/// model's 7 lowest pairs), then at steps predicted from the decay of the residuals (each test
+/// costs O(m^2) with the last-row QL of [`tridiagonal_eigen`], about two Lanczos steps here).
 fn lanczos(
-    llt: &SparseLlt,
+    llt: &Ldl,
     m: &SparseColMat<usize, f64>,
     n: usize,
     want: usize,
     want_vectors: bool,
 ) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
     let max_steps = n;
-    let mut q: Vec<Vec<f64>> = Vec::new(); // M-orthonormal basis
-    let mut mq: Vec<Vec<f64>> = Vec::new(); // M q_j
-    let mut alpha: Vec<f64> = Vec::new();
-    let mut beta: Vec<f64> = Vec::new(); // beta[j] couples q_j and q_{j+1}
+    let cap = (3 * want + 20).min(n);
+    let mut basis = Basis { n, q: Vec::with_capacity(n * cap), mq: Vec::with_capacity(n * cap), c: Vec::new() };
+    let mut alpha: Vec<f64> = Vec::with_capacity(cap);
+    let mut beta: Vec<f64> = Vec::with_capacity(cap); // beta[j] couples q_j and q_{j+1}
     let mut mw = vec![0.0; n];
+    let mut w = vec![0.0; n];
+    let mut work = Vec::with_capacity(n);
     let mut restarts = 0u64;
-    let mut next_check = (2 * want + 10).min(max_steps);
+    let mut next_check = (2 * want + 6).min(max_steps);
+    let mut last_check: Option<(usize, f64)> = None;
     // first vector
-    let mut w = start_vector(n, 1);
-    matvec(m, &w, &mut mw);
-    let nrm = dot(&w, &mw).sqrt();
+    let w0 = start_vector(n, 1);
+    matvec(m, &w0, &mut mw);
+    let nrm = dot(&w0, &mw).sqrt();
     if !(nrm > 0.0 && nrm.is_finite()) {
         return Err(ModalError::NonFinite);
     }
-    q.push(w.iter().map(|v| v / nrm).collect());
-    mq.push(mw.iter().map(|v| v / nrm).collect());
+    basis.push(&w0, &mw, nrm);
     loop {
-        let j = q.len() - 1;
+        let j = basis.len() - 1;
         // w = A^-1 M q_j, alpha_j = q_j^T M w
-        w = mq[j].clone();
-        llt.solve_in_place(&mut w);
-        alpha.push(dot(&mq[j], &w));
+        w.copy_from_slice(basis.mq(j));
+        llt.solve_in_place(&mut w, &mut work);
+        alpha.push(dot(basis.mq(j), &w));
         // full reorthogonalization against every basis vector (removes alpha_j q_j and
         // beta_{j-1} q_{j-1} as well)
-        m_orthogonalize(&mut w, &q, &mq);
+        basis.m_orthogonalize(&mut w);
         matvec(m, &w, &mut mw);
         let b = dot(&w, &mw).max(0.0).sqrt();
         if !b.is_finite() || !alpha[j].is_finite() {
@@ -262,51 +545,54 @@ fn lanczos(
         let theta_max = alpha.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let breakdown = b <= 1e-13 * theta_max;
         if steps >= next_check || steps >= max_steps || (breakdown && steps >= want) {
-            let t = nalgebra::DMatrix::from_fn(steps, steps, |i, k| {
-                if i == k {
-                    alpha[i]
-                } else if k == i + 1 {
-                    beta[i]
-                } else if i == k + 1 {
-                    beta[k]
-                } else {
-                    0.0
-                }
-            });
-            let eig = nalgebra::SymmetricEigen::new(t);
+            beta.push(b);
+            let (vals, last) = ritz(&alpha, &beta, false)?;
+            beta.pop();
             let mut idx: Vec<usize> = (0..steps).collect();
-            idx.sort_by(|&a, &c| {
-                eig.eigenvalues[c].partial_cmp(&eig.eigenvalues[a]).unwrap_or(std::cmp::Ordering::Equal)
-            });
-            let top: Vec<usize> = idx.into_iter().take(want).collect();
-            let converged = top
-                .iter()
-                .filter(|&&i| b * eig.eigenvectors[(steps - 1, i)].abs() <= TOL * eig.eigenvalues[i].abs())
-                .count();
-            if converged >= want.min(steps) && top.len() == want {
-                let mut vals: Vec<(f64, usize)> = top.iter().map(|&i| (1.0 / eig.eigenvalues[i], i)).collect();
-                vals.sort_by(|a, c| a.0.partial_cmp(&c.0).unwrap_or(std::cmp::Ordering::Equal));
-                if vals.iter().any(|v| !v.0.is_finite()) {
+            idx.sort_by(|&a, &c| vals[c].partial_cmp(&vals[a]).unwrap_or(std::cmp::Ordering::Equal));
+            idx.truncate(want);
+            let converged = idx.iter().filter(|&&i| b * last[i].abs() <= TOL * vals[i].abs()).count();
+            if converged >= want.min(steps) && idx.len() == want {
+                let mut out: Vec<(f64, usize)> = idx.iter().map(|&i| (1.0 / vals[i], i)).collect();
+                out.sort_by(|a, c| a.0.partial_cmp(&c.0).unwrap_or(std::cmp::Ordering::Equal));
+                if out.iter().any(|v| !v.0.is_finite()) {
                     return Err(ModalError::NonFinite);
                 }
-                let vectors = want_vectors.then(|| {
-                    let mut v = Mat::<f64>::zeros(n, vals.len());
-                    for (c, &(_, i)) in vals.iter().enumerate() {
-                        for (jj, qj) in q.iter().enumerate() {
-                            let s = eig.eigenvectors[(jj, i)];
-                            for r in 0..n {
-                                v[(r, c)] += s * qj[r];
-                            }
+                let vectors = if want_vectors {
+                    beta.push(b);
+                    // the full run applies the same rotations: the same values in the same order
+                    let (_, z) = ritz(&alpha, &beta, true)?;
+                    let mut v = Mat::<f64>::zeros(n, out.len());
+                    for (c, &(_, fi)) in out.iter().enumerate() {
+                        for jj in 0..steps {
+                            let s = z[jj * steps + fi];
+                            let qj = basis.q(jj);
+                            let col = v.col_mut(c).try_as_col_major_mut().expect("contiguous column").as_slice_mut();
+                            axpy(s, qj, col);
                         }
                     }
-                    v
-                });
-                return Ok((vals.into_iter().map(|v| v.0).collect(), vectors, steps));
+                    Some(v)
+                } else {
+                    None
+                };
+                return Ok((out.into_iter().map(|v| v.0).collect(), vectors, steps));
             }
             if steps >= max_steps {
                 return Err(ModalError::NoConvergence { converged, wanted: want, steps });
             }
-            next_check = (steps + 4 + steps / 4).min(max_steps);
+            // the slowest wanted pair's residual over its tolerance, and a prediction of the
+            // steps it still needs from its decay since the last check (residuals fall about
+            // geometrically); check again after half of them, so as not to overshoot
+            let worst = idx.iter().map(|&i| b * last[i].abs() / (TOL * vals[i].abs())).fold(0.0f64, f64::max);
+            let skip = match last_check {
+                Some((s0, w0)) if w0 > worst && worst > 1.0 => {
+                    let rate = (w0 / worst).ln() / (steps - s0) as f64;
+                    (0.5 * worst.ln() / rate).floor().clamp(1.0, 16.0) as usize
+                }
+                _ => 2,
+            };
+            last_check = Some((steps, worst));
+            next_check = steps + skip;
         }
         if breakdown {
             // invariant subspace: continue with a fresh vector M-orthogonal to the basis
@@ -314,17 +600,138 @@ fn lanczos(
             if restarts > 20 {
                 return Err(ModalError::NoConvergence { converged: 0, wanted: want, steps });
             }
-            w = start_vector(n, 1 + restarts);
-            m_orthogonalize(&mut w, &q, &mq);
-            matvec(m, &w, &mut mw);
-            let nb = dot(&w, &mw).max(0.0).sqrt();
+            let mut w1 = start_vector(n, 1 + restarts);
+            basis.m_orthogonalize(&mut w1);
+            matvec(m, &w1, &mut mw);
+            let nb = dot(&w1, &mw).max(0.0).sqrt();
             beta.push(0.0);
-            q.push(w.iter().map(|v| v / nb).collect());
-            mq.push(mw.iter().map(|v| v / nb).collect());
+            basis.push(&w1, &mw, nb);
         } else {
             beta.push(b);
-            q.push(w.iter().map(|v| v / b).collect());
-            mq.push(mw.iter().map(|v| v / b).collect());
+            basis.push(&w, &mw, b);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tridiagonal_eigen_matches_a_dense_solver() {
+        // a 1-2-1-like tridiagonal with a perturbed diagonal, and a split (zero coupling)
+        let m = 12;
+        let d0: Vec<f64> = (0..m).map(|i| 2.0 + 0.1 * (i as f64).sin()).collect();
+        let mut e0: Vec<f64> = (0..m).map(|i| -1.0 + 0.05 * i as f64).collect();
+        e0[5] = 0.0;
+        let t = nalgebra::DMatrix::from_fn(m, m, |i, k| {
+            if i == k {
+                d0[i]
+            } else if k == i + 1 {
+                e0[i]
+            } else if i == k + 1 {
+                e0[k]
+            } else {
+                0.0
+            }
+        });
+        let (mut d, mut e) = (d0.clone(), e0.clone());
+        let mut z = vec![0.0; m * m];
+        (0..m).for_each(|i| z[i * m + i] = 1.0);
+        assert!(tridiagonal_eigen(&mut d, &mut e, &mut z, m));
+        let mut last = vec![0.0; m];
+        last[m - 1] = 1.0;
+        let (mut d2, mut e2) = (d0.clone(), e0.clone());
+        assert!(tridiagonal_eigen(&mut d2, &mut e2, &mut last, 1));
+        let mut reference: Vec<f64> = t.symmetric_eigenvalues().iter().copied().collect();
+        reference.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let mut got = d.clone();
+        got.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        for (a, b) in got.iter().zip(&reference) {
+            assert!((a - b).abs() < 1e-13, "{a} vs {b}");
+        }
+        for i in 0..m {
+            // T z_i = d_i z_i, unit norm, and the last-row run gives the same last components
+            let zi = nalgebra::DVector::from_fn(m, |k, _| z[k * m + i]);
+            assert!((&t * &zi - d[i] * &zi).norm() < 1e-13);
+            assert!((zi.norm() - 1.0).abs() < 1e-13);
+            assert_eq!(d2[i], d[i]);
+            assert!((last[i] - zi[m - 1]).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn own_simplicial_solve_matches_faer() {
+        // a sparse SPD matrix with an arrow-and-band pattern (AMD permutes it)
+        let n = 40;
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(faer::sparse::Triplet::new(i, i, 4.0 + (i % 3) as f64));
+            if i + 1 < n {
+                t.push(faer::sparse::Triplet::new(i, i + 1, -1.0));
+                t.push(faer::sparse::Triplet::new(i + 1, i, -1.0));
+            }
+            if i > 0 && i % 7 == 0 {
+                t.push(faer::sparse::Triplet::new(0, i, 0.5));
+                t.push(faer::sparse::Triplet::new(i, 0, 0.5));
+            }
+        }
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &t).unwrap();
+        let llt = sparse_llt(&a, None).unwrap();
+        assert!(matches!(llt.symbolic.raw(), SymbolicCholeskyRaw::Simplicial(_)));
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+        let mut x = b.clone();
+        llt.solve_in_place(&mut x);
+        let mut y = b.clone();
+        let faer_llt = faer::sparse::linalg::cholesky::LltRef::new(&llt.symbolic, &llt.values);
+        let mut buf = MemBuffer::new(llt.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
+        faer_llt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut y, n, 1),
+            Par::Seq,
+            MemStack::new(&mut buf),
+        );
+        let mut ax = vec![0.0; n];
+        matvec(&a, &x, &mut ax);
+        for i in 0..n {
+            assert!((x[i] - y[i]).abs() < 1e-14, "{} vs {}", x[i], y[i]);
+            assert!((ax[i] - b[i]).abs() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn sturm_count_matches_dense_eigenvalues() {
+        // K = tridiag(-1, 2, -1) (fixed-fixed string), M = diag(1..2): count below several mu
+        let n = 30;
+        let (mut tk, mut tm) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            tk.push(faer::sparse::Triplet::new(i, i, 2.0));
+            tm.push(faer::sparse::Triplet::new(i, i, 1.0 + i as f64 / n as f64));
+            if i + 1 < n {
+                tk.push(faer::sparse::Triplet::new(i, i + 1, -1.0));
+                tk.push(faer::sparse::Triplet::new(i + 1, i, -1.0));
+            }
+        }
+        let k = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &tk).unwrap();
+        let m = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &tm).unwrap();
+        let all = super::super::dense::eigen(&k, &m, n, false, 0).unwrap().values;
+        let mut si = ShiftInvert::new();
+        for mu in [1e-4, 0.05, 0.5, 1.0, 2.0, 3.9] {
+            let expect = all.iter().filter(|&&l| l < mu).count();
+            assert_eq!(si.count_below(&k, &m, mu).unwrap(), expect, "mu = {mu}");
+        }
+        // and the Lanczos result itself (6 lowest) agrees with the dense route
+        let e = si.eigen(&k, &m, 6, false, 0).unwrap();
+        for (a, b) in e.values.iter().zip(&all) {
+            assert!((a - b).abs() < 1e-12 * b.abs());
+        }
+    }
+
+    #[test]
+    fn dot_is_the_dot_product() {
+        let a: Vec<f64> = (0..37).map(|i| i as f64 * 0.5 - 3.0).collect();
+        let b: Vec<f64> = (0..37).map(|i| (i % 5) as f64).collect();
+        let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        assert_eq!(dot(&a, &b), naive); // small integers and halves: exact in any order
     }
 }

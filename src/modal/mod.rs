@@ -20,11 +20,12 @@
 
 pub mod dense;
 pub mod lanczos;
-pub mod pattern;
+pub mod ldl;
+pub mod reduce;
 
 use faer::sparse::SparseColMat;
 
-use crate::fe::{assemble, DofMap, FeError, FrameModel, Reduction};
+use crate::fe::{DofMap, FeError, FrameModel, Reduction};
 
 /// Reduced systems up to this many DoFs take the dense route under [`Method::Auto`].
 pub const AUTO_DENSE_MAX: usize = 60;
@@ -102,9 +103,10 @@ pub enum ModalError {
 /// The reduced system of a model: `K_r = T^T K T`, `M_r = T^T M T`, `F_r = T^T F`, and T.
 #[derive(Debug, Clone)]
 pub struct ReducedSystem {
-    /// Reduced stiffness (both triangles stored).
+    /// Reduced stiffness (both triangles stored). K and M share one structural pattern, which
+    /// can hold explicitly stored zeros.
     pub k: SparseColMat<usize, f64>,
-    /// Reduced mass (both triangles stored).
+    /// Reduced mass (both triangles stored, the pattern of `k`).
     pub m: SparseColMat<usize, f64>,
     /// Reduced load (external loads and gravity).
     pub f: Vec<f64>,
@@ -116,22 +118,10 @@ impl ReducedSystem {
     /// Validate, assemble and reduce a model.
     pub fn new(model: &FrameModel) -> Result<Self, ModalError> {
         model.validate()?;
-        let asm = assemble(model)?;
         let map = DofMap::new(model)?;
         let reduction = Reduction::new(model, &map)?;
-        // Same matrices as `reduction.reduce_matrix` (bit for bit), with the CSC structure of
-        // the last pattern seen on this thread reused instead of re-sorting the triplets.
-        let (k, m) = ASSEMBLY.with(|c| {
-            let c = &mut *c.borrow_mut();
-            let n = reduction.n_reduced;
-            reduction.reduce_into(&asm.k, &mut c.idx, &mut c.val);
-            let k = c.k.build(n, &c.idx, &c.val);
-            reduction.reduce_into(&asm.m, &mut c.idx, &mut c.val);
-            let m = c.m.build(n, &c.idx, &c.val);
-            k.zip(m)
-        })
-        .expect("reduced indices are in bounds");
-        let f = reduction.reduce_vector(&asm.f);
+        // K_r and M_r assembled directly, on one structural pattern per topology ([`reduce`])
+        let (k, m, f) = ASSEMBLY.with(|c| reduce::reduce(model, &map, &reduction, &mut c.borrow_mut()))?;
         if k.val().iter().chain(m.val()).chain(f.iter()).any(|v| !v.is_finite()) {
             return Err(ModalError::NonFinite);
         }
@@ -143,18 +133,10 @@ impl ReducedSystem {
     }
 }
 
-/// Per-thread reusable buffers and CSC structures of [`ReducedSystem::new`].
-#[derive(Default)]
-struct AssemblyCache {
-    idx: Vec<faer::sparse::Pair<usize, usize>>,
-    val: Vec<f64>,
-    k: pattern::CscBuilder,
-    m: pattern::CscBuilder,
-}
-
 thread_local! {
-    static ASSEMBLY: std::cell::RefCell<AssemblyCache> = std::cell::RefCell::new(AssemblyCache::default());
-    /// The sparse solver of [`eigen_reduced`], with its symbolic factorizations, per thread.
+    /// The reduced-assembly plan of the last topology, per thread.
+    static ASSEMBLY: std::cell::RefCell<reduce::PlanCache> = std::cell::RefCell::new(reduce::PlanCache::default());
+    /// The sparse solver of [`eigen_reduced`], with its buffers and cached ordering, per thread.
     static SHIFT_INVERT: std::cell::RefCell<lanczos::ShiftInvert> = std::cell::RefCell::new(lanczos::ShiftInvert::new());
 }
 

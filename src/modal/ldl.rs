@@ -1,0 +1,286 @@
+//! A small sparse `L D L^T` factorization for the modal solver: `P A P^T = L D L^T` with L unit
+//! lower triangular, by T. A. Davis' up-looking algorithm ("Algorithm 849: a concise sparse
+//! Cholesky factorization package", ACM TOMS 31(4), 2005, the LDL package): the elimination
+//! tree and the column counts are computed with the numeric factorization, in O(|L|), so no
+//! symbolic object has to be cached and the factor follows the exact pattern of the matrix at
+//! hand (its exact zeros vary between the designs of a study).
+//!
+//! The fill-reducing ordering P is faer's AMD of the matrix pattern, cached per pattern
+//! ([`OrderingCache`]); the factorization skips stored zeros, so a structural pattern (the same
+//! for every design) can be ordered once while each factor has the fill of its own nonzeros.
+//!
+//! Hand-written because faer's sparse Cholesky, on the 316-DoF PaQuad model whose factor has
+//! only ~3000 nonzeros, spent ~75 us in the symbolic analysis and ~35 us in the numeric
+//! factorization (fixed per-call costs), against a few microseconds of arithmetic; and because
+//! D gives the inertia (the Sturm count) and the positive-definiteness check for free.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
+
+const NONE: usize = usize::MAX;
+
+/// `P A P^T = L D L^T` of a symmetric matrix (both triangles stored, any row order).
+#[derive(Debug, Clone, Default)]
+pub struct Ldl {
+    n: usize,
+    /// `perm[new] = old`.
+    perm: Vec<usize>,
+    /// `pinv[old] = new`.
+    pinv: Vec<usize>,
+    lp: Vec<usize>,
+    li: Vec<usize>,
+    lx: Vec<f64>,
+    d: Vec<f64>,
+    // work
+    parent: Vec<usize>,
+    flag: Vec<usize>,
+    lnz: Vec<usize>,
+    y: Vec<f64>,
+    pattern: Vec<usize>,
+}
+
+impl Ldl {
+    /// An empty factorization (buffers are reused by [`Ldl::factor`]).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Set the symmetric permutation, `perm[new] = old` (checked to be a permutation).
+    pub fn set_perm(&mut self, perm: &[usize]) -> bool {
+        let n = perm.len();
+        self.pinv.clear();
+        self.pinv.resize(n, NONE);
+        for (new, &old) in perm.iter().enumerate() {
+            if old >= n || self.pinv[old] != NONE {
+                return false;
+            }
+            self.pinv[old] = new;
+        }
+        self.perm.clear();
+        self.perm.extend_from_slice(perm);
+        self.n = n;
+        true
+    }
+
+    /// Factor `a` (n x n, the size of the permutation set last). Explicitly stored zeros are
+    /// skipped, so the factor has the fill of the actual nonzeros. Returns false if a pivot is
+    /// zero or not finite (the factor is then unusable).
+    pub fn factor(&mut self, a: &SparseColMat<usize, f64>) -> bool {
+        let n = self.n;
+        assert!(a.nrows() == n && a.ncols() == n, "permutation and matrix sizes differ");
+        let (ap, ai, ax) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+        let (perm, pinv) = (&self.perm, &self.pinv);
+        for v in [&mut self.parent, &mut self.flag, &mut self.lnz] {
+            v.clear();
+            v.resize(n, 0);
+        }
+        // symbolic: elimination tree and column counts of L (ldl_symbolic)
+        for k in 0..n {
+            self.parent[k] = NONE;
+            self.flag[k] = k;
+            let kk = perm[k];
+            for p in ap[kk]..ap[kk + 1] {
+                let mut i = pinv[ai[p]];
+                if i < k && ax[p] != 0.0 {
+                    while self.flag[i] != k {
+                        if self.parent[i] == NONE {
+                            self.parent[i] = k;
+                        }
+                        self.lnz[i] += 1;
+                        self.flag[i] = k;
+                        i = self.parent[i];
+                    }
+                }
+            }
+        }
+        self.lp.clear();
+        self.lp.push(0);
+        for k in 0..n {
+            let last = self.lp[k];
+            self.lp.push(last + self.lnz[k]);
+        }
+        let nnz = self.lp[n];
+        self.li.clear();
+        self.li.resize(nnz, 0);
+        self.lx.clear();
+        self.lx.resize(nnz, 0.0);
+        self.d.clear();
+        self.d.resize(n, 0.0);
+        self.y.clear();
+        self.y.resize(n, 0.0);
+        self.pattern.clear();
+        self.pattern.resize(n, 0);
+        // numeric (ldl_numeric): row k of L from the triangular solve with the rows above
+        for k in 0..n {
+            let mut top = n;
+            self.flag[k] = k;
+            self.lnz[k] = 0;
+            let kk = perm[k];
+            for p in ap[kk]..ap[kk + 1] {
+                let mut i = pinv[ai[p]];
+                if i <= k && ax[p] != 0.0 {
+                    self.y[i] += ax[p];
+                    let mut len = 0;
+                    while self.flag[i] != k {
+                        self.pattern[len] = i;
+                        len += 1;
+                        self.flag[i] = k;
+                        i = self.parent[i];
+                    }
+                    while len > 0 {
+                        top -= 1;
+                        len -= 1;
+                        self.pattern[top] = self.pattern[len];
+                    }
+                }
+            }
+            let mut dk = self.y[k];
+            self.y[k] = 0.0;
+            for t in top..n {
+                let i = self.pattern[t];
+                let yi = self.y[i];
+                self.y[i] = 0.0;
+                let (p0, p2) = (self.lp[i], self.lp[i] + self.lnz[i]);
+                for p in p0..p2 {
+                    self.y[self.li[p]] -= self.lx[p] * yi;
+                }
+                let l_ki = yi / self.d[i];
+                dk -= l_ki * yi;
+                self.li[p2] = k;
+                self.lx[p2] = l_ki;
+                self.lnz[i] += 1;
+            }
+            if dk == 0.0 || !dk.is_finite() {
+                return false;
+            }
+            self.d[k] = dk;
+        }
+        true
+    }
+
+    /// The pivots D (in the permuted order).
+    pub fn d(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// Number of nonzeros of L below the diagonal.
+    pub fn nnz_l(&self) -> usize {
+        self.lp.last().copied().unwrap_or(0)
+    }
+
+    /// Solve `A x = b` in place; `work` is scratch of any content.
+    pub fn solve_in_place(&self, x: &mut [f64], work: &mut Vec<f64>) {
+        let n = self.n;
+        work.clear();
+        work.extend(self.perm.iter().map(|&o| x[o]));
+        let y = work.as_mut_slice();
+        let (lp, li, lx) = (&self.lp, &self.li, &self.lx);
+        for j in 0..n {
+            let yj = y[j];
+            for p in lp[j]..lp[j + 1] {
+                y[li[p]] -= lx[p] * yj;
+            }
+        }
+        for j in 0..n {
+            y[j] /= self.d[j];
+        }
+        for j in (0..n).rev() {
+            let mut t = y[j];
+            for p in lp[j]..lp[j + 1] {
+                t -= lx[p] * y[li[p]];
+            }
+            y[j] = t;
+        }
+        for (k, &o) in self.perm.iter().enumerate() {
+            x[o] = y[k];
+        }
+    }
+}
+
+/// A fill-reducing ordering (`perm[new] = old`) of a symmetric pattern (both triangles,
+/// sorted rows): faer's AMD; the identity if AMD fails.
+pub fn amd(a: SymbolicSparseColMatRef<'_, usize>) -> Vec<usize> {
+    let n = a.ncols();
+    let mut perm = vec![0usize; n];
+    let mut inv = vec![0usize; n];
+    let nnz = a.row_idx().len();
+    let mut buf = MemBuffer::new(faer::sparse::linalg::amd::order_scratch::<usize>(n, nnz));
+    match faer::sparse::linalg::amd::order(&mut perm, &mut inv, a, Default::default(), MemStack::new(&mut buf)) {
+        Ok(_) => perm,
+        Err(_) => (0..n).collect(),
+    }
+}
+
+/// The AMD ordering of the last pattern seen (compared entry by entry), so that the ordering
+/// is computed once per model topology: [`crate::modal::ReducedSystem`] stores the structural
+/// pattern (exact zeros included), which is the same for every design and pose of a topology.
+/// A deterministic function of the pattern, so reuse cannot change a result.
+#[derive(Debug, Default, Clone)]
+pub struct OrderingCache {
+    cached: Option<(Vec<usize>, Vec<usize>, Vec<usize>)>,
+    /// Lookups answered from the cache.
+    pub hits: usize,
+}
+
+impl OrderingCache {
+    /// The AMD ordering of `a`'s pattern.
+    pub fn get(&mut self, a: SymbolicSparseColMatRef<'_, usize>) -> &[usize] {
+        let (cp, ri) = (a.col_ptr(), a.row_idx());
+        let hit = matches!(&self.cached, Some((c, r, _)) if c.as_slice() == cp && r.as_slice() == ri);
+        if hit {
+            self.hits += 1;
+        } else {
+            self.cached = Some((cp.to_vec(), ri.to_vec(), amd(a)));
+        }
+        &self.cached.as_ref().expect("just set").2
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::Triplet;
+
+    fn matrix(n: usize, shift: f64) -> SparseColMat<usize, f64> {
+        // a 2D-grid Laplacian-like SPD matrix minus a shift (indefinite for large shifts)
+        let side = (n as f64).sqrt() as usize;
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 4.0 + 0.01 * i as f64 - shift));
+            for j in [i + 1, i + side] {
+                if j < n && (j != i + 1 || (i + 1) % side != 0) {
+                    t.push(Triplet::new(i, j, -1.0));
+                    t.push(Triplet::new(j, i, -1.0));
+                }
+            }
+        }
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    #[test]
+    fn ldl_solves_and_counts_the_inertia() {
+        let n = 36;
+        for shift in [0.0, 3.0, 5.5] {
+            let a = matrix(n, shift);
+            let perm = amd(a.symbolic());
+            let mut ldl = Ldl::new();
+            assert!(ldl.set_perm(&perm));
+            assert!(ldl.factor(&a));
+            let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).cos()).collect();
+            let mut x = b.clone();
+            let mut work = Vec::new();
+            ldl.solve_in_place(&mut x, &mut work);
+            let mut ax = vec![0.0; n];
+            super::super::lanczos::matvec(&a, &x, &mut ax);
+            for i in 0..n {
+                assert!((ax[i] - b[i]).abs() < 1e-11, "shift {shift}: residual {}", ax[i] - b[i]);
+            }
+            // inertia = number of negative eigenvalues (Sylvester)
+            let dense = super::super::dense::to_dense(&a);
+            let eig = dense.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+            let neg = eig.iter().filter(|&&l| l < 0.0).count();
+            assert_eq!(ldl.d().iter().filter(|&&d| d < 0.0).count(), neg, "shift {shift}");
+        }
+        assert!(!Ldl::new().set_perm(&[0, 0]));
+    }
+}
