@@ -5,7 +5,8 @@
 //! `theta = 1 / (lambda - sigma)`: the lowest `lambda` are its largest `theta`. The Lanczos
 //! basis is kept M-orthonormal (classical Gram-Schmidt twice against all previous vectors),
 //! the tridiagonal matrix is diagonalized every few steps, and a Ritz pair counts as
-//! converged when its residual `|beta_m s_mi| <= TOL |theta_i|`.
+//! converged when its residual `|beta_m s_mi| <= TOL |theta_i|` ([`VALUE_TOL`] when no
+//! vectors are wanted).
 //!
 //! `sigma = 0` unless zero modes are allowed or K is not positive definite; then
 //! `sigma = -1e-8 * max_i K_ii/M_ii`, so `K - sigma M` is positive definite for any
@@ -13,6 +14,7 @@
 //! works in the Euclidean inner product (it needs a Cholesky of M and a dimension above 64)
 //! and this variant measured 3x faster (RUST-NOTES.md).
 
+use std::borrow::Cow;
 use std::sync::Arc;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -21,12 +23,18 @@ use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholes
 
 use super::ldl::{Ldl, OrderingCache};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{Conj, Mat, MatMut, Par, Side};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 
 use super::{check_zero_modes, lambda_scale, Eigen, ModalError};
 
-/// Relative residual tolerance of a converged Ritz pair.
+/// Relative residual tolerance of a converged Ritz pair when mode shapes are wanted.
 pub const TOL: f64 = 1e-12;
+/// Relative residual tolerance when only eigenvalues are wanted: a Ritz value's error is
+/// bounded by `residual^2 / gap` (Kato-Temple), so a relative residual of 1e-10 leaves an
+/// error below 1e-16 relative wherever the relative gap to the next eigenvalue exceeds 1e-4,
+/// below the rounding already in K and M.
+pub const VALUE_TOL: f64 = 1e-10;
 
 /// A numeric sparse Cholesky factor `A = L L^T` (with its symbolic part).
 pub struct SparseLlt {
@@ -120,6 +128,19 @@ pub fn solve_spd(k: &SparseColMat<usize, f64>, f: &[f64]) -> Option<Vec<f64>> {
     let mut x = f.to_vec();
     llt.solve_in_place(&mut x);
     Some(x)
+}
+
+/// K and M on one pattern: borrowed if they already share it (what
+/// [`super::ReducedSystem`] builds), else both on the union pattern.
+fn union_pattern<'a>(
+    k: &'a SparseColMat<usize, f64>,
+    m: &'a SparseColMat<usize, f64>,
+) -> (Cow<'a, SparseColMat<usize, f64>>, Cow<'a, SparseColMat<usize, f64>>) {
+    if k.symbolic().col_ptr() == m.symbolic().col_ptr() && k.symbolic().row_idx() == m.symbolic().row_idx() {
+        (Cow::Borrowed(k), Cow::Borrowed(m))
+    } else {
+        (Cow::Owned(shifted(k, m, 0.0)), Cow::Owned(shifted(m, k, 0.0)))
+    }
 }
 
 /// The same matrix without its explicitly stored zeros (row order kept).
@@ -231,19 +252,21 @@ impl ShiftInvert {
         }
         let scale = lambda_scale(k, m);
         let tau0 = 1e-8 * scale;
-        // every factor uses one ordering, of the union pattern of K and M
-        let a0 = shifted(k, m, 0.0);
-        let perm = self.ordering.get(a0.symbolic());
-        let ok = self.main.set_perm(perm) && self.aux.set_perm(perm);
+        // every factor uses one ordering and one symbolic analysis, of the union pattern
+        let (ku, mu) = union_pattern(k, m);
+        let perm = self.ordering.get(ku.symbolic());
+        let ok = self.main.set_perm(perm);
         debug_assert!(ok, "AMD returns a permutation");
+        self.main.analyze(&ku, &mu);
+        self.aux.clone_from(&self.main);
         // M must be positive definite (the Lanczos uses its inner product): all pivots > 0
-        if !(self.aux.factor(m) && self.aux.d().iter().all(|&d| d > 0.0)) {
+        if !(self.aux.factor_combination(&ku, &mu, 0.0, 1.0) && self.aux.d().iter().all(|&d| d > 0.0)) {
             return Err(ModalError::MassNotPositiveDefinite);
         }
-        let pd = |l: &mut Ldl, a: &SparseColMat<usize, f64>| l.factor(a) && l.d().iter().all(|&d| d > 0.0);
-        let sigma = if max_rigid_modes == 0 && pd(&mut self.main, &a0) {
+        let pd = |l: &mut Ldl, tau: f64| l.factor_combination(&ku, &mu, 1.0, tau) && l.d().iter().all(|&d| d > 0.0);
+        let sigma = if max_rigid_modes == 0 && pd(&mut self.main, 0.0) {
             0.0
-        } else if pd(&mut self.main, &shifted(k, m, tau0)) {
+        } else if pd(&mut self.main, tau0) {
             -tau0
         } else {
             return Err(ModalError::NonFinite);
@@ -294,16 +317,14 @@ impl ShiftInvert {
         m: &SparseColMat<usize, f64>,
         mu: f64,
     ) -> Result<usize, ModalError> {
-        let n = k.ncols();
-        if self.aux.d().len() != n {
-            let perm = self.ordering.get(shifted(k, m, 0.0).symbolic());
-            if !self.aux.set_perm(perm) {
-                return Err(ModalError::NonFinite);
-            }
+        let (ku, mu_u) = union_pattern(k, m);
+        if !self.aux.set_perm(self.ordering.get(ku.symbolic())) {
+            return Err(ModalError::NonFinite);
         }
+        self.aux.analyze(&ku, &mu_u);
         let mut mu = mu;
         for _ in 0..3 {
-            if self.aux.factor(&shifted(k, m, -mu)) {
+            if self.aux.factor_combination(&ku, &mu_u, 1.0, -mu) {
                 return Ok(self.aux.d().iter().filter(|&&d| d < 0.0).count());
             }
             mu += 1e-9 * mu.abs().max(f64::MIN_POSITIVE);
@@ -377,19 +398,19 @@ impl Basis {
         self.mq.extend(mw.iter().map(|v| v / scale));
     }
     /// Classical Gram-Schmidt twice ("CGS2", M inner product): `w <- (I - Q Q^T M)^2 w`,
-    /// as stable as modified Gram-Schmidt and made of independent dot products and axpys.
+    /// as stable as modified Gram-Schmidt, as two matrix-vector products per pass (faer's
+    /// SIMD kernels, `Par::Seq`).
     fn m_orthogonalize(&mut self, w: &mut [f64]) {
-        let k = self.len();
+        let (n, k) = (self.n, self.len());
+        let q = MatRef::from_column_major_slice(&self.q, n, k);
+        let mq = MatRef::from_column_major_slice(&self.mq, n, k);
+        self.c.clear();
+        self.c.resize(k, 0.0);
         for _ in 0..2 {
-            self.c.clear();
-            for i in 0..k {
-                let c = dot(self.mq(i), w);
-                self.c.push(c);
-            }
-            for i in 0..k {
-                let c = self.c[i];
-                axpy(-c, &self.q[i * self.n..(i + 1) * self.n], w);
-            }
+            let c = MatMut::from_column_major_slice_mut(&mut self.c, k, 1);
+            matmul(c, Accum::Replace, mq.transpose(), MatRef::from_column_major_slice(w, n, 1), 1.0, Par::Seq);
+            let c = MatRef::from_column_major_slice(&self.c, k, 1);
+            matmul(MatMut::from_column_major_slice_mut(w, n, 1), Accum::Add, q, c, -1.0, Par::Seq);
         }
     }
 }
@@ -509,6 +530,7 @@ fn lanczos(
     want_vectors: bool,
 ) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
     let max_steps = n;
+    let tol = if want_vectors { TOL } else { VALUE_TOL };
     let cap = (3 * want + 20).min(n);
     let mut basis = Basis { n, q: Vec::with_capacity(n * cap), mq: Vec::with_capacity(n * cap), c: Vec::new() };
     let mut alpha: Vec<f64> = Vec::with_capacity(cap);
@@ -551,7 +573,7 @@ fn lanczos(
             let mut idx: Vec<usize> = (0..steps).collect();
             idx.sort_by(|&a, &c| vals[c].partial_cmp(&vals[a]).unwrap_or(std::cmp::Ordering::Equal));
             idx.truncate(want);
-            let converged = idx.iter().filter(|&&i| b * last[i].abs() <= TOL * vals[i].abs()).count();
+            let converged = idx.iter().filter(|&&i| b * last[i].abs() <= tol * vals[i].abs()).count();
             if converged >= want.min(steps) && idx.len() == want {
                 let mut out: Vec<(f64, usize)> = idx.iter().map(|&i| (1.0 / vals[i], i)).collect();
                 out.sort_by(|a, c| a.0.partial_cmp(&c.0).unwrap_or(std::cmp::Ordering::Equal));
@@ -582,12 +604,12 @@ fn lanczos(
             }
             // the slowest wanted pair's residual over its tolerance, and a prediction of the
             // steps it still needs from its decay since the last check (residuals fall about
-            // geometrically); check again after half of them, so as not to overshoot
-            let worst = idx.iter().map(|&i| b * last[i].abs() / (TOL * vals[i].abs())).fold(0.0f64, f64::max);
+            // geometrically); check again after 70 % of them, so as not to overshoot
+            let worst = idx.iter().map(|&i| b * last[i].abs() / (tol * vals[i].abs())).fold(0.0f64, f64::max);
             let skip = match last_check {
                 Some((s0, w0)) if w0 > worst && worst > 1.0 => {
                     let rate = (w0 / worst).ln() / (steps - s0) as f64;
-                    (0.5 * worst.ln() / rate).floor().clamp(1.0, 16.0) as usize
+                    (0.7 * worst.ln() / rate).floor().clamp(1.0, 16.0) as usize
                 }
                 _ => 2,
             };

@@ -66,29 +66,41 @@ impl Ldl {
     /// skipped, so the factor has the fill of the actual nonzeros. Returns false if a pivot is
     /// zero or not finite (the factor is then unusable).
     pub fn factor(&mut self, a: &SparseColMat<usize, f64>) -> bool {
+        self.analyze(a, a);
+        self.factor_combination(a, a, 1.0, 0.0)
+    }
+
+    /// Symbolic analysis (elimination tree and column counts of L, `ldl_symbolic`) for the
+    /// matrices `alpha K + beta M`, K and M on one pattern: the positions where K or M is
+    /// nonzero. Call before [`Ldl::factor_combination`].
+    pub fn analyze(&mut self, k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>) {
         let n = self.n;
-        assert!(a.nrows() == n && a.ncols() == n, "permutation and matrix sizes differ");
-        let (ap, ai, ax) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+        assert!(k.nrows() == n && k.ncols() == n, "permutation and matrix sizes differ");
+        assert!(
+            k.symbolic().col_ptr() == m.symbolic().col_ptr() && k.symbolic().row_idx() == m.symbolic().row_idx(),
+            "K and M must share one pattern"
+        );
+        let (ap, ai, kx, mx) = (k.symbolic().col_ptr(), k.symbolic().row_idx(), k.val(), m.val());
         let (perm, pinv) = (&self.perm, &self.pinv);
         for v in [&mut self.parent, &mut self.flag, &mut self.lnz] {
             v.clear();
             v.resize(n, 0);
         }
-        // symbolic: elimination tree and column counts of L (ldl_symbolic)
+        let (parent, flag, lnz) = (&mut self.parent[..], &mut self.flag[..], &mut self.lnz[..]);
         for k in 0..n {
-            self.parent[k] = NONE;
-            self.flag[k] = k;
+            parent[k] = NONE;
+            flag[k] = k;
             let kk = perm[k];
             for p in ap[kk]..ap[kk + 1] {
                 let mut i = pinv[ai[p]];
-                if i < k && ax[p] != 0.0 {
-                    while self.flag[i] != k {
-                        if self.parent[i] == NONE {
-                            self.parent[i] = k;
+                if i < k && (kx[p] != 0.0 || mx[p] != 0.0) {
+                    while flag[i] != k {
+                        if parent[i] == NONE {
+                            parent[i] = k;
                         }
-                        self.lnz[i] += 1;
-                        self.flag[i] = k;
-                        i = self.parent[i];
+                        lnz[i] += 1;
+                        flag[i] = k;
+                        i = parent[i];
                     }
                 }
             }
@@ -97,7 +109,7 @@ impl Ldl {
         self.lp.push(0);
         for k in 0..n {
             let last = self.lp[k];
-            self.lp.push(last + self.lnz[k]);
+            self.lp.push(last + lnz[k]);
         }
         let nnz = self.lp[n];
         self.li.clear();
@@ -110,50 +122,68 @@ impl Ldl {
         self.y.resize(n, 0.0);
         self.pattern.clear();
         self.pattern.resize(n, 0);
-        // numeric (ldl_numeric): row k of L from the triangular solve with the rows above
+    }
+
+    /// Numeric factorization (`ldl_numeric`) of `alpha K + beta M` after [`Ldl::analyze`] of
+    /// the same pattern. Returns false if a pivot is zero or not finite.
+    pub fn factor_combination(
+        &mut self,
+        k: &SparseColMat<usize, f64>,
+        m: &SparseColMat<usize, f64>,
+        alpha: f64,
+        beta: f64,
+    ) -> bool {
+        let n = self.n;
+        let (ap, ai, kx, mx) = (k.symbolic().col_ptr(), k.symbolic().row_idx(), k.val(), m.val());
+        let (perm, pinv, lp) = (&self.perm[..], &self.pinv[..], &self.lp[..]);
+        let (parent, flag, lnz) = (&self.parent[..], &mut self.flag[..], &mut self.lnz[..]);
+        let (li, lx, d, y, pattern) =
+            (&mut self.li[..], &mut self.lx[..], &mut self.d[..], &mut self.y[..], &mut self.pattern[..]);
+        flag.iter_mut().for_each(|f| *f = NONE);
         for k in 0..n {
             let mut top = n;
-            self.flag[k] = k;
-            self.lnz[k] = 0;
+            flag[k] = k;
+            lnz[k] = 0;
             let kk = perm[k];
             for p in ap[kk]..ap[kk + 1] {
                 let mut i = pinv[ai[p]];
-                if i <= k && ax[p] != 0.0 {
-                    self.y[i] += ax[p];
+                if i <= k && (kx[p] != 0.0 || mx[p] != 0.0) {
+                    y[i] += alpha * kx[p] + beta * mx[p];
                     let mut len = 0;
-                    while self.flag[i] != k {
-                        self.pattern[len] = i;
+                    while flag[i] != k {
+                        pattern[len] = i;
                         len += 1;
-                        self.flag[i] = k;
-                        i = self.parent[i];
+                        flag[i] = k;
+                        i = parent[i];
                     }
                     while len > 0 {
                         top -= 1;
                         len -= 1;
-                        self.pattern[top] = self.pattern[len];
+                        pattern[top] = pattern[len];
                     }
                 }
             }
-            let mut dk = self.y[k];
-            self.y[k] = 0.0;
+            let mut dk = y[k];
+            y[k] = 0.0;
             for t in top..n {
-                let i = self.pattern[t];
-                let yi = self.y[i];
-                self.y[i] = 0.0;
-                let (p0, p2) = (self.lp[i], self.lp[i] + self.lnz[i]);
-                for p in p0..p2 {
-                    self.y[self.li[p]] -= self.lx[p] * yi;
+                let i = pattern[t];
+                let yi = y[i];
+                y[i] = 0.0;
+                let (p0, p2) = (lp[i], lp[i] + lnz[i]);
+                for (&r, &l) in li[p0..p2].iter().zip(&lx[p0..p2]) {
+                    y[r] -= l * yi;
                 }
-                let l_ki = yi / self.d[i];
+                let l_ki = yi / d[i];
                 dk -= l_ki * yi;
-                self.li[p2] = k;
-                self.lx[p2] = l_ki;
-                self.lnz[i] += 1;
+                li[p2] = k;
+                lx[p2] = l_ki;
+                lnz[i] += 1;
             }
             if dk == 0.0 || !dk.is_finite() {
+                y.iter_mut().for_each(|v| *v = 0.0);
                 return false;
             }
-            self.d[k] = dk;
+            d[k] = dk;
         }
         true
     }
@@ -173,21 +203,23 @@ impl Ldl {
         let n = self.n;
         work.clear();
         work.extend(self.perm.iter().map(|&o| x[o]));
-        let y = work.as_mut_slice();
-        let (lp, li, lx) = (&self.lp, &self.li, &self.lx);
+        let y = &mut work[..];
+        let (lp, li, lx, d) = (&self.lp[..], &self.li[..], &self.lx[..], &self.d[..]);
         for j in 0..n {
             let yj = y[j];
-            for p in lp[j]..lp[j + 1] {
-                y[li[p]] -= lx[p] * yj;
+            let (p0, p1) = (lp[j], lp[j + 1]);
+            for (&r, &l) in li[p0..p1].iter().zip(&lx[p0..p1]) {
+                y[r] -= l * yj;
             }
         }
-        for j in 0..n {
-            y[j] /= self.d[j];
+        for (v, dj) in y.iter_mut().zip(d) {
+            *v /= dj;
         }
         for j in (0..n).rev() {
+            let (p0, p1) = (lp[j], lp[j + 1]);
             let mut t = y[j];
-            for p in lp[j]..lp[j + 1] {
-                t -= lx[p] * y[li[p]];
+            for (&r, &l) in li[p0..p1].iter().zip(&lx[p0..p1]) {
+                t -= l * y[r];
             }
             y[j] = t;
         }
