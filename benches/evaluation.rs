@@ -1,13 +1,20 @@
 //! Criterion benchmarks of one full PaQuad PM evaluation at pose I and of its stages:
-//! build (inverse kinematics + frame model), reduce (assembly + constraint elimination) and
-//! solve (lowest 6 eigenvalues of the reduced system, default route; and with shapes).
+//! build (inverse kinematics + frame model), reduce (assembly + constraint elimination),
+//! solve (lowest 6 eigenvalues of the reduced system, by route; and with shapes), and the
+//! parts of the shift-invert route: AMD ordering, `L D L^T` analysis and factorization, one
+//! solve with the factor, one product with M, a Sturm count, the Lanczos iteration.
+//!
+//! Run: `cargo bench --bench evaluation` (add `-- stage` for the stages only).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use paquad::mechanism::{build, evaluate, Mechanism, Pose};
+use paquad::modal::lanczos::{matvec, ShiftInvert};
+use paquad::modal::ldl::{amd, Ldl};
 use paquad::modal::{solve_system, Method, ModalOptions, ReducedSystem};
 use std::hint::black_box;
 
 fn evaluation(c: &mut Criterion) {
+    faer::set_global_parallelism(faer::Par::Seq);
     let mech = Mechanism::default();
     let pose = Pose::new(1.0, 0.0, 0.0, 0.0);
     c.bench_function("evaluate (pose I, 6 modes)", |b| b.iter(|| evaluate(black_box(&mech), &[], pose, 6).unwrap()));
@@ -29,6 +36,33 @@ fn evaluation(c: &mut Criterion) {
         let opts = ModalOptions { n_modes: 6, want_shapes: shapes, method, max_rigid_modes: 0 };
         c.bench_function(name, |b| b.iter(|| solve_system(black_box(&sys), &opts).unwrap()));
     }
+    // the parts of the shift-invert route, as `mechanism::evaluate` calls it (6 modes, 6 zero
+    // modes allowed, so 7 pairs and the shift -1e-8 max K_ii/M_ii)
+    let (k, m) = (&sys.k, &sys.m);
+    let mut si = ShiftInvert::new();
+    si.eigen(k, m, 6, false, 6).unwrap();
+    let steps = si.last_steps;
+    c.bench_function(&format!("stage: shift-invert eigen (7 pairs, {steps} steps, cached ordering)"), |b| {
+        b.iter(|| si.eigen(black_box(k), m, 6, false, 6).unwrap())
+    });
+    c.bench_function("stage: AMD ordering (uncached)", |b| b.iter(|| amd(black_box(k.symbolic()))));
+    let perm = amd(k.symbolic());
+    let mut ldl = Ldl::new();
+    ldl.set_perm(&perm);
+    c.bench_function("stage: LDL^T analysis", |b| b.iter(|| ldl.analyze(black_box(k), m)));
+    ldl.analyze(k, m);
+    c.bench_function("stage: LDL^T numeric (K + tau M)", |b| {
+        b.iter(|| assert!(ldl.factor_combination(black_box(k), m, 1.0, 1e-3)))
+    });
+    let n = sys.n();
+    let mut x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+    let mut work = Vec::new();
+    c.bench_function("stage: one LDL^T solve", |b| b.iter(|| ldl.solve_in_place(black_box(&mut x), &mut work)));
+    let m_nz = paquad::modal::lanczos::drop_zeros(m);
+    let mut y = vec![0.0; n];
+    c.bench_function("stage: one product with M", |b| b.iter(|| matvec(black_box(&m_nz), &x, &mut y)));
+    let mu = 1.1 * si.eigen(k, m, 6, false, 6).unwrap().values[5];
+    c.bench_function("stage: Sturm count", |b| b.iter(|| si.count_below(black_box(k), m, mu).unwrap()));
 }
 
 criterion_group!(benches, evaluation);
