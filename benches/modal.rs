@@ -86,7 +86,7 @@ fn bench(c: &mut Criterion) {
             });
         }
         let mut si = ShiftInvert::new();
-        g.bench_function("shift_invert_eigen6_reused_symbolic", |b| {
+        g.bench_function("shift_invert_eigen6_reused_solver", |b| {
             b.iter(|| si.eigen(&sys.k, &sys.m, 6, false, 0).unwrap())
         });
         g.bench_function("full_solve_auto_6", |b| b.iter(|| solve(model, &ModalOptions::default()).unwrap()));

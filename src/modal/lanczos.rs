@@ -1,10 +1,11 @@
 //! Sparse route: shift-invert Lanczos in the M inner product with full reorthogonalization.
 //!
-//! With `A = K - sigma M` (sparse Cholesky, AMD ordering, `Par::Seq`), the operator
+//! With `A = K - sigma M` (sparse `L D L^T`, [`super::ldl`], AMD ordering), the operator
 //! `Op = A^-1 M` is self-adjoint in the M inner product and has eigenvalues
 //! `theta = 1 / (lambda - sigma)`: the lowest `lambda` are its largest `theta`. The Lanczos
 //! basis is kept M-orthonormal (classical Gram-Schmidt twice against all previous vectors),
-//! the tridiagonal matrix is diagonalized every few steps, and a Ritz pair counts as
+//! the tridiagonal matrix is diagonalized (implicit QL, last row of the eigenvectors only) at
+//! steps predicted from the decay of the residuals, and a Ritz pair counts as
 //! converged when its residual `|beta_m s_mi| <= TOL |theta_i|` ([`VALUE_TOL`] when no
 //! vectors are wanted).
 //!
@@ -13,6 +14,11 @@
 //! positive semidefinite K. Hand-written because faer's `partial_self_adjoint_eigen`
 //! works in the Euclidean inner product (it needs a Cholesky of M and a dimension above 64)
 //! and this variant measured 3x faster (RUST-NOTES.md).
+//!
+//! After convergence a Sturm count (the inertia of `K - mu M`, `mu` just above the highest
+//! eigenvalue found) makes sure that no eigenvalue below it was missed, which a single-vector
+//! Lanczos can do for multiple eigenvalues (the NAFEMS FV2 double cross has a 6-fold one);
+//! if one was, the iteration is redone with more pairs wanted.
 
 use std::borrow::Cow;
 use std::sync::Arc;

@@ -5,9 +5,15 @@
 //! Two routes, which agree (tested):
 //! * [`Method::Dense`]: Cholesky `M = L L^T`, `C = L^-1 K L^-T`, the symmetric eigensolver
 //!   of faer, back-transform `phi = L^-T y` ([`dense`]).
-//! * [`Method::ShiftInvert`]: sparse Cholesky of `K - sigma M` and Lanczos in the M inner
-//!   product with full reorthogonalization ([`lanczos`]); the fastest route for FE matrices
-//!   (RUST-NOTES.md).
+//! * [`Method::ShiftInvert`]: sparse `L D L^T` of `K - sigma M` ([`ldl`]) and Lanczos in the
+//!   M inner product with full reorthogonalization, checked by a Sturm count ([`lanczos`]);
+//!   the fastest route for FE matrices (RUST-NOTES.md).
+//!
+//! [`ReducedSystem::new`] assembles `K_r` and `M_r` directly on one structural pattern per
+//! model topology ([`reduce`]); the pattern, and the solver's AMD ordering of it, are cached
+//! per thread and reused across the designs and poses of a study. Neither cache can change a
+//! result (each is a deterministic function of what it is keyed by; tested in
+//! `tests/speed_equivalence.rs`).
 //!
 //! [`Method::Auto`] takes the dense route up to [`AUTO_DENSE_MAX`] reduced DoFs.
 //! Every kernel runs sequentially (`Par::Seq` for the dense factorizations); callers

@@ -4,7 +4,7 @@
 //!
 //! Every entry of every element block ([`crate::fe::assemble::assemble_stream`], exact zeros
 //! included) is pushed through the rows of T. The positions this visits depend only on the
-//! topology (element node positions and T's row patterns), so a [`Plan`] records, once per
+//! topology (element node positions and T's row patterns), so a plan records, once per
 //! topology, the union CSC pattern of K_r and M_r and for each contribution its slot in the
 //! value arrays; every later evaluation only adds `t_p * v * t_q` into `val[slot]`. The
 //! contributions to an entry are summed in stream order, with or without a cached plan, so
