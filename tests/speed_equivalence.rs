@@ -92,3 +92,34 @@ fn results_do_not_depend_on_history_or_thread() {
         assert_eq!(fresh[2], forward[2]);
     }
 }
+
+#[test]
+fn zero_modes_beyond_the_wanted_ones_are_counted() {
+    use paquad::fe::{Beam, FrameModel, Material, Node, Section};
+    use paquad::modal::{solve, ModalError, ModalOptions};
+    // a free-free beam: 6 rigid-body modes
+    let mut m = FrameModel {
+        materials: vec![Material { name: "s".into(), e: 2.1e11, g: 8.1e10, rho: 7800.0 }],
+        sections: vec![Section::solid_rectangle("r", 0.05, 0.03)],
+        ..Default::default()
+    };
+    for i in 0..5 {
+        m.nodes.push(Node { id: i + 1, xyz: [0.25 * i as f64, 0.0, 0.0], frame: None });
+    }
+    for i in 0..4 {
+        m.beams.push(Beam { id: i + 1, nodes: [i + 1, i + 2], section: 0, material: 0, vecxz: [0.0, 0.0, 1.0] });
+    }
+    let opts = |n_modes, max_rigid_modes| ModalOptions {
+        n_modes,
+        want_shapes: false,
+        method: Method::ShiftInvert,
+        max_rigid_modes,
+    };
+    // 3 wanted, 3 allowed: the 3 found are all zero, the Sturm count finds the other 3
+    assert_eq!(solve(&m, &opts(3, 3)).unwrap_err(), ModalError::Mechanism { zero_modes: 6, allowed: 3 });
+    // 6 allowed: fine, the 7th is the first elastic mode
+    let r = solve(&m, &opts(7, 6)).unwrap();
+    assert!(r.frequencies_hz[..6].iter().all(|&f| f < 1e-2 * r.frequencies_hz[6]));
+    assert!(solve(&m, &opts(3, 6)).is_ok());
+    assert!(matches!(solve(&m, &opts(8, 5)), Err(ModalError::Mechanism { zero_modes: 6, allowed: 5 })));
+}

@@ -32,7 +32,7 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 
-use super::{check_zero_modes, lambda_scale, Eigen, ModalError};
+use super::{check_zero_modes, lambda_scale, Eigen, ModalError, ZERO_TOL};
 
 /// Relative residual tolerance of a converged Ritz pair when mode shapes are wanted.
 pub const TOL: f64 = 1e-12;
@@ -253,7 +253,8 @@ impl ShiftInvert {
         max_rigid_modes: usize,
     ) -> Result<Eigen, ModalError> {
         let n = k.ncols();
-        if nev == 0 || n == 0 {
+        let nev = nev.min(n);
+        if nev == 0 {
             return Ok(Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(n, 0)) });
         }
         let scale = lambda_scale(k, m);
@@ -280,8 +281,9 @@ impl ShiftInvert {
         self.last_nnz_l = self.main.nnz_l();
         // M without stored zeros for the products of the Lanczos steps
         let m_nz = drop_zeros(m);
-        // enough modes to count the zero modes that are not allowed
-        let mut want = nev.max(max_rigid_modes + 1).min(n);
+        // the Sturm check below makes the lowest `nev` complete, so the zero modes among them
+        // are all the zero modes unless every one found is zero (counted separately below)
+        let mut want = nev.min(n);
         let mut total_steps = 0;
         let mut rounds = 0;
         let (values, vectors) = loop {
@@ -307,6 +309,14 @@ impl ShiftInvert {
         };
         self.last_steps = total_steps;
         check_zero_modes(&values, scale, max_rigid_modes)?;
+        let threshold = ZERO_TOL * scale;
+        if want < n && values.iter().all(|&l| l < threshold) {
+            // all found are zero modes: more may lie beyond them
+            let zero = self.count_below(k, m, threshold)?;
+            if zero > max_rigid_modes {
+                return Err(ModalError::Mechanism { zero_modes: zero, allowed: max_rigid_modes });
+            }
+        }
         let vectors = vectors.map(|v| v.subcols(0, nev).to_owned());
         Ok(Eigen { values: values[..nev].to_vec(), vectors })
     }
