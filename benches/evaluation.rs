@@ -8,7 +8,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use paquad::mechanism::{build, evaluate, Mechanism, Pose};
-use paquad::modal::lanczos::{matvec, ShiftInvert};
+use paquad::modal::lanczos::{matvec_symmetric, ShiftInvert};
 use paquad::modal::ldl::{amd, Ldl};
 use paquad::modal::{solve_system, Method, ModalOptions, ReducedSystem};
 use std::hint::black_box;
@@ -37,12 +37,12 @@ fn evaluation(c: &mut Criterion) {
         c.bench_function(name, |b| b.iter(|| solve_system(black_box(&sys), &opts).unwrap()));
     }
     // the parts of the shift-invert route, as `mechanism::evaluate` calls it (6 modes, 6 zero
-    // modes allowed, so 7 pairs and the shift -1e-8 max K_ii/M_ii)
+    // modes allowed, so the shift -1e-8 max K_ii/M_ii)
     let (k, m) = (&sys.k, &sys.m);
     let mut si = ShiftInvert::new();
     si.eigen(k, m, 6, false, 6).unwrap();
     let steps = si.last_steps;
-    c.bench_function(&format!("stage: shift-invert eigen (7 pairs, {steps} steps, cached ordering)"), |b| {
+    c.bench_function(&format!("stage: shift-invert eigen (6 pairs, {steps} steps, cached ordering)"), |b| {
         b.iter(|| si.eigen(black_box(k), m, 6, false, 6).unwrap())
     });
     c.bench_function("stage: AMD ordering (uncached)", |b| b.iter(|| amd(black_box(k.symbolic()))));
@@ -60,7 +60,12 @@ fn evaluation(c: &mut Criterion) {
     c.bench_function("stage: one LDL^T solve", |b| b.iter(|| ldl.solve_in_place(black_box(&mut x), &mut work)));
     let m_nz = paquad::modal::lanczos::drop_zeros(m);
     let mut y = vec![0.0; n];
-    c.bench_function("stage: one product with M", |b| b.iter(|| matvec(black_box(&m_nz), &x, &mut y)));
+    c.bench_function("stage: one product with M", |b| {
+        b.iter(|| {
+            matvec_symmetric(black_box(&m_nz), black_box(&x), &mut y);
+            black_box(&y);
+        })
+    });
     let mu = 1.1 * si.eigen(k, m, 6, false, 6).unwrap().values[5];
     c.bench_function("stage: Sturm count", |b| b.iter(|| si.count_below(black_box(k), m, mu).unwrap()));
 }

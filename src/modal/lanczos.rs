@@ -168,6 +168,16 @@ pub fn drop_zeros(a: &SparseColMat<usize, f64>) -> SparseColMat<usize, f64> {
     SparseColMat::new(SymbolicSparseColMat::new_checked(a.nrows(), a.ncols(), ncp, None, nri), nv)
 }
 
+/// `y = A x` for a symmetric sparse matrix storing both triangles, by rows (column j of A is
+/// its row j): one independent dot product per entry of y, no scattered stores.
+pub fn matvec_symmetric(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
+    let (cp, ri, v) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+    for (j, yj) in y.iter_mut().enumerate() {
+        let (p0, p1) = (cp[j], cp[j + 1]);
+        *yj = ri[p0..p1].iter().zip(&v[p0..p1]).map(|(&i, &a)| a * x[i]).sum();
+    }
+}
+
 /// `y = A x` for a sparse matrix storing both triangles.
 pub fn matvec(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
     let (cp, ri, v) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
@@ -283,36 +293,61 @@ impl ShiftInvert {
         let m_nz = drop_zeros(m);
         // the Sturm check below makes the lowest `nev` complete, so the zero modes among them
         // are all the zero modes unless every one found is zero (counted separately below)
-        let mut want = nev.min(n);
-        let mut total_steps = 0;
-        let mut rounds = 0;
-        let (values, vectors) = loop {
-            let (values, vectors, steps) = lanczos(&self.main, &m_nz, n, want, want_vectors)?;
-            total_steps += steps;
-            let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
-            if want == n {
-                break (values, vectors);
+        let want = nev.min(n);
+        let mut none = Basis::new(n);
+        let (values, vectors, mut total_steps) = lanczos(&self.main, &m_nz, n, want, want_vectors, &mut none, 1)?;
+        let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
+        // Sturm check: no eigenvalue below the highest one found may be missing (a
+        // single-vector Lanczos finds the copies of a multiple eigenvalue only through
+        // rounding, late, and a residual test cannot tell that one is missing)
+        let sturm_mu = |top: f64| top + STURM_MARGIN * top.abs().max(tau0);
+        let mut count = if want == n { want } else { self.count_below_analyzed(&ku, &mu, sturm_mu(values[want - 1]))? };
+        let (values, vectors) = if count <= want {
+            (values, vectors)
+        } else {
+            // deflation: lock the pairs found (the same run again, with vectors) and look for
+            // the missing ones M-orthogonal to them, with another start vector
+            let (v0, x0, s0) = lanczos(&self.main, &m_nz, n, want, true, &mut none, 1)?;
+            total_steps += s0;
+            let mut locked = Basis::new(n);
+            let mut pairs: Vec<(f64, Vec<f64>)> = Vec::new();
+            let lock = |vals: &[f64], x: &Mat<f64>, locked: &mut Basis, pairs: &mut Vec<(f64, Vec<f64>)>| {
+                let mut mx = vec![0.0; n];
+                for (c, &l) in vals.iter().enumerate() {
+                    let col: Vec<f64> = (0..n).map(|r| x[(r, c)]).collect();
+                    matvec(&m_nz, &col, &mut mx);
+                    locked.push(&col, &mx, 1.0);
+                    pairs.push((l + sigma, col));
+                }
+            };
+            lock(&v0, x0.as_ref().expect("asked for"), &mut locked, &mut pairs);
+            let mut rounds = 0u64;
+            loop {
+                rounds += 1;
+                let missing = (count - pairs.len()).min(n - pairs.len());
+                if rounds > 8 || missing == 0 {
+                    return Err(ModalError::NoConvergence { converged: pairs.len(), wanted: count, steps: total_steps });
+                }
+                let (v, x, st) = lanczos(&self.main, &m_nz, n, missing, true, &mut locked, 1 + rounds)?;
+                total_steps += st;
+                lock(&v, x.as_ref().expect("asked for"), &mut locked, &mut pairs);
+                pairs.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+                let top = pairs.last().expect("nonempty").0;
+                count = if pairs.len() >= n { pairs.len() } else { self.count_below_analyzed(&ku, &mu, sturm_mu(top))? };
+                if count <= pairs.len() {
+                    break;
+                }
             }
-            // Sturm check: no eigenvalue below the highest one found may be missing (a
-            // single-vector Lanczos finds the copies of a multiple eigenvalue only through
-            // rounding, late, and a residual test cannot tell that one is missing)
-            let top = values[want - 1];
-            let count = self.count_below(k, m, top + STURM_MARGIN * top.abs().max(tau0))?;
-            if count <= want {
-                break (values, vectors);
-            }
-            rounds += 1;
-            if rounds > 8 {
-                return Err(ModalError::NoConvergence { converged: want, wanted: count, steps: total_steps });
-            }
-            want = count.min(n);
+            let values: Vec<f64> = pairs.iter().map(|p| p.0).collect();
+            let vectors = want_vectors.then(|| Mat::from_fn(n, pairs.len(), |r, c| pairs[c].1[r]));
+            (values, vectors)
         };
         self.last_steps = total_steps;
         check_zero_modes(&values, scale, max_rigid_modes)?;
         let threshold = ZERO_TOL * scale;
-        if want < n && values.iter().all(|&l| l < threshold) {
+        if values.len() < n && values.iter().all(|&l| l < threshold) {
             // all found are zero modes: more may lie beyond them
-            let zero = self.count_below(k, m, threshold)?;
+            let zero = self.count_below_analyzed(&ku, &mu, threshold)?;
             if zero > max_rigid_modes {
                 return Err(ModalError::Mechanism { zero_modes: zero, allowed: max_rigid_modes });
             }
@@ -338,9 +373,21 @@ impl ShiftInvert {
             return Err(ModalError::NonFinite);
         }
         self.aux.analyze(&ku, &mu_u);
+        self.count_below_analyzed(&ku, &mu_u, mu)
+    }
+
+    /// [`ShiftInvert::count_below`] with `self.aux` already ordered and analyzed for the
+    /// pattern of `k` and `m` (one pattern).
+    fn count_below_analyzed(
+        &mut self,
+        k: &SparseColMat<usize, f64>,
+        m: &SparseColMat<usize, f64>,
+        mu: f64,
+    ) -> Result<usize, ModalError> {
+        let (ku, mu_u) = (k, m);
         let mut mu = mu;
         for _ in 0..3 {
-            if self.aux.factor_combination(&ku, &mu_u, 1.0, -mu) {
+            if self.aux.factor_combination(ku, mu_u, 1.0, -mu) {
                 return Ok(self.aux.d().iter().filter(|&&d| d < 0.0).count());
             }
             mu += 1e-9 * mu.abs().max(f64::MIN_POSITIVE);
@@ -400,6 +447,9 @@ struct Basis {
 }
 
 impl Basis {
+    fn new(n: usize) -> Self {
+        Basis { n, q: Vec::new(), mq: Vec::new(), c: Vec::new() }
+    }
     fn len(&self) -> usize {
         self.q.len() / self.n
     }
@@ -418,6 +468,9 @@ impl Basis {
     /// SIMD kernels, `Par::Seq`).
     fn m_orthogonalize(&mut self, w: &mut [f64]) {
         let (n, k) = (self.n, self.len());
+        if k == 0 {
+            return;
+        }
         let q = MatRef::from_column_major_slice(&self.q, n, k);
         let mq = MatRef::from_column_major_slice(&self.mq, n, k);
         self.c.clear();
@@ -544,8 +597,10 @@ fn lanczos(
     n: usize,
     want: usize,
     want_vectors: bool,
+    locked: &mut Basis,
+    seed: u64,
 ) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
-    let max_steps = n;
+    let max_steps = n - locked.len();
     let tol = if want_vectors { TOL } else { VALUE_TOL };
     let cap = (3 * want + 20).min(n);
     let mut basis = Basis { n, q: Vec::with_capacity(n * cap), mq: Vec::with_capacity(n * cap), c: Vec::new() };
@@ -558,8 +613,9 @@ fn lanczos(
     let mut next_check = (2 * want + 6).min(max_steps);
     let mut last_check: Option<(usize, f64)> = None;
     // first vector
-    let w0 = start_vector(n, 1);
-    matvec(m, &w0, &mut mw);
+    let mut w0 = start_vector(n, seed);
+    locked.m_orthogonalize(&mut w0);
+    matvec_symmetric(m, &w0, &mut mw);
     let nrm = dot(&w0, &mw).sqrt();
     if !(nrm > 0.0 && nrm.is_finite()) {
         return Err(ModalError::NonFinite);
@@ -573,8 +629,9 @@ fn lanczos(
         alpha.push(dot(basis.mq(j), &w));
         // full reorthogonalization against every basis vector (removes alpha_j q_j and
         // beta_{j-1} q_{j-1} as well)
+        locked.m_orthogonalize(&mut w);
         basis.m_orthogonalize(&mut w);
-        matvec(m, &w, &mut mw);
+        matvec_symmetric(m, &w, &mut mw);
         let b = dot(&w, &mw).max(0.0).sqrt();
         if !b.is_finite() || !alpha[j].is_finite() {
             return Err(ModalError::NonFinite);
@@ -638,9 +695,10 @@ fn lanczos(
             if restarts > 20 {
                 return Err(ModalError::NoConvergence { converged: 0, wanted: want, steps });
             }
-            let mut w1 = start_vector(n, 1 + restarts);
+            let mut w1 = start_vector(n, seed + 1000 * restarts);
+            locked.m_orthogonalize(&mut w1);
             basis.m_orthogonalize(&mut w1);
-            matvec(m, &w1, &mut mw);
+            matvec_symmetric(m, &w1, &mut mw);
             let nb = dot(&w1, &mw).max(0.0).sqrt();
             beta.push(0.0);
             basis.push(&w1, &mw, nb);

@@ -30,6 +30,10 @@ pub struct Ldl {
     lp: Vec<usize>,
     li: Vec<usize>,
     lx: Vec<f64>,
+    /// L by rows as well (row pointers, column indices, values), for the forward solve.
+    rp: Vec<usize>,
+    rj: Vec<usize>,
+    rx: Vec<f64>,
     d: Vec<f64>,
     // work
     parent: Vec<usize>,
@@ -139,6 +143,11 @@ impl Ldl {
         let (parent, flag, lnz) = (&self.parent[..], &mut self.flag[..], &mut self.lnz[..]);
         let (li, lx, d, y, pattern) =
             (&mut self.li[..], &mut self.lx[..], &mut self.d[..], &mut self.y[..], &mut self.pattern[..]);
+        let (rp, rj, rx) = (&mut self.rp, &mut self.rj, &mut self.rx);
+        rp.clear();
+        rj.clear();
+        rx.clear();
+        rp.push(0);
         flag.iter_mut().for_each(|f| *f = NONE);
         for k in 0..n {
             let mut top = n;
@@ -178,7 +187,10 @@ impl Ldl {
                 li[p2] = k;
                 lx[p2] = l_ki;
                 lnz[i] += 1;
+                rj.push(i);
+                rx.push(l_ki);
             }
+            rp.push(rj.len());
             if dk == 0.0 || !dk.is_finite() {
                 y.iter_mut().for_each(|v| *v = 0.0);
                 return false;
@@ -205,12 +217,12 @@ impl Ldl {
         work.extend(self.perm.iter().map(|&o| x[o]));
         let y = &mut work[..];
         let (lp, li, lx, d) = (&self.lp[..], &self.li[..], &self.lx[..], &self.d[..]);
-        for j in 0..n {
-            let yj = y[j];
-            let (p0, p1) = (lp[j], lp[j + 1]);
-            for (&r, &l) in li[p0..p1].iter().zip(&lx[p0..p1]) {
-                y[r] -= l * yj;
-            }
+        let (rp, rj, rx) = (&self.rp[..], &self.rj[..], &self.rx[..]);
+        // forward by rows (gathers), backward by columns (gathers)
+        for k in 0..n {
+            let (p0, p1) = (rp[k], rp[k + 1]);
+            let s: f64 = rj[p0..p1].iter().zip(&rx[p0..p1]).map(|(&i, &l)| l * y[i]).sum();
+            y[k] -= s;
         }
         for (v, dj) in y.iter_mut().zip(d) {
             *v /= dj;
