@@ -28,8 +28,8 @@ use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky, SymbolicCholeskyRaw};
 
 use super::ldl::{Ldl, OrderingCache};
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::linalg::matmul::matmul;
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 
 use super::{check_zero_modes, lambda_scale, Eigen, ModalError, ZERO_TOL};
@@ -326,14 +326,19 @@ impl ShiftInvert {
                 rounds += 1;
                 let missing = (count - pairs.len()).min(n - pairs.len());
                 if rounds > 8 || missing == 0 {
-                    return Err(ModalError::NoConvergence { converged: pairs.len(), wanted: count, steps: total_steps });
+                    return Err(ModalError::NoConvergence {
+                        converged: pairs.len(),
+                        wanted: count,
+                        steps: total_steps,
+                    });
                 }
                 let (v, x, st) = lanczos(&self.main, &m_nz, n, missing, true, &mut locked, 1 + rounds)?;
                 total_steps += st;
                 lock(&v, x.as_ref().expect("asked for"), &mut locked, &mut pairs);
                 pairs.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
                 let top = pairs.last().expect("nonempty").0;
-                count = if pairs.len() >= n { pairs.len() } else { self.count_below_analyzed(&ku, &mu, sturm_mu(top))? };
+                count =
+                    if pairs.len() >= n { pairs.len() } else { self.count_below_analyzed(&ku, &mu, sturm_mu(top))? };
                 if count <= pairs.len() {
                     break;
                 }

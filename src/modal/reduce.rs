@@ -107,7 +107,9 @@ fn plan(model: &FrameModel, map: &DofMap, reduction: &Reduction, key: Vec<usize>
         col_ptr[c + 1] += col_ptr[c];
     }
     let row_idx: Vec<usize> = all.iter().map(|e| e.1).collect();
-    let slot = |&(c, r): &(usize, usize)| col_ptr[c] + row_idx[col_ptr[c]..col_ptr[c + 1]].binary_search(&r).expect("in the union");
+    let slot = |&(c, r): &(usize, usize)| {
+        col_ptr[c] + row_idx[col_ptr[c]..col_ptr[c + 1]].binary_search(&r).expect("in the union")
+    };
     let slots_k = pk.iter().map(slot).collect();
     let slots_m = pm.iter().map(slot).collect();
     let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
