@@ -140,15 +140,17 @@ fn vec_to_node_axes<const N: usize>(model: &FrameModel, nodes: &[usize], f: &mut
     }
 }
 
-fn push_block<const N: usize>(out: &mut Vec<(usize, usize, f64)>, nodes: &[usize], a: &SMatrix<f64, N, N>) {
-    for r in 0..N {
-        for c in 0..N {
-            let v = a[(r, c)];
-            if v != 0.0 {
-                out.push((6 * nodes[r / 6] + r % 6, 6 * nodes[c / 6] + c % 6, v));
-            }
+/// `T^T a T` for `T = diag(R, R, R, R)`: each 3x3 block `a_ab` becomes `R^T a_ab R`.
+fn rotate_blocks(a: &Mat12, r: &Matrix3<f64>) -> Mat12 {
+    let mut out = Mat12::zeros();
+    let rt = r.transpose();
+    for bi in 0..4 {
+        for bj in 0..4 {
+            let blk: Matrix3<f64> = a.fixed_view::<3, 3>(3 * bi, 3 * bj).into_owned();
+            out.fixed_view_mut::<3, 3>(3 * bi, 3 * bj).copy_from(&(rt * blk * r));
         }
     }
+    out
 }
 
 /// Element matrices of beam `e` in the nodes' DoF axes, with its node positions.
@@ -170,8 +172,17 @@ pub fn beam_blocks(
         what: "section",
         index: b.section,
     })?;
-    let bm = beam::beam_matrices(model.nodes[pi].xyz, model.nodes[pj].xyz, b.vecxz, mat.e, mat.g, mat.rho, sec)
+    // eq. (12), `K^e = T^T k T` with `T = diag(R, R, R, R)`, done by 3x3 blocks
+    // (`R^T k_ab R`): the same numbers as `beam::beam_matrices` to rounding, with 1/8 of the
+    // flops of the dense 12x12 products (a sixth of the assembly time otherwise)
+    let (r, len) = beam::local_axes(model.nodes[pi].xyz, model.nodes[pj].xyz, b.vecxz)
         .map_err(|err| FeError::Element { element: b.id, err })?;
+    let bm = beam::BeamMatrices {
+        k: rotate_blocks(&beam::local_stiffness(len, mat.e, mat.g, sec), &r),
+        m: rotate_blocks(&beam::local_mass(len, mat.rho, sec), &r),
+        r,
+        len,
+    };
     let mut k = bm.k;
     let mut m = bm.m;
     to_node_axes(model, &[pi, pj], &mut k);
@@ -180,17 +191,70 @@ pub fn beam_blocks(
 }
 
 /// Assemble K, M and F of a validated model (call [`FrameModel::validate`] first for the
-/// value checks; this function checks only references and geometry).
+/// value checks; this function checks only references and geometry). Entries that are exactly
+/// zero are left out of the triplets.
 pub fn assemble(model: &FrameModel) -> Result<Assembled, FeError> {
+    assemble_with(model, false)
+}
+
+/// [`assemble`], optionally keeping the exact zeros of the element blocks: the triplets'
+/// positions then depend on the model's topology only (every entry of every block), not on
+/// values that happen to vanish (an axis-aligned beam, a zero spring term), so that the
+/// sparsity pattern, and what is cached for it, stays the same across the designs and poses
+/// of a study. The sums are the same (adding `+0.0` is exact).
+pub fn assemble_with(model: &FrameModel, keep_zeros: bool) -> Result<Assembled, FeError> {
     let map = DofMap::new(model)?;
     let n = map.n_dofs();
     let mut k = Vec::with_capacity(model.beams.len() * 144 + model.springs.len() * 144);
     let mut m = Vec::with_capacity(model.beams.len() * 144 + model.masses.len() * 36);
     let mut f = vec![0.0; n];
+    assemble_stream(model, &map, &mut f, &mut |t, i, j, v| {
+        if keep_zeros || v != 0.0 {
+            match t {
+                Target::K => k.push((i, j, v)),
+                Target::M => m.push((i, j, v)),
+            }
+        }
+    })?;
+    Ok(Assembled { n, k, m, f })
+}
+
+/// The global matrix an assembled entry belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Target {
+    /// Stiffness.
+    K,
+    /// Mass.
+    M,
+}
+
+/// The assembly as a stream: every entry of every element block (exact zeros included, in a
+/// fixed order: beams with their K then M blocks row by row, lumped masses, springs) is passed
+/// to `sink(target, row, col, value)` with full DoF indices, and the loads are added to `f`
+/// (length `map.n_dofs()`, not cleared). The sequence of `(target, row, col)` depends only on
+/// the element list and its node positions.
+pub fn assemble_stream(
+    model: &FrameModel,
+    map: &DofMap,
+    f: &mut [f64],
+    sink: &mut impl FnMut(Target, usize, usize, f64),
+) -> Result<(), FeError> {
+    fn block<const N: usize>(
+        t: Target,
+        nodes: &[usize],
+        a: &SMatrix<f64, N, N>,
+        sink: &mut impl FnMut(Target, usize, usize, f64),
+    ) {
+        for r in 0..N {
+            for c in 0..N {
+                sink(t, 6 * nodes[r / 6] + r % 6, 6 * nodes[c / 6] + c % 6, a[(r, c)]);
+            }
+        }
+    }
     for e in 0..model.beams.len() {
-        let (nodes, ke, me, bm) = beam_blocks(model, &map, e)?;
-        push_block(&mut k, &nodes, &ke);
-        push_block(&mut m, &nodes, &me);
+        let (nodes, ke, me, bm) = beam_blocks(model, map, e)?;
+        block(Target::K, &nodes, &ke, sink);
+        block(Target::M, &nodes, &me, sink);
         if let Some(g) = model.gravity {
             let b = &model.beams[e];
             let (rho, a) = (model.materials[b.material].rho, model.sections[b.section].a);
@@ -205,7 +269,7 @@ pub fn assemble(model: &FrameModel) -> Result<Assembled, FeError> {
         let p = map.node_or(nm.node, "nodal mass")?;
         let mut mm = lumped_mass_matrix(nm);
         to_node_axes(model, &[p], &mut mm);
-        push_block(&mut m, &[p], &mm);
+        block(Target::M, &[p], &mm, sink);
         if let Some(g) = model.gravity {
             // the weight D g acts at the mass centre: node force D g, moment c x (D g) = A^T D g
             let dg = Vector3::from(nm.mass).component_mul(&Vector3::from(g));
@@ -226,7 +290,7 @@ pub fn assemble(model: &FrameModel) -> Result<Assembled, FeError> {
         kk.fixed_view_mut::<6, 6>(0, 6).copy_from(&(-ks));
         kk.fixed_view_mut::<6, 6>(6, 0).copy_from(&(-ks));
         to_node_axes(model, &[pa, pb], &mut kk);
-        push_block(&mut k, &[pa, pb], &kk);
+        block(Target::K, &[pa, pb], &kk, sink);
     }
     for (id, load) in &model.loads {
         let p = map.node_or(*id, "load")?;
@@ -234,12 +298,47 @@ pub fn assemble(model: &FrameModel) -> Result<Assembled, FeError> {
             f[6 * p + d] += load[d];
         }
     }
-    Ok(Assembled { n, k, m, f })
+    Ok(())
+}
+
+/// The positions that [`assemble_stream`] visits, as a key: two models with equal keys produce
+/// the same `(target, row, col)` sequence (node positions of every element, in order).
+pub fn topology_key(model: &FrameModel, map: &DofMap, key: &mut Vec<usize>) -> Result<(), FeError> {
+    key.push(map.n_dofs());
+    key.push(model.beams.len());
+    for b in &model.beams {
+        key.push(map.node_or(b.nodes[0], "element")?);
+        key.push(map.node_or(b.nodes[1], "element")?);
+    }
+    key.push(model.masses.len());
+    for nm in &model.masses {
+        key.push(map.node_or(nm.node, "nodal mass")?);
+    }
+    key.push(model.springs.len());
+    for s in &model.springs {
+        key.push(map.node_or(s.nodes[0], "spring")?);
+        key.push(map.node_or(s.nodes[1], "spring")?);
+    }
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn blockwise_rotation_equals_the_dense_transformation() {
+        let sec = crate::fe::Section::solid_rectangle("r", 0.05, 0.03);
+        let (xi, xj, v) = ([0.1, -0.2, 0.3], [0.7, 0.4, -0.1], [0.3, 1.0, 0.2]);
+        let bm = beam::beam_matrices(xi, xj, v, 2e11, 8e10, 7800.0, &sec).unwrap();
+        let (r, len) = beam::local_axes(xi, xj, v).unwrap();
+        for (dense, local) in
+            [(bm.k, beam::local_stiffness(len, 2e11, 8e10, &sec)), (bm.m, beam::local_mass(len, 7800.0, &sec))]
+        {
+            let fast = rotate_blocks(&local, &r);
+            assert!((fast - dense).abs().max() <= 1e-15 * dense.abs().max());
+        }
+    }
 
     #[test]
     fn lumped_mass_matches_rigid_body_formula() {

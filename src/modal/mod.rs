@@ -5,9 +5,15 @@
 //! Two routes, which agree (tested):
 //! * [`Method::Dense`]: Cholesky `M = L L^T`, `C = L^-1 K L^-T`, the symmetric eigensolver
 //!   of faer, back-transform `phi = L^-T y` ([`dense`]).
-//! * [`Method::ShiftInvert`]: sparse Cholesky of `K - sigma M` and Lanczos in the M inner
-//!   product with full reorthogonalization ([`lanczos`]); the fastest route for FE matrices
-//!   (RUST-NOTES.md).
+//! * [`Method::ShiftInvert`]: sparse `L D L^T` of `K - sigma M` ([`ldl`]) and Lanczos in the
+//!   M inner product with full reorthogonalization, checked by a Sturm count ([`lanczos`]);
+//!   the fastest route for FE matrices (RUST-NOTES.md).
+//!
+//! [`ReducedSystem::new`] assembles `K_r` and `M_r` directly on one structural pattern per
+//! model topology ([`reduce`]); the pattern, and the solver's AMD ordering of it, are cached
+//! per thread and reused across the designs and poses of a study. Neither cache can change a
+//! result (each is a deterministic function of what it is keyed by; tested in
+//! `tests/speed_equivalence.rs`).
 //!
 //! [`Method::Auto`] takes the dense route up to [`AUTO_DENSE_MAX`] reduced DoFs.
 //! Every kernel runs sequentially (`Par::Seq` for the dense factorizations); callers
@@ -20,10 +26,12 @@
 
 pub mod dense;
 pub mod lanczos;
+pub mod ldl;
+pub mod reduce;
 
 use faer::sparse::SparseColMat;
 
-use crate::fe::{assemble, DofMap, FeError, FrameModel, Reduction};
+use crate::fe::{DofMap, FeError, FrameModel, Reduction};
 
 /// Reduced systems up to this many DoFs take the dense route under [`Method::Auto`].
 pub const AUTO_DENSE_MAX: usize = 60;
@@ -101,9 +109,10 @@ pub enum ModalError {
 /// The reduced system of a model: `K_r = T^T K T`, `M_r = T^T M T`, `F_r = T^T F`, and T.
 #[derive(Debug, Clone)]
 pub struct ReducedSystem {
-    /// Reduced stiffness (both triangles stored).
+    /// Reduced stiffness (both triangles stored). K and M share one structural pattern, which
+    /// can hold explicitly stored zeros.
     pub k: SparseColMat<usize, f64>,
-    /// Reduced mass (both triangles stored).
+    /// Reduced mass (both triangles stored, the pattern of `k`).
     pub m: SparseColMat<usize, f64>,
     /// Reduced load (external loads and gravity).
     pub f: Vec<f64>,
@@ -115,12 +124,10 @@ impl ReducedSystem {
     /// Validate, assemble and reduce a model.
     pub fn new(model: &FrameModel) -> Result<Self, ModalError> {
         model.validate()?;
-        let asm = assemble(model)?;
         let map = DofMap::new(model)?;
         let reduction = Reduction::new(model, &map)?;
-        let k = reduction.reduce_matrix(&asm.k);
-        let m = reduction.reduce_matrix(&asm.m);
-        let f = reduction.reduce_vector(&asm.f);
+        // K_r and M_r assembled directly, on one structural pattern per topology ([`reduce`])
+        let (k, m, f) = ASSEMBLY.with(|c| reduce::reduce(model, &map, &reduction, &mut c.borrow_mut()))?;
         if k.val().iter().chain(m.val()).chain(f.iter()).any(|v| !v.is_finite()) {
             return Err(ModalError::NonFinite);
         }
@@ -130,6 +137,13 @@ impl ReducedSystem {
     pub fn n(&self) -> usize {
         self.reduction.n_reduced
     }
+}
+
+thread_local! {
+    /// The reduced-assembly plan of the last topology, per thread.
+    static ASSEMBLY: std::cell::RefCell<reduce::PlanCache> = std::cell::RefCell::new(reduce::PlanCache::default());
+    /// The sparse solver of [`eigen_reduced`], with its buffers and cached ordering, per thread.
+    static SHIFT_INVERT: std::cell::RefCell<lanczos::ShiftInvert> = std::cell::RefCell::new(lanczos::ShiftInvert::new());
 }
 
 /// Eigenpairs in reduced coordinates.
@@ -197,7 +211,7 @@ pub fn eigen_reduced(
     if dense {
         dense::eigen(k, m, nev, want_vectors, max_rigid_modes)
     } else {
-        lanczos::ShiftInvert::new().eigen(k, m, nev, want_vectors, max_rigid_modes)
+        SHIFT_INVERT.with(|si| si.borrow_mut().eigen(k, m, nev, want_vectors, max_rigid_modes))
     }
 }
 
