@@ -19,6 +19,7 @@ fn spec(alpha: (f64, f64, f64), beta: (f64, f64, f64)) -> MapSpec {
         alpha_deg: axis_deg("alpha", alpha.0, alpha.1, alpha.2).unwrap(),
         beta_deg: axis_deg("beta", beta.0, beta.1, beta.2).unwrap(),
         n_modes: 6,
+        matching: paquad::mechanism::paper::Matching::Order,
     }
 }
 
@@ -174,4 +175,38 @@ mod random_poses {
             }
         }
     }
+}
+
+/// Maps paired by family (`--match family`): every point equals the Table 2 pairing at its
+/// pose, the half-turn symmetry f(-alpha, -beta) = f(alpha, beta) holds column by column (the
+/// families are defined by geometric patterns that the half-turn maps onto themselves), and
+/// the result does not depend on the thread count.
+#[test]
+fn family_map_follows_the_table2_pairing_and_keeps_the_half_turn_symmetry() {
+    use paquad::mechanism::paper::{family_frequencies_widening, matched_frequencies, Matching};
+    let m = Mechanism::default();
+    let s = MapSpec { matching: Matching::Family, ..spec((-20.0, 20.0, 20.0), (-20.0, 20.0, 20.0)) };
+    assert_eq!(s.columns()[0], "lateral_1");
+    let one = compute_map(&m, &s, 1, &Silent).unwrap();
+    let two = compute_map(&m, &s, 2, &Silent).unwrap();
+    assert_eq!(one.points, two.points);
+    for p in &one.points {
+        assert_eq!(p.status, PointStatus::Ok);
+        let pose = paquad::mechanism::Pose::new(1.0, p.alpha_deg.to_radians(), p.beta_deg.to_radians(), 0.0);
+        assert_eq!(p.frequencies_hz, family_frequencies_widening(&m, pose).unwrap().to_vec());
+        // where the Table 2 search (16 modes) succeeds, it gives the same numbers
+        if let Ok(f) = matched_frequencies(&m, pose, Matching::Family) {
+            assert_eq!(p.frequencies_hz, f.to_vec());
+        }
+    }
+    let nb = s.beta_deg.len();
+    for ia in 0..s.alpha_deg.len() {
+        for ib in 0..nb {
+            let (a, b) = (one.at(ia, ib), one.at(s.alpha_deg.len() - 1 - ia, nb - 1 - ib));
+            assert!(max_rel(&a.frequencies_hz, &b.frequencies_hz) < 1e-8, "{a:?} vs {b:?}");
+        }
+    }
+    // a family map has exactly the six paired columns
+    let bad = MapSpec { n_modes: 8, ..s.clone() };
+    assert!(compute_map(&m, &bad, 1, &Silent).is_err());
 }

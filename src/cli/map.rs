@@ -1,5 +1,5 @@
 //! `paquad map [--z 1.0] [--gamma 0] [--alpha-range -40,40] [--beta-range -40,40] [--step 5]
-//! [--modes 6] [--mechanism FILE] [--set NAME=VALUE ...] [--threads N] [--out DIR] [--quiet]`:
+//! [--modes 6] [--match order|family] [--mechanism FILE] [--set NAME=VALUE ...] [--threads N] [--out DIR] [--quiet]`:
 //! workspace maps of the natural frequencies (the paper's Fig. 6). Angles are degrees on the
 //! command line and radians inside; writes `map.csv`, `map.parquet` and `f<k>.svg` per mode into
 //! `--out` (default `results/maps`), and prints a JSON summary.
@@ -31,9 +31,14 @@ pub struct MapArgs {
     /// Grid step of alpha and beta, degrees.
     #[arg(long, default_value_t = 5.0)]
     pub step: f64,
-    /// Number of modes.
+    /// Number of modes (with `--match family`: 6, the paired columns).
     #[arg(long, default_value_t = 6)]
     pub modes: usize,
+    /// Columns: `order` (the lowest frequencies, ascending: f1..fN) or `family` (paired by mode
+    /// family as Table 2: lateral_1, lateral_2, torsion_1, torsion_2, vertical_1, vertical_2;
+    /// each follows a kind of mode across the grid).
+    #[arg(long = "match", default_value = "order")]
+    pub matching: String,
     /// Mechanism file (default: the embedded mechanisms/paquad.toml).
     #[arg(long)]
     pub mechanism: Option<PathBuf>,
@@ -81,7 +86,11 @@ pub fn run(args: MapArgs) -> CliResult {
     let sets = parse_sets(&args.set)?;
     let refs: Vec<(&str, f64)> = sets.iter().map(|(n, v)| (n.as_str(), *v)).collect();
     let mech = load_mechanism(&args.mechanism)?.with_design(&refs).map_err(|e| CliError::input(e.to_string()))?;
-    let spec = MapSpec { z: args.z, gamma: args.gamma.to_radians(), alpha_deg, beta_deg, n_modes: args.modes };
+    let matching = crate::mechanism::paper::Matching::from_name(&args.matching)
+        .ok_or_else(|| CliError::input(format!("--match `{}`: expected order or family", args.matching)))?;
+    let spec =
+        MapSpec { z: args.z, gamma: args.gamma.to_radians(), alpha_deg, beta_deg, n_modes: args.modes, matching };
+    spec.validate().map_err(|e| CliError::input(e.to_string()))?;
 
     std::fs::create_dir_all(&args.out).map_err(|e| CliError::input(format!("--out {}: {e}", args.out.display())))?;
     let progress = progress_for(args.quiet);
@@ -96,10 +105,10 @@ pub fn run(args: MapArgs) -> CliResult {
     table.write_csv(&args.out.join("map.csv")).map_err(|e| CliError::failure(e.to_string()))?;
     table.write_parquet(&args.out.join("map.parquet")).map_err(|e| CliError::failure(e.to_string()))?;
     let mut modes = Vec::new();
-    for k in 0..spec.n_modes {
-        let title = format!("f{} (Hz), z = {} m, gamma = {} deg", k + 1, args.z, args.gamma);
+    for (k, name) in spec.columns().iter().enumerate() {
+        let title = format!("{name} (Hz), z = {} m, gamma = {} deg", args.z, args.gamma);
         heat_map(
-            &args.out.join(format!("f{}.svg", k + 1)),
+            &args.out.join(format!("{name}.svg")),
             &title,
             "alpha (deg)",
             "beta (deg)",
@@ -112,6 +121,7 @@ pub fn run(args: MapArgs) -> CliResult {
         if let Some((max, min)) = map.extremes(k) {
             modes.push(serde_json::json!({
                 "mode": k + 1,
+                "column": name,
                 "max_hz": max.2, "max_at_deg": [max.0, max.1],
                 "min_hz": min.2, "min_at_deg": [min.0, min.1],
             }));

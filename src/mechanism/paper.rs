@@ -186,7 +186,8 @@ impl Matching {
 /// ([`super::diagnostics::classify_modes`]).
 pub const CLUSTER_TOL: f64 = 0.02;
 
-/// How many modes are searched for the two of each family in [`Matching::Family`].
+/// How many modes are searched for the two of each family in [`Matching::Family`] (twice as
+/// many in [`family_frequencies_widening`]).
 pub const FAMILY_SEARCH_MODES: usize = 16;
 
 /// Our frequencies paired with the paper's six columns at one pose.
@@ -211,57 +212,86 @@ pub fn matched_with_unmatched(
             }
         }),
         Matching::Family => {
-            use super::diagnostics::ModeFamily;
             let built = super::build(mech, pose).map_err(|e| e.to_string())?;
-            let res = crate::modal::solve(
-                &built.model,
-                &crate::modal::ModalOptions {
-                    n_modes: FAMILY_SEARCH_MODES,
-                    want_shapes: true,
-                    method: crate::modal::Method::ShiftInvert,
-                    max_rigid_modes: FAMILY_SEARCH_MODES,
-                },
-            )
-            .map_err(|e| e.to_string())?;
-            if res.frequencies_hz.iter().any(|f| *f < super::assembly::ZERO_MODE_HZ) {
-                return Err("the model has a zero-frequency (mechanism) mode".into());
-            }
-            let shapes = res.shapes.unwrap_or_default();
-            let families = super::diagnostics::classify_modes(&built, &res.frequencies_hz, &shapes, CLUSTER_TOL)
-                .map_err(|e| e.to_string())?;
-            let mut found: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
-            let mut skipped = Vec::new();
-            for (f, (fam, _)) in res.frequencies_hz.iter().zip(&families) {
-                let fam = *fam;
-                let slot = match fam {
-                    ModeFamily::Lateral => Some(0),
-                    ModeFamily::Torsion => Some(1),
-                    ModeFamily::Vertical => Some(2),
-                    _ => None,
-                };
-                match slot {
-                    Some(i) if found[i].len() < 2 => found[i].push(*f),
-                    _ => skipped.push((*f, fam)),
-                }
-                if found.iter().all(|v| v.len() == 2) {
-                    break;
-                }
-            }
-            let names = ["lateral", "torsion", "vertical"];
-            for (i, v) in found.iter().enumerate() {
-                if v.len() < 2 {
-                    return Err(format!("fewer than 2 {} modes among the lowest {FAMILY_SEARCH_MODES}", names[i]));
-                }
-            }
-            let unmatched = skipped
-                .into_iter()
-                .map(|(f, fam)| {
-                    (f, serde_json::to_value(fam).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default())
-                })
-                .collect();
-            Ok(([found[0][0], found[0][1], found[1][0], found[1][1], found[2][0], found[2][1]], unmatched))
+            pair_by_family(&built, FAMILY_SEARCH_MODES)?
         }
     }
+}
+
+/// [`matched_frequencies`] by family, searching the lowest [`FAMILY_SEARCH_MODES`] modes and,
+/// when a family has fewer than two among them, twice as many (tilted corners of the
+/// workspace can push the second vertical mode higher). Used by the family maps; the
+/// calibration and `paquad table2` search the lowest [`FAMILY_SEARCH_MODES`] only (the shipped
+/// files were calibrated so, and a wider search would change which trial points of the
+/// calibration count as failed, and so its path). Where the narrow search succeeds, both give
+/// the same numbers.
+pub fn family_frequencies_widening(mech: &super::Mechanism, pose: Pose) -> Result<[f64; 6], String> {
+    let built = super::build(mech, pose).map_err(|e| e.to_string())?;
+    let mut last = String::new();
+    for n in [FAMILY_SEARCH_MODES, 2 * FAMILY_SEARCH_MODES] {
+        match pair_by_family(&built, n)? {
+            Ok((f, _)) => return Ok(f),
+            Err(why) => last = why,
+        }
+    }
+    Err(last)
+}
+
+/// The family pairing among the lowest `n` modes of a built mechanism: outer `Err` for a
+/// failed solve, inner `Err` when a family has fewer than two modes among them.
+#[allow(clippy::type_complexity)]
+fn pair_by_family(
+    built: &super::BuiltMechanism,
+    n: usize,
+) -> Result<Result<([f64; 6], Vec<(f64, String)>), String>, String> {
+    use super::diagnostics::ModeFamily;
+    let res = crate::modal::solve(
+        &built.model,
+        &crate::modal::ModalOptions {
+            n_modes: n,
+            want_shapes: true,
+            method: crate::modal::Method::ShiftInvert,
+            max_rigid_modes: n,
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    if res.frequencies_hz.iter().any(|f| *f < super::assembly::ZERO_MODE_HZ) {
+        return Err("the model has a zero-frequency (mechanism) mode".into());
+    }
+    let shapes = res.shapes.unwrap_or_default();
+    let families = super::diagnostics::classify_modes(built, &res.frequencies_hz, &shapes, CLUSTER_TOL)
+        .map_err(|e| e.to_string())?;
+    let mut found: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+    let mut skipped = Vec::new();
+    for (f, (fam, _)) in res.frequencies_hz.iter().zip(&families) {
+        let fam = *fam;
+        let slot = match fam {
+            ModeFamily::Lateral => Some(0),
+            ModeFamily::Torsion => Some(1),
+            ModeFamily::Vertical => Some(2),
+            _ => None,
+        };
+        match slot {
+            Some(i) if found[i].len() < 2 => found[i].push(*f),
+            _ => skipped.push((*f, fam)),
+        }
+        if found.iter().all(|v| v.len() == 2) {
+            break;
+        }
+    }
+    let names = ["lateral", "torsion", "vertical"];
+    for (i, v) in found.iter().enumerate() {
+        if v.len() < 2 {
+            return Ok(Err(format!("fewer than 2 {} modes among the lowest {n}", names[i])));
+        }
+    }
+    let unmatched = skipped
+        .into_iter()
+        .map(|(f, fam)| {
+            (f, serde_json::to_value(fam).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default())
+        })
+        .collect();
+    Ok(Ok(([found[0][0], found[0][1], found[1][0], found[1][1], found[2][0], found[2][1]], unmatched)))
 }
 
 /// Evaluate a mechanism at the eight Table 2 poses and compare with the analytical column,

@@ -13,6 +13,7 @@
 use rayon::prelude::*;
 
 use crate::io::progress::Progress;
+use crate::mechanism::paper::{family_frequencies_widening, Matching};
 use crate::mechanism::{evaluate, Mechanism, MechanismError, Pose};
 
 /// Why a map could not be computed at all (bad input, no thread pool).
@@ -80,8 +81,13 @@ pub struct MapSpec {
     pub alpha_deg: Vec<f64>,
     /// beta grid values, degrees.
     pub beta_deg: Vec<f64>,
-    /// Number of modes per point.
+    /// Number of modes per point (with [`Matching::Family`]: the six paired columns).
     pub n_modes: usize,
+    /// Columns: the lowest `n_modes` frequencies in ascending order ([`Matching::Order`]), or
+    /// the frequencies paired by mode family as with the paper's Table 2 (two lateral, two
+    /// torsion, two vertical: [`crate::mechanism::paper::family_frequencies_widening`]), which
+    /// follow a kind of mode across the grid instead of its rank.
+    pub matching: Matching,
 }
 
 impl MapSpec {
@@ -89,7 +95,16 @@ impl MapSpec {
     /// 5 deg, 6 modes.
     pub fn fig6() -> Self {
         let ax = axis_deg("alpha", -40.0, 40.0, 5.0).expect("valid default axis");
-        MapSpec { z: 1.0, gamma: 0.0, alpha_deg: ax.clone(), beta_deg: ax, n_modes: 6 }
+        MapSpec { z: 1.0, gamma: 0.0, alpha_deg: ax.clone(), beta_deg: ax, n_modes: 6, matching: Matching::Order }
+    }
+
+    /// Names of the frequency columns: `f1..fN`, or `lateral_1, lateral_2, torsion_1,
+    /// torsion_2, vertical_1, vertical_2` when paired by family.
+    pub fn columns(&self) -> Vec<String> {
+        match self.matching {
+            Matching::Order => (1..=self.n_modes).map(|k| format!("f{k}")).collect(),
+            Matching::Family => FAMILY_COLUMNS.iter().map(|s| s.to_string()).collect(),
+        }
     }
 
     /// Number of grid points.
@@ -108,12 +123,21 @@ impl MapSpec {
         (self.alpha_deg[i / nb], self.beta_deg[i % nb])
     }
 
-    fn validate(&self) -> Result<(), MapError> {
+    /// Check the spec (finite z and gamma, modes, a non-empty grid, six columns with the
+    /// family pairing).
+    pub fn validate(&self) -> Result<(), MapError> {
         if !(self.z.is_finite() && self.gamma.is_finite()) {
             return Err(MapError::Input("z and gamma must be finite".into()));
         }
         if self.n_modes == 0 {
             return Err(MapError::Input("--modes must be at least 1".into()));
+        }
+        if self.matching == Matching::Family && self.n_modes != FAMILY_COLUMNS.len() {
+            return Err(MapError::Input(format!(
+                "--match family maps the {} paired columns: --modes must be {} (or left out)",
+                FAMILY_COLUMNS.len(),
+                FAMILY_COLUMNS.len()
+            )));
         }
         if self.is_empty() {
             return Err(MapError::Input("the grid is empty".into()));
@@ -214,9 +238,36 @@ impl WorkspaceMap {
     }
 }
 
+/// Column names of a map paired by family ([`Matching::Family`]).
+pub const FAMILY_COLUMNS: [&str; 6] = ["lateral_1", "lateral_2", "torsion_1", "torsion_2", "vertical_1", "vertical_2"];
+
 fn evaluate_point(mech: &Mechanism, spec: &MapSpec, i: usize) -> MapPoint {
     let (a, b) = spec.point_deg(i);
     let pose = Pose::new(spec.z, a.to_radians(), b.to_radians(), spec.gamma);
+    if spec.matching == Matching::Family {
+        let (q, res) = match mech.kinematics().solve(pose) {
+            Ok(sol) => (Some(sol.q), family_frequencies_widening(mech, pose)),
+            Err(e) => (None, Err(e.to_string())),
+        };
+        let status = match (&q, &res) {
+            (None, _) => PointStatus::Unreachable,
+            (Some(_), Err(_)) => PointStatus::Failed,
+            (Some(_), Ok(_)) => PointStatus::Ok,
+        };
+        return match res {
+            Ok(f) => {
+                MapPoint { alpha_deg: a, beta_deg: b, status, actuators_m: q, frequencies_hz: f.to_vec(), error: None }
+            }
+            Err(e) => MapPoint {
+                alpha_deg: a,
+                beta_deg: b,
+                status,
+                actuators_m: q,
+                frequencies_hz: Vec::new(),
+                error: Some(e),
+            },
+        };
+    }
     match evaluate(mech, &[], pose, spec.n_modes) {
         Ok(ev) => MapPoint {
             alpha_deg: a,
@@ -276,7 +327,8 @@ pub fn compute_map(
 }
 
 /// The map as a result table: `alpha_rad, beta_rad, alpha_deg, beta_deg, q_1..q_4,
-/// f1..fN` (Hz; missing where not computed), `status`, `error` (missing when ok).
+/// f1..fN` (or the family columns of [`MapSpec::columns`]; Hz, missing where not computed),
+/// `status`, `error` (missing when ok).
 pub fn map_table(map: &WorkspaceMap) -> crate::io::tables::Table {
     let pts = &map.points;
     let mut t = crate::io::tables::Table::new("map")
@@ -287,8 +339,8 @@ pub fn map_table(map: &WorkspaceMap) -> crate::io::tables::Table {
     for j in 0..4 {
         t = t.opt_f64(&format!("q_{}", j + 1), pts.iter().map(|p| p.actuators_m.map(|q| q[j])).collect());
     }
-    for k in 0..map.spec.n_modes {
-        t = t.opt_f64(&format!("f{}", k + 1), pts.iter().map(|p| p.frequencies_hz.get(k).copied()).collect());
+    for (k, name) in map.spec.columns().iter().enumerate() {
+        t = t.opt_f64(name, pts.iter().map(|p| p.frequencies_hz.get(k).copied()).collect());
     }
     t.str("status", pts.iter().map(|p| p.status.as_str().to_string()).collect())
         .opt_str("error", pts.iter().map(|p| p.error.clone()).collect())
