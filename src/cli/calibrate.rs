@@ -6,7 +6,7 @@
 use super::ik::load_mechanism;
 use super::table2::mode_name;
 use super::{CliError, CliResult};
-use crate::mechanism::calibrate::{calibrate_with, default_params, rewrite_toml};
+use crate::mechanism::calibrate::{calibrate_rounds, default_params, key_name, rewrite_toml, CalParam};
 use crate::mechanism::file::DEFAULT_TOML;
 use crate::mechanism::paper::{compare_with, Matching};
 use crate::mechanism::HJointMode;
@@ -70,12 +70,8 @@ pub fn run(args: CalibrateArgs) -> CliResult {
         };
     }
     if let Some(c) = &args.column_top {
-        base.options.column_top = match c.as_str() {
-            "free" => crate::mechanism::ColumnTop::Free,
-            "fixed" => crate::mechanism::ColumnTop::Fixed,
-            "rigid" => crate::mechanism::ColumnTop::Rigid,
-            _ => return Err(CliError::input(format!("--column-top `{c}`: expected free, fixed or rigid"))),
-        };
+        base.options.column_top = crate::mechanism::ColumnTop::from_name(c)
+            .ok_or_else(|| CliError::input(format!("--column-top `{c}`: expected free, fixed or rigid")))?;
     }
     if args.evaluations < 10 {
         return Err(CliError::input("--evaluations must be at least 10"));
@@ -91,28 +87,15 @@ pub fn run(args: CalibrateArgs) -> CliResult {
         if !(lo > 0.0 && hi > lo && hi.is_finite()) {
             return Err(bad());
         }
-        let key: &'static str = Box::leak(k.trim().to_string().into_boxed_str());
-        if crate::mechanism::calibrate::get(&base, key).is_none() {
-            return Err(CliError::input(format!("--extra: `{key}` is not a calibratable key")));
-        }
+        let key = key_name(k.trim())
+            .ok_or_else(|| CliError::input(format!("--extra: `{}` is not a calibratable key", k.trim())))?;
         params.retain(|p| p.key != key);
-        params.push(crate::mechanism::calibrate::CalParam { key, lo, hi, why: "given with --extra" });
+        params.push(CalParam { key, lo, hi, why: "given with --extra" });
     }
     if args.rounds == 0 {
         return Err(CliError::input("--rounds must be at least 1"));
     }
-    let mut cal = calibrate_with(&base, &params, args.evaluations, args.restarts, matching);
-    for _ in 1..args.rounds {
-        let next = calibrate_with(&cal.mechanism, &params, args.evaluations, args.restarts, matching);
-        // report the start of the first round, the values relative to the starting file
-        cal = crate::mechanism::calibrate::Calibration {
-            values: cal.values.iter().zip(&next.values).map(|(a, b)| (a.0, a.1, b.2, a.3, a.4)).collect(),
-            objective_start: cal.objective_start,
-            evaluations: cal.evaluations + next.evaluations,
-            objective_end: next.objective_end,
-            mechanism: next.mechanism,
-        };
-    }
+    let cal = calibrate_rounds(&base, &params, args.evaluations, args.restarts, args.rounds, matching);
     let cmp = compare_with(&cal.mechanism, matching);
     if let Some(path) = &args.write {
         let text = match &args.mechanism {
@@ -122,11 +105,7 @@ pub fn run(args: CalibrateArgs) -> CliResult {
         let vals: Vec<(&str, f64)> = cal.values.iter().map(|v| (v.0, v.2)).collect();
         let mut out = rewrite_toml(&text, &vals);
         let h = mode_name(base.options.h_joint);
-        let top = match base.options.column_top {
-            crate::mechanism::ColumnTop::Free => "free",
-            crate::mechanism::ColumnTop::Fixed => "fixed",
-            crate::mechanism::ColumnTop::Rigid => "rigid",
-        };
+        let top = base.options.column_top.name();
         let keep_comment = |l: &str| l.split_once('#').map(|(_, c)| format!("     #{c}")).unwrap_or_default();
         out = out
             .lines()

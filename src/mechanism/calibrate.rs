@@ -107,45 +107,50 @@ pub fn workspace_reached(
     (n, off)
 }
 
-/// Value of a calibration key.
-pub fn get(m: &Mechanism, key: &str) -> Option<f64> {
+/// The calibration keys: each `section.key` with its canonical (static) name and the value it
+/// addresses (`stiffness.s_joint`: the first axis; [`set`] sets all three).
+fn slot<'a>(m: &'a mut Mechanism, key: &str) -> Option<(&'static str, &'a mut f64)> {
     Some(match key {
-        "stiffness.s_joint" => m.stiffness.s_joint[0],
-        "stiffness.guide_lateral" => m.stiffness.guide_lateral,
-        "stiffness.guide_rotation" => m.stiffness.guide_rotation,
-        "stiffness.column_width" => m.stiffness.column_width,
-        "stiffness.column_depth" => m.stiffness.column_depth,
-        "stiffness.h_joint_rotation" => m.stiffness.h_joint_rotation,
-        "geometry.base_radius" => m.geometry.base_radius,
-        "geometry.p_h" => m.geometry.p_h,
-        "geometry.p_hc" => m.geometry.p_hc,
-        "geometry.d0" => m.geometry.d0,
-        "geometry.column_height" => m.geometry.column_height,
-        "geometry.out_part_height" => m.geometry.out_part_height,
-        "geometry.e0" => m.geometry.e0,
+        "stiffness.s_joint" => ("stiffness.s_joint", &mut m.stiffness.s_joint[0]),
+        "stiffness.guide_lateral" => ("stiffness.guide_lateral", &mut m.stiffness.guide_lateral),
+        "stiffness.guide_rotation" => ("stiffness.guide_rotation", &mut m.stiffness.guide_rotation),
+        "stiffness.column_width" => ("stiffness.column_width", &mut m.stiffness.column_width),
+        "stiffness.column_depth" => ("stiffness.column_depth", &mut m.stiffness.column_depth),
+        "stiffness.h_joint_rotation" => ("stiffness.h_joint_rotation", &mut m.stiffness.h_joint_rotation),
+        "geometry.base_radius" => ("geometry.base_radius", &mut m.geometry.base_radius),
+        "geometry.p_h" => ("geometry.p_h", &mut m.geometry.p_h),
+        "geometry.p_hc" => ("geometry.p_hc", &mut m.geometry.p_hc),
+        "geometry.d0" => ("geometry.d0", &mut m.geometry.d0),
+        "geometry.column_height" => ("geometry.column_height", &mut m.geometry.column_height),
+        "geometry.out_part_height" => ("geometry.out_part_height", &mut m.geometry.out_part_height),
+        "geometry.e0" => ("geometry.e0", &mut m.geometry.e0),
         _ => return None,
     })
 }
 
+/// The canonical name of a calibration key, `None` if `key` is not one.
+pub fn key_name(key: &str) -> Option<&'static str> {
+    slot(&mut Mechanism::default(), key).map(|(k, _)| k)
+}
+
+/// Value of a calibration key.
+pub fn get(m: &Mechanism, key: &str) -> Option<f64> {
+    slot(&mut m.clone(), key).map(|(_, v)| *v)
+}
+
 /// Set a calibration key (`stiffness.s_joint` sets all three axes).
 pub fn set(m: &mut Mechanism, key: &str, v: f64) -> bool {
-    match key {
-        "stiffness.s_joint" => m.stiffness.s_joint = [v; 3],
-        "stiffness.guide_lateral" => m.stiffness.guide_lateral = v,
-        "stiffness.guide_rotation" => m.stiffness.guide_rotation = v,
-        "stiffness.column_width" => m.stiffness.column_width = v,
-        "stiffness.column_depth" => m.stiffness.column_depth = v,
-        "stiffness.h_joint_rotation" => m.stiffness.h_joint_rotation = v,
-        "geometry.base_radius" => m.geometry.base_radius = v,
-        "geometry.p_h" => m.geometry.p_h = v,
-        "geometry.p_hc" => m.geometry.p_hc = v,
-        "geometry.d0" => m.geometry.d0 = v,
-        "geometry.column_height" => m.geometry.column_height = v,
-        "geometry.out_part_height" => m.geometry.out_part_height = v,
-        "geometry.e0" => m.geometry.e0 = v,
-        _ => return false,
+    if key == "stiffness.s_joint" {
+        m.stiffness.s_joint = [v; 3];
+        return true;
     }
-    true
+    match slot(m, key) {
+        Some((_, x)) => {
+            *x = v;
+            true
+        }
+        None => false,
+    }
 }
 
 /// Mean squared log-ratio of our first six frequencies to the analytical column of Table 2
@@ -332,6 +337,30 @@ pub fn calibrate_with(
     let values =
         params.iter().zip(x0.iter().zip(&x)).map(|(p, (a, b))| (p.key, a.exp(), b.exp(), p.lo, p.hi)).collect();
     Calibration { mechanism, values, objective_start, objective_end: fx, evaluations: evals }
+}
+
+/// [`calibrate_with`] repeated `rounds` times, each round from the previous one's result with
+/// the simplex step reset; the start values and objective are those of the first round.
+pub fn calibrate_rounds(
+    base: &Mechanism,
+    params: &[CalParam],
+    max_evals: usize,
+    restarts: usize,
+    rounds: usize,
+    matching: Matching,
+) -> Calibration {
+    let mut cal = calibrate_with(base, params, max_evals, restarts, matching);
+    for _ in 1..rounds {
+        let next = calibrate_with(&cal.mechanism, params, max_evals, restarts, matching);
+        cal = Calibration {
+            values: cal.values.iter().zip(&next.values).map(|(a, b)| (a.0, a.1, b.2, a.3, a.4)).collect(),
+            objective_start: cal.objective_start,
+            evaluations: cal.evaluations + next.evaluations,
+            objective_end: next.objective_end,
+            mechanism: next.mechanism,
+        };
+    }
+    cal
 }
 
 /// Rewrite a mechanism file's text with new values for `section.key` entries, keeping the

@@ -244,6 +244,22 @@ pub enum ColumnTop {
     Rigid,
 }
 
+impl ColumnTop {
+    /// `free`, `fixed` or `rigid`, as in the mechanism file.
+    pub fn name(self) -> &'static str {
+        match self {
+            ColumnTop::Free => "free",
+            ColumnTop::Fixed => "fixed",
+            ColumnTop::Rigid => "rigid",
+        }
+    }
+
+    /// Parse [`ColumnTop::name`].
+    pub fn from_name(s: &str) -> Option<Self> {
+        [ColumnTop::Free, ColumnTop::Fixed, ColumnTop::Rigid].into_iter().find(|c| c.name() == s)
+    }
+}
+
 /// Modelling options.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
