@@ -36,10 +36,20 @@ fn to_global(model: &FrameModel, p: usize, u: &[f64]) -> [Vector3<f64>; 2] {
     }
 }
 
+/// `u^T A u / 2`.
+fn half_quad<const N: usize>(u: &nalgebra::SVector<f64, N>, a: &nalgebra::SMatrix<f64, N, N>) -> f64 {
+    0.5 * u.dot(&(a * u))
+}
+
 /// `u^T A u / 2` of a beam's 12 node DoFs taken from a whole-model shape.
 fn beam_energy(nodes: &[usize; 2], a: &nalgebra::SMatrix<f64, 12, 12>, shape: &[f64]) -> f64 {
-    let u = nalgebra::SVector::<f64, 12>::from_fn(|r, _| shape[6 * nodes[r / 6] + r % 6]);
-    0.5 * u.dot(&(a * u))
+    half_quad(&nalgebra::SVector::<f64, 12>::from_fn(|r, _| shape[6 * nodes[r / 6] + r % 6]), a)
+}
+
+/// A node's 6 DoFs of a shape in global axes.
+fn global6(model: &FrameModel, p: usize, shape: &[f64]) -> nalgebra::SVector<f64, 6> {
+    let g = to_global(model, p, &shape[6 * p..6 * p + 6]);
+    nalgebra::SVector::<f64, 6>::from_fn(|k, _| g[k / 3][k % 3])
 }
 
 /// Strain energy of a shape (all node DoFs, node order, node DoF axes, as returned by
@@ -58,15 +68,8 @@ pub fn strain_energy(model: &FrameModel, shape: &[f64]) -> Result<EnergyShares, 
     for s in &model.springs {
         let pa = map.node_or(s.nodes[0], "spring")?;
         let pb = map.node_or(s.nodes[1], "spring")?;
-        let ga = to_global(model, pa, &shape[6 * pa..6 * pa + 6]);
-        let gb = to_global(model, pb, &shape[6 * pb..6 * pb + 6]);
-        let d: Vec<f64> = (0..6).map(|k| gb[k / 3][k % 3] - ga[k / 3][k % 3]).collect();
-        let mut en = 0.0;
-        for r in 0..6 {
-            for c in 0..6 {
-                en += 0.5 * d[r] * s.k[r][c] * d[c];
-            }
-        }
+        let d = global6(model, pb, shape) - global6(model, pa, shape);
+        let en = half_quad(&d, &nalgebra::SMatrix::<f64, 6, 6>::from_fn(|r, c| s.k[r][c]));
         springs.push(en);
         total += en;
     }
@@ -102,15 +105,7 @@ pub fn kinetic_energy(built: &BuiltMechanism, shape: &[f64]) -> Result<BTreeMap<
         } else {
             "other lumped mass"
         };
-        let g = to_global(model, p, &shape[6 * p..6 * p + 6]);
-        let u = [g[0].x, g[0].y, g[0].z, g[1].x, g[1].y, g[1].z];
-        let mm = crate::fe::assemble::lumped_mass_matrix(nm);
-        let mut en = 0.0;
-        for r in 0..6 {
-            for c in 0..6 {
-                en += 0.5 * u[r] * mm[(r, c)] * u[c];
-            }
-        }
+        let en = half_quad(&global6(model, p, shape), &crate::fe::assemble::lumped_mass_matrix(nm));
         *out.entry(label.to_string()).or_insert(0.0) += en;
     }
     Ok(out)
