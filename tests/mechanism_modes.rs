@@ -151,3 +151,11 @@ fn a_mixed_degenerate_pair_is_separated_into_its_families() {
     let apart = classify_modes(&built, &[100.0, 110.0], &shapes, 0.005).unwrap();
     assert!(apart.iter().all(|(_, s)| s[0] < 0.99 && s[2] < 0.99));
 }
+
+/// A family's name is its serialized form (the JSON of `freq --describe` and `table2`).
+#[test]
+fn family_names_are_their_serialized_form() {
+    for f in [ModeFamily::Lateral, ModeFamily::Torsion, ModeFamily::Vertical, ModeFamily::Spin, ModeFamily::Other] {
+        assert_eq!(serde_json::to_value(f).unwrap(), serde_json::Value::String(f.name().to_string()));
+    }
+}

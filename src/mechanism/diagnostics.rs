@@ -301,6 +301,19 @@ pub enum ModeFamily {
 /// by the limbs' motion).
 pub const LIMB_MODE_ATP_SHARE: f64 = 0.02;
 
+impl ModeFamily {
+    /// `lateral`, `torsion`, `vertical`, `spin` or `other` (as serialized).
+    pub fn name(self) -> &'static str {
+        match self {
+            ModeFamily::Lateral => "lateral",
+            ModeFamily::Torsion => "torsion",
+            ModeFamily::Vertical => "vertical",
+            ModeFamily::Spin => "spin",
+            ModeFamily::Other => "other",
+        }
+    }
+}
+
 /// Shares of a mode's S-joint-centre motion in each [`ModeFamily`]'s patterns.
 ///
 /// The displacements of the four in-part ends D_1..D_4 (12 numbers) are projected on
@@ -310,7 +323,7 @@ pub const LIMB_MODE_ATP_SHARE: f64 = 0.02;
 /// Returns the family and the four shares (lateral, torsion, vertical, other), summing to 1.
 /// A mode whose out-part turns about w while the D_i hardly move is [`ModeFamily::Spin`].
 pub fn classify_mode(built: &BuiltMechanism, shape: &[f64]) -> Result<(ModeFamily, [f64; 4]), FeError> {
-    let f = DField::new(built, shape)?;
+    let f = DField::new(built, &DofMap::new(&built.model)?, shape)?;
     let basis = family_basis(&f.pos);
     let shares = family_shares(&f.d, &basis);
     Ok((f.special().unwrap_or_else(|| family_of(&shares)), shares))
@@ -331,7 +344,8 @@ pub fn classify_modes(
     shapes: &[Vec<f64>],
     cluster_tol: f64,
 ) -> Result<Vec<(ModeFamily, [f64; 4])>, FeError> {
-    let fields: Vec<DField> = shapes.iter().map(|s| DField::new(built, s)).collect::<Result<_, _>>()?;
+    let map = DofMap::new(&built.model)?;
+    let fields: Vec<DField> = shapes.iter().map(|s| DField::new(built, &map, s)).collect::<Result<_, _>>()?;
     let mut out: Vec<(ModeFamily, [f64; 4])> = Vec::with_capacity(fields.len());
     let mut i = 0;
     while i < fields.len() {
@@ -388,9 +402,8 @@ struct DField {
 }
 
 impl DField {
-    fn new(built: &BuiltMechanism, shape: &[f64]) -> Result<Self, FeError> {
+    fn new(built: &BuiltMechanism, map: &DofMap, shape: &[f64]) -> Result<Self, FeError> {
         let model = &built.model;
-        let map = DofMap::new(model)?;
         let mut d = [Vector3::zeros(); 4];
         let mut pos = [Vector3::zeros(); 4];
         for k in 0..4 {

@@ -285,12 +285,7 @@ fn pair_by_family(
             return Ok(Err(format!("fewer than 2 {} modes among the lowest {n}", names[i])));
         }
     }
-    let unmatched = skipped
-        .into_iter()
-        .map(|(f, fam)| {
-            (f, serde_json::to_value(fam).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default())
-        })
-        .collect();
+    let unmatched = skipped.into_iter().map(|(f, fam)| (f, fam.name().to_string())).collect();
     Ok(Ok(([found[0][0], found[0][1], found[1][0], found[1][1], found[2][0], found[2][1]], unmatched)))
 }
 
