@@ -1,9 +1,12 @@
-//! `paquad` command-line binary: a thin shell over [`paquad::cli`].
+//! `paquad` command-line binary: the clap front end (`cli/`, one file per command) over the
+//! `paquad` library.
 //!
 //! Exit codes: 0 success, 1 numerical or internal failure, 2 bad input (a file, field, value
 //! or path named in the message), 130 interrupted.
 
 use clap::Parser;
+
+mod cli;
 
 fn main() {
     // Like other Unix filters, end quietly when the reader of stdout goes away
@@ -13,11 +16,11 @@ fn main() {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    let cli = paquad::cli::Cli::parse();
+    let cli = cli::Cli::parse();
     let code = match run(cli) {
         Ok(()) => 0,
         Err(err) => {
-            let code = err.downcast_ref::<paquad::cli::CliError>().map(|e| e.exit_code()).unwrap_or(1);
+            let code = err.downcast_ref::<cli::CliError>().map(|e| e.exit_code()).unwrap_or(1);
             // One line: the message chain joined by ": ".
             let msg = err.chain().map(|c| c.to_string()).collect::<Vec<_>>().join(": ");
             eprintln!("paquad: {}", msg.replace('\n', " "));
@@ -27,7 +30,7 @@ fn main() {
     std::process::exit(code);
 }
 
-fn run(cli: paquad::cli::Cli) -> anyhow::Result<()> {
-    paquad::cli::dispatch(cli)?;
+fn run(cli: cli::Cli) -> anyhow::Result<()> {
+    cli::dispatch(cli)?;
     Ok(())
 }

@@ -3,7 +3,7 @@
 
 use paquad::mechanism::params::TABLE3;
 use paquad::mechanism::{Mechanism, Pose};
-use paquad::study::preview::{elasticities, energy_shares, rank_by, DEFAULT_REL_STEP, TABLE5_EPSILON_F1};
+use paquad::workbench::preview::{elasticities, energy_shares, rank_by, DEFAULT_REL_STEP, TABLE5_EPSILON_F1};
 use std::process::Command;
 
 fn pose_i() -> Pose {

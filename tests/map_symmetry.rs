@@ -10,7 +10,7 @@
 
 use paquad::io::progress::Silent;
 use paquad::mechanism::{evaluate, Mechanism, Pose};
-use paquad::study::map::{axis_deg, compute_map, MapSpec, PointStatus, WorkspaceMap};
+use paquad::workbench::map::{axis_deg, compute_map, MapSpec, PointStatus, WorkspaceMap};
 
 fn spec(alpha: (f64, f64, f64), beta: (f64, f64, f64)) -> MapSpec {
     MapSpec {

@@ -1,4 +1,4 @@
-//! The out-part rotation through the H joint (issue 3, task H8): energy bookkeeping of the
+//! The out-part rotation through the H joint (issue 3, the faithful out-part rotation): energy bookkeeping of the
 //! first mode and the physical bound on the faithful treatment's first frequency.
 
 use paquad::mechanism::diagnostics::strain_energy;

@@ -20,7 +20,7 @@ fn paper_study_is_section_5() {
     assert_eq!(c.responses, vec!["f1", "f2", "f3", "f4", "f5", "f6"]);
     let r = c.reliability.as_ref().unwrap();
     assert_eq!(r.response, "f1");
-    assert_eq!(r.moments, MomentsSource::Table3);
+    assert_eq!(r.moments, MomentsSource::Reference);
     // +-10 % uniform around the Table 3 means.
     for (p, t) in c.parameters.iter().zip(paquad::mechanism::params::TABLE3.iter()) {
         assert_eq!(p.name, t.name);

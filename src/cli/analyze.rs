@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use super::run::cli_error;
 use super::{CliError, CliResult};
-use crate::study::config::StudyConfig;
-use crate::study::results::reanalyze;
+use paquad::study::config::StudyConfig;
+use paquad::study::results::reanalyze;
 
 /// Arguments of `paquad analyze`.
 #[derive(Debug, clap::Args)]

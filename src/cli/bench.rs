@@ -5,8 +5,8 @@
 
 use super::ik::{load_mechanism, parse_pose};
 use super::{CliError, CliResult};
-use crate::io::progress::progress_for;
-use crate::study::bench::{run_bench, BenchError, BenchSpec};
+use paquad::io::progress::progress_for;
+use paquad::workbench::bench::{run_bench, BenchError, BenchSpec};
 use std::path::PathBuf;
 
 /// Arguments of `paquad bench`.
@@ -62,7 +62,7 @@ pub fn run(args: BenchArgs) -> CliResult {
     };
     let progress = progress_for(args.quiet || args.json);
     let r = run_bench(&mech, &spec, progress.as_ref()).map_err(|e| match e {
-        BenchError::Input(_) => CliError::input(e.to_string()),
+        BenchError::Field { .. } => CliError::input(format!("--{e}")),
         BenchError::Threads { .. } => CliError::failure(e.to_string()),
     })?;
     if r.failed == r.evaluations {

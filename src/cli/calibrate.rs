@@ -1,15 +1,15 @@
 //! `paquad calibrate [--mechanism FILE] [--h-joint MODE] [--evaluations N] [--restarts R]
 //! [--write FILE] [--quiet]`: fit the constants the paper does not give to Table 2's
-//! analytical column on poses I, III, V, VII (see [`crate::mechanism::calibrate`]), report the
+//! analytical column on poses I, III, V, VII (see [`paquad::mechanism::calibrate`]), report the
 //! held-out error on poses II, IV, VI, VIII, and optionally write the calibrated mechanism file.
 
 use super::ik::load_mechanism;
 use super::table2::mode_name;
 use super::{CliError, CliResult};
-use crate::mechanism::calibrate::{calibrate_rounds, default_params, key_name, rewrite_toml, CalParam};
-use crate::mechanism::file::DEFAULT_TOML;
-use crate::mechanism::paper::{compare_with, Matching};
-use crate::mechanism::HJointMode;
+use paquad::mechanism::calibrate::{calibrate_rounds, default_params, key_name, rewrite_toml, CalParam};
+use paquad::mechanism::file::DEFAULT_TOML;
+use paquad::mechanism::paper::{compare_with, Matching};
+use paquad::mechanism::HJointMode;
 use std::path::PathBuf;
 
 /// Arguments of `paquad calibrate`.
@@ -70,7 +70,7 @@ pub fn run(args: CalibrateArgs) -> CliResult {
         };
     }
     if let Some(c) = &args.column_top {
-        base.options.column_top = crate::mechanism::ColumnTop::from_name(c)
+        base.options.column_top = paquad::mechanism::ColumnTop::from_name(c)
             .ok_or_else(|| CliError::input(format!("--column-top `{c}`: expected free, fixed or rigid")))?;
     }
     if args.evaluations < 10 {

@@ -7,10 +7,10 @@ use std::path::PathBuf;
 
 use super::run::cli_error;
 use super::{CliError, CliResult};
-use crate::io::tables::Table;
-use crate::study::analysis::FitSummary;
-use crate::study::report::PAPER_TABLE4;
-use crate::study::results::read_analysis;
+use paquad::io::tables::Table;
+use paquad::study::analysis::FitSummary;
+use paquad::study::config::StudyConfig;
+use paquad::study::results::read_analysis;
 
 /// Arguments of `paquad compare`.
 #[derive(Debug, clap::Args)]
@@ -36,6 +36,10 @@ pub fn run(args: CompareArgs) -> CliResult {
     let mut text = String::new();
     for dir in &args.dirs {
         let a = read_analysis(dir).map_err(cli_error)?;
+        // The model's published accuracy table, when the study's model has one.
+        let reference = StudyConfig::load(&dir.join("study.toml"))
+            .ok()
+            .and_then(|c| c.model.reference(&c.parameters.iter().map(|p| p.name.clone()).collect::<Vec<_>>()));
         for (resp, sel) in &a.selected {
             let fits: Vec<&FitSummary> = a.fits.iter().filter(|f| &f.response == resp).collect();
             text.push_str(&format!(
@@ -48,8 +52,8 @@ pub fn run(args: CompareArgs) -> CliResult {
             for f in &fits {
                 head.push_str(&format!(" {:>12}", format!("order {}", f.order)));
             }
-            let paper = resp == "f1";
-            if paper {
+            let paper = reference.filter(|r| &r.response == resp);
+            if paper.is_some() {
                 head.push_str("   paper (f1, pose I):");
                 for f in &fits {
                     head.push_str(&format!(" {:>8}", format!("o{}", f.order)));
@@ -57,7 +61,7 @@ pub fn run(args: CompareArgs) -> CliResult {
             }
             text.push_str(&head);
             text.push('\n');
-            let metrics: [(&str, fn(&crate::doe::Accuracy) -> f64); 4] = [
+            let metrics: [(&str, fn(&paquad::doe::Accuracy) -> f64); 4] = [
                 ("RS (> 0.9)", |a| a.rs),
                 ("RAAE (< 0.2)", |a| a.raae),
                 ("RMAE (< 0.3)", |a| a.rmae),
@@ -68,10 +72,10 @@ pub fn run(args: CompareArgs) -> CliResult {
                 for f in &fits {
                     line.push_str(&format!(" {:>12}", fmt(f.accuracy.as_ref().map(get))));
                 }
-                if paper {
+                if let Some(p) = &paper {
                     line.push_str(&" ".repeat(22));
                     for f in &fits {
-                        line.push_str(&format!(" {:>8}", PAPER_TABLE4[k][(f.order - 1) as usize]));
+                        line.push_str(&format!(" {:>8}", p.accuracy[k][(f.order - 1) as usize]));
                     }
                 }
                 text.push_str(&line);
@@ -96,8 +100,8 @@ pub fn run(args: CompareArgs) -> CliResult {
         }
     });
     let acc =
-        |g: fn(&crate::doe::Accuracy) -> f64| rows.iter().map(|r| r.2.accuracy.as_ref().map(g)).collect::<Vec<_>>();
-    let th = crate::doe::Thresholds::default();
+        |g: fn(&paquad::doe::Accuracy) -> f64| rows.iter().map(|r| r.2.accuracy.as_ref().map(g)).collect::<Vec<_>>();
+    let th = paquad::doe::Thresholds::default();
     Table::new("compare")
         .str("study", rows.iter().map(|r| r.0.clone()).collect())
         .str("dir", rows.iter().map(|r| r.1.clone()).collect())

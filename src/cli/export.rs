@@ -8,10 +8,10 @@ use std::path::PathBuf;
 
 use super::run::cli_error;
 use super::{CliError, CliResult};
-use crate::doe::{select, Selection};
-use crate::io::tables::{atomic_write_bytes, Table};
-use crate::study::config::{DistributionSpec, StudyConfig};
-use crate::study::results::read_analysis;
+use paquad::doe::{select, Selection};
+use paquad::io::tables::{atomic_write_bytes, Table};
+use paquad::study::config::{DistributionSpec, StudyConfig};
+use paquad::study::results::read_analysis;
 
 /// Output format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -4,9 +4,9 @@
 use std::path::PathBuf;
 
 use super::{CliError, CliResult};
-use crate::io::frame_json::read_frame;
-use crate::io::matrix_market::write_symmetric_file;
-use crate::modal::{solve_system, Method, ModalError, ModalOptions, ReducedSystem};
+use paquad::io::frame_json::read_frame;
+use paquad::io::matrix_market::write_symmetric_file;
+use paquad::modal::{solve_system, Method, ModalError, ModalOptions, ReducedSystem};
 
 /// The eigen route, as given on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

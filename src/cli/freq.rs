@@ -4,8 +4,8 @@
 
 use super::ik::{load_mechanism, parse_number, parse_pose};
 use super::{CliError, CliResult};
-use crate::mechanism::{evaluate_with, reduced_system, EvalOptions, Mechanism, MechanismError};
-use crate::modal::Method;
+use paquad::mechanism::{evaluate_with, reduced_system, EvalOptions, Mechanism, MechanismError};
+use paquad::modal::Method;
 use std::path::PathBuf;
 
 /// Arguments of `paquad freq`.
@@ -45,7 +45,7 @@ pub fn parse_sets(sets: &[String]) -> CliResult<Vec<(String, f64)>> {
             let (n, v) =
                 s.split_once('=').ok_or_else(|| CliError::input(format!("--set `{s}`: expected NAME=VALUE")))?;
             let n = n.trim();
-            if crate::mechanism::params::design_parameter(n).is_none() {
+            if paquad::mechanism::params::design_parameter(n).is_none() {
                 return Err(CliError::input(format!(
                     "--set: unknown design parameter `{n}` (use a Table 3 name such as h_ip2)"
                 )));
@@ -75,7 +75,7 @@ pub fn run(args: FreqArgs) -> CliResult {
     let sets = parse_sets(&args.set)?;
     let base = load_mechanism(&args.mechanism)?;
     let refs: Vec<(&str, f64)> = sets.iter().map(|(n, v)| (n.as_str(), *v)).collect();
-    let mech: Mechanism = base.with_design(&refs).map_err(|e| CliError::input(e.to_string()))?;
+    let mech: Mechanism = base.with_design(&refs).map_err(|e| CliError::input(format!("--set: {e}")))?;
     let ev = evaluate_with(
         &mech,
         &[],
@@ -89,9 +89,9 @@ pub fn run(args: FreqArgs) -> CliResult {
     if let Some(dir) = &args.export {
         let sys = reduced_system(&mech, pose).map_err(mech_error)?;
         std::fs::create_dir_all(dir).map_err(|e| CliError::input(format!("--export {}: {e}", dir.display())))?;
-        crate::io::matrix_market::write_symmetric_file(&dir.join("M.mtx"), &sys.m, "PaQuad PM reduced mass matrix")
+        paquad::io::matrix_market::write_symmetric_file(&dir.join("M.mtx"), &sys.m, "PaQuad PM reduced mass matrix")
             .map_err(|e| CliError::input(format!("--export: {e}")))?;
-        crate::io::matrix_market::write_symmetric_file(
+        paquad::io::matrix_market::write_symmetric_file(
             &dir.join("K.mtx"),
             &sys.k,
             "PaQuad PM reduced stiffness matrix",
@@ -118,25 +118,25 @@ pub fn run(args: FreqArgs) -> CliResult {
 }
 
 /// Mode descriptions of `paquad freq --describe` (frequency, summary and the numbers behind it).
-fn describe_modes(mech: &Mechanism, pose: crate::kinematics::Pose, n: usize) -> CliResult<serde_json::Value> {
-    let built = crate::mechanism::build(mech, pose).map_err(mech_error)?;
-    let res = crate::modal::solve(
+fn describe_modes(mech: &Mechanism, pose: paquad::kinematics::Pose, n: usize) -> CliResult<serde_json::Value> {
+    let built = paquad::mechanism::build(mech, pose).map_err(mech_error)?;
+    let res = paquad::modal::solve(
         &built.model,
-        &crate::modal::ModalOptions { n_modes: n, want_shapes: true, method: Method::ShiftInvert, max_rigid_modes: n },
+        &paquad::modal::ModalOptions { n_modes: n, want_shapes: true, method: Method::ShiftInvert, max_rigid_modes: n },
     )
     .map_err(|e| CliError::failure(e.to_string()))?;
     let shapes = res.shapes.unwrap_or_default();
-    let fail = |e: crate::fe::FeError| CliError::failure(e.to_string());
-    let families = crate::mechanism::diagnostics::classify_modes(
+    let fail = |e: paquad::fe::FeError| CliError::failure(e.to_string());
+    let families = paquad::mechanism::diagnostics::classify_modes(
         &built,
         &res.frequencies_hz,
         &shapes,
-        crate::mechanism::paper::CLUSTER_TOL,
+        paquad::mechanism::paper::CLUSTER_TOL,
     )
     .map_err(fail)?;
     let mut out = Vec::new();
     for ((f, phi), (family, shares)) in res.frequencies_hz.iter().zip(&shapes).zip(families) {
-        let mut d = crate::mechanism::diagnostics::describe_mode(&built, phi).map_err(fail)?;
+        let mut d = paquad::mechanism::diagnostics::describe_mode(&built, phi).map_err(fail)?;
         // near-degenerate modes are classified as a cluster (see `classify_modes`)
         d.family = family;
         d.family_shares = shares;

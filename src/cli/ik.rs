@@ -2,8 +2,8 @@
 //! the PaQuad PM (paper eqs. (1)-(6)); prints JSON with `actuators_m` and the joint points.
 
 use super::{CliError, CliResult};
-use crate::kinematics::Pose;
-use crate::mechanism::Mechanism;
+use paquad::kinematics::Pose;
+use paquad::mechanism::Mechanism;
 use std::path::PathBuf;
 
 /// Arguments of `paquad ik`.

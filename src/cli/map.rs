@@ -7,9 +7,9 @@
 use super::freq::parse_sets;
 use super::ik::{load_mechanism, parse_number};
 use super::{CliError, CliResult};
-use crate::io::plots::heat_map;
-use crate::io::progress::progress_for;
-use crate::study::map::{axis_deg, compute_map, map_table, MapError, MapSpec, PointStatus};
+use paquad::io::plots::heat_map;
+use paquad::io::progress::progress_for;
+use paquad::workbench::map::{axis_deg, compute_map, map_table, MapError, MapSpec, PointStatus};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -85,12 +85,19 @@ pub fn run(args: MapArgs) -> CliResult {
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let sets = parse_sets(&args.set)?;
     let refs: Vec<(&str, f64)> = sets.iter().map(|(n, v)| (n.as_str(), *v)).collect();
-    let mech = load_mechanism(&args.mechanism)?.with_design(&refs).map_err(|e| CliError::input(e.to_string()))?;
-    let matching = crate::mechanism::paper::Matching::from_name(&args.matching)
+    let mech =
+        load_mechanism(&args.mechanism)?.with_design(&refs).map_err(|e| CliError::input(format!("--set: {e}")))?;
+    let matching = paquad::mechanism::paper::Matching::from_name(&args.matching)
         .ok_or_else(|| CliError::input(format!("--match `{}`: expected order or family", args.matching)))?;
     let spec =
         MapSpec { z: args.z, gamma: args.gamma.to_radians(), alpha_deg, beta_deg, n_modes: args.modes, matching };
-    spec.validate().map_err(|e| CliError::input(e.to_string()))?;
+    spec.validate().map_err(|e| match e {
+        MapError::Field { .. } => CliError::input(format!("--{e}")),
+        MapError::FamilyColumns { columns, .. } => CliError::input(format!(
+            "--match family maps the {columns} paired columns: --modes must be {columns} (or left out)"
+        )),
+        _ => CliError::input(e.to_string()),
+    })?;
 
     std::fs::create_dir_all(&args.out).map_err(|e| CliError::input(format!("--out {}: {e}", args.out.display())))?;
     let progress = progress_for(args.quiet);

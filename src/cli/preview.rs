@@ -6,9 +6,9 @@
 use super::freq::mech_error;
 use super::ik::{load_mechanism, parse_pose};
 use super::{CliError, CliResult};
-use crate::io::tables::{atomic_write_bytes, Table};
-use crate::mechanism::params::TABLE3;
-use crate::study::preview::{
+use paquad::io::tables::{atomic_write_bytes, Table};
+use paquad::mechanism::params::TABLE3;
+use paquad::workbench::preview::{
     elasticities, energy_shares, rank_by, Elasticities, EnergyShares, DEFAULT_REL_STEP, TABLE5_EPSILON_F1,
 };
 use std::fmt::Write as _;

@@ -6,9 +6,9 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use super::{CliError, CliResult};
-use crate::io::progress::progress_for;
-use crate::study::config::StudyConfig;
-use crate::study::results::{run as run_study, RunOptions, StudyError};
+use paquad::io::progress::progress_for;
+use paquad::study::config::StudyConfig;
+use paquad::study::results::{run as run_study, RunOptions, StudyError};
 
 /// Arguments of `paquad run`.
 #[derive(Debug, clap::Args)]
@@ -35,12 +35,32 @@ pub struct RunArgs {
     pub quiet: bool,
 }
 
-/// Map a study error onto the CLI's exit codes.
+/// A study error as the command line says it: the library's message, the advice that names
+/// this front end's flags, and the exit code (2 bad input, 1 failure, 130 interrupted).
 pub fn cli_error(e: StudyError) -> CliError {
-    match e {
-        StudyError::Input(m) => CliError::input(m),
-        StudyError::Failure(m) => CliError::failure(m),
-        StudyError::Interrupted(m) => CliError::interrupted(m),
+    let advice = match &e {
+        StudyError::BadShard { .. } => return CliError::input(format!("--{e}")),
+        StudyError::Override { .. } => return CliError::input(format!("--study {e}")),
+        StudyError::Interrupted { resume, .. } => {
+            let shard = resume.shard.map(|(k, n)| format!(" --shard {k}/{n}")).unwrap_or_default();
+            return CliError::interrupted(format!(
+                "{e}; continue with `paquad run {} --out {}{shard} --resume`",
+                resume.study.display(),
+                resume.out.display()
+            ));
+        }
+        StudyError::DirectoryNotEmpty(_) => " (use --force to overwrite, --resume to continue)",
+        StudyError::ForeignDirectory(_) => "; refusing to clear it even with --force",
+        StudyError::ShardExists { .. } => " (use --resume to continue it, --force to redo it)",
+        StudyError::Incomplete { .. } => "; finish the run with --resume",
+        StudyError::NoAnalysis { .. } => "; run `paquad analyze` first",
+        _ => "",
+    };
+    let message = format!("{e}{advice}");
+    if e.is_input() {
+        CliError::input(message)
+    } else {
+        CliError::failure(message)
     }
 }
 

@@ -4,8 +4,8 @@
 
 use super::ik::load_mechanism;
 use super::{CliError, CliResult};
-use crate::mechanism::paper::{compare_with, rel_err, Matching, Table2Comparison, TABLE2};
-use crate::mechanism::{HJointMode, Mechanism};
+use paquad::mechanism::paper::{compare_with, rel_err, Matching, Table2Comparison, TABLE2};
+use paquad::mechanism::{HJointMode, Mechanism};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -154,10 +154,10 @@ pub fn run(args: Table2Args) -> CliResult {
         }));
     }
     // Sensitivity preview (issue 3): elasticities at pose I with the default treatment.
-    let el = crate::mechanism::paper::elasticities(&base, TABLE2[0].pose);
+    let el = paquad::mechanism::paper::elasticities(&base, TABLE2[0].pose);
     md.push_str("## Sensitivity preview: elasticities d ln f / d ln x at pose I\n\n| parameter | f1 | f2 | f3 | f4 | f5 | f6 |\n|---|---|---|---|---|---|---|\n");
     let mut csv_el = String::from("parameter,f1,f2,f3,f4,f5,f6\n");
-    for (j, p) in crate::mechanism::params::TABLE3.iter().enumerate() {
+    for (j, p) in paquad::mechanism::params::TABLE3.iter().enumerate() {
         let _ = writeln!(
             md,
             "| {} | {} |",

@@ -149,6 +149,26 @@ impl Default for SelectionRule {
     }
 }
 
+/// How a study file chooses the order (`[surrogate] selection`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OrderSelection {
+    /// [`SelectionRule::Paper`] with the Table 4 thresholds; when no order meets them all, the
+    /// smallest validation RMSE ([`smallest_rmse`]).
+    Paper,
+    /// The smallest validation RMSE ([`smallest_rmse`]).
+    Rmse,
+}
+
+/// The candidate with the smallest finite validation RMSE (ties: the lower order).
+pub fn smallest_rmse(candidates: &[(u8, Accuracy)]) -> Option<u8> {
+    candidates
+        .iter()
+        .filter(|c| c.1.rmse.is_finite())
+        .min_by(|a, b| a.1.rmse.total_cmp(&b.1.rmse).then(a.0.cmp(&b.0)))
+        .map(|c| c.0)
+}
+
 /// Picks an order from (order, validation accuracy) candidates by `rule`.
 pub fn select_order(candidates: &[(u8, Accuracy)], rule: SelectionRule) -> Option<u8> {
     match rule {

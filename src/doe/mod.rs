@@ -21,9 +21,11 @@ pub mod space;
 pub mod surrogate;
 
 pub use error::DoeError;
-pub use metrics::{accuracy, select_order, Accuracy, AccuracyFlags, SelectionRule, Thresholds};
+pub use metrics::{
+    accuracy, select_order, smallest_rmse, Accuracy, AccuracyFlags, OrderSelection, SelectionRule, Thresholds,
+};
 pub use rank::{rank, select, RankBy, RankedVariable, Selection};
 pub use reliability::{monte_carlo, reliability, InputMoments, MomentMethod, MonteCarlo, Reliability};
-pub use sampling::{sample, stream_seed, Criterion, Design, Sampler};
+pub use sampling::{sample, stream_seed, Criterion, Design, Sampler, SamplerKind};
 pub use space::{DesignSpace, Distribution, Parameter};
 pub use surrogate::{fit, PolynomialBasis, ResponseSurface};

@@ -17,6 +17,17 @@ pub enum RankBy {
     Variance,
 }
 
+impl RankBy {
+    /// The name a study file and the result tables use.
+    pub fn name(self) -> &'static str {
+        match self {
+            RankBy::Global => "global",
+            RankBy::Mean => "mean",
+            RankBy::Variance => "variance",
+        }
+    }
+}
+
 /// One parameter with its sensitivities and rank.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RankedVariable {

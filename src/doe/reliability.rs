@@ -50,6 +50,16 @@ pub enum MomentMethod {
     Exact,
 }
 
+impl MomentMethod {
+    /// The name a study file and the result tables use.
+    pub fn name(self) -> &'static str {
+        match self {
+            MomentMethod::Fosm => "fosm",
+            MomentMethod::Exact => "exact",
+        }
+    }
+}
+
 /// Reliability index, reliability and sensitivities (eqs. (43)-(46)); derivatives with respect to
 /// the physical means and variances.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -202,7 +202,7 @@ pub fn assemble(model: &FrameModel) -> Result<Assembled, FeError> {
 /// values that happen to vanish (an axis-aligned beam, a zero spring term), so that the
 /// sparsity pattern, and what is cached for it, stays the same across the designs and poses
 /// of a study. The sums are the same (adding `+0.0` is exact).
-pub fn assemble_with(model: &FrameModel, keep_zeros: bool) -> Result<Assembled, FeError> {
+pub(crate) fn assemble_with(model: &FrameModel, keep_zeros: bool) -> Result<Assembled, FeError> {
     let map = DofMap::new(model)?;
     let n = map.n_dofs();
     let mut k = Vec::with_capacity(model.beams.len() * 144 + model.springs.len() * 144);

@@ -177,7 +177,7 @@ pub fn local_mass(len: f64, rho: f64, s: &Section) -> Mat12 {
 /// Local consistent load of a uniform line load `q` (N/m, local components): the
 /// `int N^T q dx` of eq. (12). Axial and transverse forces `qL/2` at each end, end moments
 /// `+-qL^2/12` (about z for q_y, about y with the opposite sign for q_z).
-pub fn local_uniform_load(len: f64, q: Vector3<f64>) -> Vec12 {
+pub(crate) fn local_uniform_load(len: f64, q: Vector3<f64>) -> Vec12 {
     let l = len;
     let mut f = Vec12::zeros();
     f[0] = q.x * l / 2.0;

@@ -81,19 +81,8 @@ impl Reduction {
         })
     }
 
-    /// T as a sparse `n_full x n_reduced` matrix.
-    pub fn t_matrix(&self) -> SparseColMat<usize, f64> {
-        let trip: Vec<_> = self
-            .rows
-            .iter()
-            .enumerate()
-            .flat_map(|(i, r)| r.iter().map(move |&(j, v)| Triplet::new(i, j, v)))
-            .collect();
-        SparseColMat::try_new_from_triplets(self.n_full, self.n_reduced, &trip).expect("valid triplets")
-    }
-
     /// Triplets of `T^T A T` from the triplets of A (duplicates allowed, summed later).
-    pub fn reduce_triplets(&self, a: &[(usize, usize, f64)]) -> Vec<Triplet<usize, usize, f64>> {
+    pub(crate) fn reduce_triplets(&self, a: &[(usize, usize, f64)]) -> Vec<Triplet<usize, usize, f64>> {
         let mut out = Vec::with_capacity(a.len());
         for &(i, j, v) in a {
             for &(p, tp) in &self.rows[i] {
@@ -139,7 +128,7 @@ fn bad(map: &DofMap, what: &'static str, node: usize, dof: usize) -> FeError {
 /// Longest chain of constraints resolved (slave -> master that is a slave -> ...): deep enough
 /// for any real model, shallow enough for the recursion to fit a 2 MB thread stack.
 /// (Found with a 200000-link chain, which overflowed the main thread's stack.)
-pub const MAX_CHAIN: usize = 1000;
+pub(crate) const MAX_CHAIN: usize = 1000;
 
 fn resolve(
     i: usize,

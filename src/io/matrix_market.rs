@@ -8,7 +8,11 @@ use faer::sparse::SparseColMat;
 
 /// Write a symmetric sparse matrix (both triangles stored) as Matrix Market text: only
 /// entries with row >= col are written, with 17 significant digits.
-pub fn write_symmetric<W: Write>(out: &mut W, a: &SparseColMat<usize, f64>, comment: &str) -> std::io::Result<()> {
+pub(crate) fn write_symmetric<W: Write>(
+    out: &mut W,
+    a: &SparseColMat<usize, f64>,
+    comment: &str,
+) -> std::io::Result<()> {
     let (cp, ri, v) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
     let mut entries = Vec::new();
     for j in 0..a.ncols() {

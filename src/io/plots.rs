@@ -7,9 +7,9 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use crate::io::tables::atomic_write_bytes;
-use crate::study::analysis::{Analysis, AnalysisDetail};
 
-fn file_name(s: &str) -> String {
+/// A response name made safe for a file name.
+pub fn file_name(s: &str) -> String {
     s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect()
 }
 
@@ -152,44 +152,6 @@ pub fn sensitivity_bars(path: &Path, title: &str, names: &[String], series: &[(&
     save(path, svg)
 }
 
-/// All plots of an analysis into `dir` (created): `accuracy_<response>.svg`,
-/// `predicted_<response>.svg` (selected order), `sensitivity_<response>.svg`.
-pub fn write_plots(dir: &Path, a: &Analysis, d: &AnalysisDetail) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    for (resp, sel) in &a.selected {
-        let rows: Vec<(u8, [f64; 4])> = a
-            .fits
-            .iter()
-            .filter(|f| &f.response == resp)
-            .filter_map(|f| f.accuracy.map(|x| (f.order, [x.rs, x.raae, x.rmae, x.rmse])))
-            .collect();
-        accuracy_by_order(&dir.join(format!("accuracy_{}.svg", file_name(resp))), resp, &rows)?;
-        if let Some(o) = sel {
-            if let Some(k) = a.fits.iter().position(|f| &f.response == resp && f.order == *o) {
-                predicted_vs_actual(
-                    &dir.join(format!("predicted_{}.svg", file_name(resp))),
-                    &format!("{resp}, order {o}: validation set"),
-                    &d.validation[k],
-                )?;
-            }
-        }
-    }
-    if let Some(s) = &a.sensitivity {
-        let names: Vec<String> = s.rows.iter().map(|r| r.parameter.clone()).collect();
-        sensitivity_bars(
-            &dir.join(format!("sensitivity_{}.svg", file_name(&s.response))),
-            &format!("Sensitivity of {} ({} moments)", s.response, s.method),
-            &names,
-            &[
-                ("epsilon, eq. (46)", s.rows.iter().map(|r| r.epsilon).collect()),
-                ("|kappa| / max", s.rows.iter().map(|r| r.epsilon_mean).collect()),
-                ("|sigma| / max", s.rows.iter().map(|r| r.epsilon_variance).collect()),
-            ],
-        )?;
-    }
-    Ok(())
-}
-
 /// A heat map of values on a regular grid (e.g. a natural frequency over the workspace, the
 /// paper's Fig. 6): `values[i][j]` at `(x[i], y[j])`, drawn as cells centred on the grid
 /// values, in the viridis colour map with a colour bar labelled `unit`. A missing value (`None`,
@@ -228,7 +190,7 @@ pub fn heat_map(
 /// Draw the heat map of [`heat_map`] on any plotters drawing area (640 x 540 px expected),
 /// with the colour scale `range` (min, max).
 #[allow(clippy::too_many_arguments)]
-pub fn draw_heat_map<DB: DrawingBackend>(
+pub(crate) fn draw_heat_map<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     x_desc: &str,

@@ -108,14 +108,14 @@ impl Table {
 }
 
 /// Temporary name used while writing `path`.
-pub fn temp_path(path: &Path) -> PathBuf {
+pub(crate) fn temp_path(path: &Path) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
 /// Write a file through `write` into a temporary file next to `path`, then rename it over
 /// `path` (atomic on POSIX file systems).
-pub fn atomic_write(
+pub(crate) fn atomic_write(
     path: &Path,
     write: impl FnOnce(&mut std::fs::File) -> Result<(), String>,
 ) -> Result<(), TableError> {

@@ -128,7 +128,7 @@ pub fn rotation(alpha: f64, beta: f64, gamma: f64) -> Matrix3<f64> {
 }
 
 /// phi_i = (i-1) pi/2 for limb index `k` = i-1 in 0..4.
-pub fn limb_angle(k: usize) -> f64 {
+pub(crate) fn limb_angle(k: usize) -> f64 {
     k as f64 * PI / 2.0
 }
 

@@ -18,7 +18,7 @@ pub enum FileError {
     /// A value out of its physical range.
     #[error("{source_name}: field `{field}` = {value}: {why}")]
     Value { source_name: String, field: String, value: f64, why: String },
-    /// `--set NAME=VALUE` with a name that is not a Table 3 parameter.
+    /// A design override whose name is not a Table 3 parameter.
     #[error("unknown design parameter `{0}` (the 20 names of Table 3: d_sc, l_sd1, ..., l_hj)")]
     UnknownParameter(String),
 }
@@ -433,7 +433,7 @@ impl Mechanism {
         for (name, v) in overrides {
             m.design.set(name, *v)?;
         }
-        m.validate("--set")?;
+        m.validate("the design overrides")?;
         Ok(m)
     }
 }

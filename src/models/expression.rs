@@ -2,8 +2,9 @@
 //! `[model] kind = "expression"`), parsed once with `exmex` and evaluated many times.
 
 use exmex::prelude::*;
+use serde::Deserialize;
 
-use super::{check_finite, EvalError, Model};
+use super::{check_finite, EvalError, KnownParameters, Model, ModelConfigError, ModelKind, ModelSetup, ParameterInfo};
 
 /// Why a formula could not be turned into a model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -117,6 +118,116 @@ impl Model for ExpressionModel {
     }
 }
 
+/// `[model] kind = "expression"`.
+pub struct ExpressionKind;
+
+/// The expression model's `[model]` table as serde reads it.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawExpressionModel {
+    #[allow(dead_code)]
+    kind: String,
+    /// Not allowed (a PaQuad field), named in the error.
+    poses: Option<toml::Value>,
+    /// `name = "formula"`.
+    responses: Option<toml::Value>,
+}
+
+/// A validated expression `[model]` table: (name, formula) in alphabetical order of name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExpressionSetup {
+    /// (name, formula).
+    pub responses: Vec<(String, String)>,
+}
+
+impl ModelKind for ExpressionKind {
+    fn name(&self) -> &'static str {
+        "expression"
+    }
+
+    fn parse(&self, study_text: &str) -> Result<Box<dyn ModelSetup>, ModelConfigError> {
+        let raw: RawExpressionModel = super::model_table(study_text)?;
+        if raw.poses.is_some() {
+            return Err(ModelConfigError::model("poses", "an expression model has no poses"));
+        }
+        let table = match raw.responses {
+            Some(toml::Value::Table(t)) => t,
+            Some(other) => {
+                return Err(ModelConfigError::model(
+                    "responses",
+                    format!("an expression model takes a table name = \"formula\", got {}", other.type_str()),
+                ))
+            }
+            None => {
+                return Err(ModelConfigError::model(
+                    "responses",
+                    "an expression model needs responses = { name = \"formula\" }",
+                ))
+            }
+        };
+        let mut responses = Vec::new();
+        for (k, v) in &table {
+            match v.as_str() {
+                Some(f) => responses.push((k.clone(), f.to_string())),
+                None => {
+                    return Err(ModelConfigError::Field {
+                        section: "model.responses".into(),
+                        key: k.clone(),
+                        message: format!("formula must be a string, got {}", v.type_str()),
+                    })
+                }
+            }
+        }
+        if responses.is_empty() {
+            return Err(ModelConfigError::model("responses", "needs at least one response"));
+        }
+        Ok(Box::new(ExpressionSetup { responses }))
+    }
+}
+
+impl ExpressionSetup {
+    fn model(&self, parameters: &[(String, f64)]) -> Result<ExpressionModel, ModelConfigError> {
+        let names: Vec<String> = parameters.iter().map(|(n, _)| n.clone()).collect();
+        ExpressionModel::new(&names, &self.responses).map_err(|e| {
+            let key = match &e {
+                ExpressionError::Parse { response, .. } | ExpressionError::UnknownVariable { response, .. } => {
+                    response.clone()
+                }
+                ExpressionError::Empty => String::new(),
+            };
+            ModelConfigError::Field { section: "model.responses".into(), key, message: e.to_string() }
+        })
+    }
+}
+
+impl ModelSetup for ExpressionSetup {
+    fn kind(&self) -> &'static str {
+        "expression"
+    }
+
+    fn response_names(&self) -> Vec<String> {
+        self.responses.iter().map(|(n, _)| n.clone()).collect()
+    }
+
+    /// Any name: the study's parameters are the formulas' variables.
+    fn known_parameters(&self) -> Option<KnownParameters> {
+        None
+    }
+
+    fn parameter_info(&self, _name: &str) -> ParameterInfo {
+        ParameterInfo::default()
+    }
+
+    /// Every formula parses and uses only the study's parameters.
+    fn check(&self, parameters: &[(String, f64)]) -> Result<(), ModelConfigError> {
+        self.model(parameters).map(|_| ())
+    }
+
+    fn build(&self, parameters: &[(String, f64)]) -> Result<Box<dyn Model>, ModelConfigError> {
+        Ok(Box::new(self.model(parameters)?))
+    }
+}
+
 /// Analytic test functions with known answers, as formulas for [`ExpressionModel`] (the study
 /// files in `studies/analytic/` use the same formulas).
 pub mod analytic {
@@ -124,17 +235,6 @@ pub mod analytic {
     /// mean `a/2`, variance `a^2/8 + b pi^4/5 + b^2 pi^8/18 + 1/2` (Ishigami & Homma 1990).
     pub fn ishigami(a: f64, b: f64) -> String {
         format!("sin(x1) + {a} * sin(x2)^2 + {b} * x3^4 * sin(x1)")
-    }
-
-    /// Mean of the Ishigami function over `U(-pi, pi)^3`.
-    pub fn ishigami_mean(a: f64) -> f64 {
-        a / 2.0
-    }
-
-    /// Variance of the Ishigami function over `U(-pi, pi)^3`.
-    pub fn ishigami_variance(a: f64, b: f64) -> f64 {
-        let pi = std::f64::consts::PI;
-        a * a / 8.0 + b * pi.powi(4) / 5.0 + b * b * pi.powi(8) / 18.0 + 0.5
     }
 
     /// A polynomial `sum_k c_k prod_i x_i^{e_ki}` as a formula (terms given as coefficient and

@@ -11,10 +11,12 @@
 //! lowest modes) and returns the requested frequencies. An unreachable pose or a failed eigen
 //! solve is an [`EvalError::Model`] with the mechanism's message, recorded with the sample.
 
+use serde::Deserialize;
+
 use crate::mechanism::file::{Design, Mechanism};
 use crate::mechanism::params::TABLE3;
 
-use super::{EvalError, Model};
+use super::{EvalError, KnownParameters, Model, ModelConfigError, ModelKind, ModelSetup, ParameterInfo, Reference};
 
 /// A pose of the moving platform (z in m; alpha, beta, gamma in rad): the kinematics' own type.
 pub use crate::kinematics::Pose;
@@ -36,7 +38,8 @@ pub struct PaquadConfig {
 
 impl PaquadConfig {
     /// Nominal values of all 20 parameters: the Table 3 means.
-    pub fn table3_means() -> [f64; 20] {
+    #[cfg(test)]
+    fn table3_means() -> [f64; 20] {
         let mut v = [0.0; 20];
         for (i, p) in TABLE3.iter().enumerate() {
             v[i] = p.mean;
@@ -110,6 +113,244 @@ impl Model for PaquadModel {
             }
         }
         Ok(out)
+    }
+}
+
+/// The paper's Table 4 and Table 5, for the first natural frequency at pose I.
+pub const PAPER_REFERENCE: Reference = Reference {
+    response: "f1",
+    source: "Paper: first natural frequency at pose I.",
+    accuracy: [
+        [0.98898, 0.99985, 0.99985, 0.99984],
+        [0.01807, 0.00157, 0.00175, 0.0022],
+        [0.05898, 0.00789, 0.00676, 0.0107],
+        [0.02401, 0.00201, 0.00232, 0.00284],
+    ],
+    sensitivity: &[
+        ("d_sc", 0.0024, 0.1057, 0.0017),
+        ("l_sd1", -0.0005, -0.003, 0.0004),
+        ("h_sd1", 0.0006, 0.1566, 0.0004),
+        ("b_sd1", -0.0006, 0.0005, 0.0005),
+        ("l_sd2", 0.0082, -0.0909, 0.0058),
+        ("h_sd2", 0.0041, -0.0892, 0.0029),
+        ("b_sd2", 0.0148, -0.0737, 0.0105),
+        ("l_b", 0.0019, 0.1608, 0.0013),
+        ("h_b", 0.0073, -0.0519, 0.0052),
+        ("b_b", 0.0449, -0.3417, 0.0318),
+        ("d_sj", 0.0684, -1.0789, 0.0483),
+        ("l_sj", 0.0011, -1.1146, 0.0008),
+        ("l_ip1", 0.0018, -0.0772, 0.0013),
+        ("h_ip1", 0.0107, 4.8707, 0.0076),
+        ("b_ip1", 0.0123, -0.2166, 0.0087),
+        ("l_ip2", 0.0884, -0.006, 0.0625),
+        ("h_ip2", 1.4142, -1.0022, 1.0),
+        ("b_ip2", 0.1063, -0.0094, 0.0752),
+        ("d_hj", 0.3499, -0.5964, 0.2474),
+        ("l_hj", 0.0007, 0.2139, 0.0005),
+    ],
+};
+
+/// `[model] kind = "paquad"`.
+pub struct PaquadKind;
+
+/// The PaQuad's `[model]` table as serde reads it.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPaquadModel {
+    #[allow(dead_code)]
+    kind: String,
+    /// Poses `[z, alpha, beta, gamma]` in m and rad (default: pose I, `[1, 0, 0, 0]`).
+    poses: Option<Vec<Vec<f64>>>,
+    /// Frequencies `["f1", "f2", ..]` (default `["f1"]`).
+    responses: Option<toml::Value>,
+}
+
+/// A validated PaQuad `[model]` table: the poses and frequencies, on the embedded mechanism file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PaquadSetup {
+    /// The poses.
+    pub poses: Vec<Pose>,
+    /// Frequency indices (1-based).
+    pub frequencies: Vec<usize>,
+    /// The mechanism file the design parameters apply to.
+    pub mechanism: Mechanism,
+}
+
+fn parse_poses(raw: Option<Vec<Vec<f64>>>) -> Result<Vec<Pose>, ModelConfigError> {
+    let raw = raw.unwrap_or_else(|| vec![vec![1.0, 0.0, 0.0, 0.0]]);
+    if raw.is_empty() {
+        return Err(ModelConfigError::model("poses", "needs at least one pose [z, alpha, beta, gamma]"));
+    }
+    let mut poses = Vec::new();
+    for p in &raw {
+        if p.len() != 4 || p.iter().any(|v| !v.is_finite()) {
+            return Err(ModelConfigError::model(
+                "poses",
+                format!("each pose is [z, alpha, beta, gamma] (m, rad), 4 finite numbers, got {p:?}"),
+            ));
+        }
+        if p[0] <= 0.0 {
+            return Err(ModelConfigError::model("poses", format!("z must be > 0 m, got {}", p[0])));
+        }
+        poses.push(Pose { z: p[0], alpha: p[1], beta: p[2], gamma: p[3] });
+    }
+    Ok(poses)
+}
+
+fn parse_frequencies(raw: Option<&toml::Value>) -> Result<Vec<usize>, ModelConfigError> {
+    let list = match raw {
+        None => vec!["f1".to_string()],
+        Some(toml::Value::Array(a)) => {
+            let mut v = Vec::new();
+            for item in a {
+                match item.as_str() {
+                    Some(s) => v.push(s.to_string()),
+                    None => {
+                        return Err(ModelConfigError::model(
+                            "responses",
+                            format!("expected names like \"f1\", got {item}"),
+                        ))
+                    }
+                }
+            }
+            v
+        }
+        Some(other) => {
+            return Err(ModelConfigError::model(
+                "responses",
+                format!("a paquad model takes a list of frequencies like [\"f1\", \"f2\"], got {}", other.type_str()),
+            ))
+        }
+    };
+    let mut frequencies = Vec::new();
+    for s in &list {
+        let k = s.strip_prefix('f').and_then(|n| n.parse::<usize>().ok()).filter(|&k| (1..=256).contains(&k));
+        match k {
+            Some(k) if !frequencies.contains(&k) => frequencies.push(k),
+            Some(_) => return Err(ModelConfigError::model("responses", format!("duplicate response {s:?}"))),
+            None => {
+                return Err(ModelConfigError::model(
+                    "responses",
+                    format!("unknown response {s:?} (expected f1, f2, ...)"),
+                ))
+            }
+        }
+    }
+    if frequencies.is_empty() {
+        return Err(ModelConfigError::model("responses", "needs at least one response"));
+    }
+    Ok(frequencies)
+}
+
+impl ModelKind for PaquadKind {
+    fn name(&self) -> &'static str {
+        "paquad"
+    }
+
+    fn parse(&self, study_text: &str) -> Result<Box<dyn ModelSetup>, ModelConfigError> {
+        let raw: RawPaquadModel = super::model_table(study_text)?;
+        let poses = parse_poses(raw.poses)?;
+        let frequencies = parse_frequencies(raw.responses.as_ref())?;
+        Ok(Box::new(PaquadSetup { poses, frequencies, mechanism: Mechanism::default() }))
+    }
+}
+
+impl PaquadSetup {
+    /// The design of the mechanism file with these parameters (Table 3 names) set.
+    fn design_with(&self, parameters: &[(String, f64)]) -> [f64; 20] {
+        let mut v = self.mechanism.design.to_array();
+        for (name, value) in parameters {
+            if let Some(i) = TABLE3.iter().position(|p| p.name == name) {
+                v[i] = *value;
+            }
+        }
+        v
+    }
+
+    /// Indices into [`TABLE3`] of these parameter names.
+    fn indices(parameters: &[(String, f64)]) -> Result<Vec<usize>, ModelConfigError> {
+        parameters
+            .iter()
+            .map(|(n, _)| {
+                TABLE3.iter().position(|p| p.name == n).ok_or_else(|| ModelConfigError::Field {
+                    section: "parameters".into(),
+                    key: "include".into(),
+                    message: format!("unknown parameter {n:?}"),
+                })
+            })
+            .collect()
+    }
+}
+
+impl ModelSetup for PaquadSetup {
+    fn kind(&self) -> &'static str {
+        "paquad"
+    }
+
+    fn response_names(&self) -> Vec<String> {
+        response_names(self.poses.len(), &self.frequencies)
+    }
+
+    fn known_parameters(&self) -> Option<KnownParameters> {
+        Some(KnownParameters {
+            names: TABLE3.iter().map(|p| p.name.to_string()).collect(),
+            label: "the Table 3 names".into(),
+        })
+    }
+
+    /// Nominal values from the mechanism file, units and variances from Table 3; every
+    /// parameter is a dimension, so it must stay positive.
+    fn parameter_info(&self, name: &str) -> ParameterInfo {
+        match TABLE3.iter().position(|p| p.name == name) {
+            None => ParameterInfo::default(),
+            Some(i) => ParameterInfo {
+                nominal: Some(self.mechanism.design.to_array()[i]),
+                unit: Some(TABLE3[i].unit.to_string()),
+                positive: Some("a dimension (m)".into()),
+                reference_variance: Some(TABLE3[i].table3_variance),
+            },
+        }
+    }
+
+    fn reference_moments(&self) -> Option<&'static str> {
+        Some("table3")
+    }
+
+    /// Every pose must be reachable by the nominal design.
+    fn check(&self, parameters: &[(String, f64)]) -> Result<(), ModelConfigError> {
+        let mut mech = self.mechanism.clone();
+        mech.design = Design::from_array(self.design_with(parameters));
+        let kin = mech.kinematics();
+        for (i, p) in self.poses.iter().enumerate() {
+            if let Err(e) = kin.solve(*p) {
+                return Err(ModelConfigError::model(
+                    "poses",
+                    format!(
+                        "pose {} [{}, {}, {}, {}] is unreachable by the nominal design: {e}",
+                        i + 1,
+                        p.z,
+                        p.alpha,
+                        p.beta,
+                        p.gamma
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn build(&self, parameters: &[(String, f64)]) -> Result<Box<dyn Model>, ModelConfigError> {
+        Ok(Box::new(PaquadModel::new(PaquadConfig {
+            poses: self.poses.clone(),
+            frequencies: self.frequencies.clone(),
+            varied: Self::indices(parameters)?,
+            base: self.mechanism.design.to_array(),
+            mechanism: self.mechanism.clone(),
+        })))
+    }
+
+    fn reference(&self, _parameters: &[String]) -> Option<Reference> {
+        Some(PAPER_REFERENCE)
     }
 }
 

@@ -6,18 +6,17 @@
 use serde::{Deserialize, Serialize};
 
 use crate::doe::{
-    accuracy, monte_carlo, rank, reliability, select, select_order, stream_seed, Accuracy, DesignSpace, InputMoments,
-    MomentMethod, MonteCarlo, PolynomialBasis, RankBy, RankedVariable, Reliability, ResponseSurface, Selection,
-    SelectionRule, Thresholds,
+    accuracy, monte_carlo, rank, reliability, select, select_order, smallest_rmse, stream_seed, Accuracy, DesignSpace,
+    InputMoments, MomentMethod, MonteCarlo, OrderSelection, PolynomialBasis, RankedVariable, Reliability,
+    ResponseSurface, Selection, SelectionRule, Thresholds,
 };
-use crate::mechanism::params::TABLE3;
 
-use super::config::{MethodKind, MomentsSource, RankingKind, SelectionKind, StudyConfig};
+use super::config::{MomentsSource, StudyConfig};
 use super::design::StudyDesign;
 use super::records::{Record, Status};
 
 /// Stream of the Monte Carlo check's seed.
-pub const MONTE_CARLO_STREAM: u64 = 1_000_003;
+pub(crate) const MONTE_CARLO_STREAM: u64 = 1_000_003;
 
 /// One (response, order) fit.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -166,15 +165,11 @@ pub struct AnalysisDetail {
 }
 
 /// The input moments of the reliability analysis.
-pub fn input_moments(cfg: &StudyConfig, space: &DesignSpace) -> InputMoments {
+pub(crate) fn input_moments(cfg: &StudyConfig, space: &DesignSpace) -> InputMoments {
     match cfg.reliability.as_ref().map(|r| r.moments) {
-        Some(MomentsSource::Table3) => InputMoments {
+        Some(MomentsSource::Reference) => InputMoments {
             mean: cfg.parameters.iter().map(|p| p.nominal).collect(),
-            variance: cfg
-                .parameters
-                .iter()
-                .map(|p| p.table3.map(|i| TABLE3[i].table3_variance).unwrap_or(0.0))
-                .collect(),
+            variance: cfg.parameters.iter().map(|p| p.reference_variance.unwrap_or(0.0)).collect(),
         },
         _ => space.moments(),
     }
@@ -274,12 +269,6 @@ pub fn analyze(
         let cands: Vec<(u8, Accuracy)> =
             fits[first_fit..].iter().filter_map(|f| f.accuracy.map(|a| (f.order, a))).collect();
         let fitted: Vec<u8> = fits[first_fit..].iter().filter(|f| f.skipped.is_none()).map(|f| f.order).collect();
-        let by_rmse = |c: &[(u8, Accuracy)]| {
-            c.iter()
-                .filter(|c| c.1.rmse.is_finite())
-                .min_by(|a, b| a.1.rmse.total_cmp(&b.1.rmse).then(a.0.cmp(&b.0)))
-                .map(|c| c.0)
-        };
         let choice = if let Some(o) = cfg.surrogate.order {
             let s = select_order(&cands, SelectionRule::Fixed { order: o }).or(fitted.contains(&o).then_some(o));
             if s.is_none() {
@@ -288,11 +277,11 @@ pub fn analyze(
             s
         } else {
             match cfg.surrogate.selection {
-                SelectionKind::Paper => {
+                OrderSelection::Paper => {
                     match select_order(&cands, SelectionRule::Paper { thresholds: Thresholds::default() }) {
                         Some(o) => Some(o),
                         None => {
-                            let o = by_rmse(&cands).or(fitted.last().copied());
+                            let o = smallest_rmse(&cands).or(fitted.last().copied());
                             if let Some(o) = o {
                                 notes.push(format!(
                                 "{response}: no order meets all Table 4 thresholds; order {o} (smallest validation RMSE) is used"
@@ -302,7 +291,7 @@ pub fn analyze(
                         }
                     }
                 }
-                SelectionKind::Rmse => by_rmse(&cands).or(fitted.last().copied()),
+                OrderSelection::Rmse => smallest_rmse(&cands).or(fitted.last().copied()),
             }
         };
         if let Some(o) = choice {
@@ -329,14 +318,10 @@ pub fn analyze(
                 match (exact, fosm) {
                     (Ok(exact), Ok(fosm)) => {
                         let chosen = match rel.method {
-                            MethodKind::Exact => &exact,
-                            MethodKind::Fosm => &fosm,
+                            MomentMethod::Exact => &exact,
+                            MomentMethod::Fosm => &fosm,
                         };
-                        let by = match cfg.export.ranking {
-                            RankingKind::Global => RankBy::Global,
-                            RankingKind::Mean => RankBy::Mean,
-                            RankingKind::Variance => RankBy::Variance,
-                        };
+                        let by = cfg.export.ranking;
                         let ranked = rank(space, chosen, by);
                         let exported: Vec<String> = match (cfg.export.top, cfg.export.min_index) {
                             (Some(n), _) => select(&ranked, Selection::Top(n)),
@@ -383,19 +368,9 @@ pub fn analyze(
                             response: rel.response.clone(),
                             order: order.unwrap_or(0),
                             allowable: rel.allowable,
-                            method: match rel.method {
-                                MethodKind::Exact => "exact".into(),
-                                MethodKind::Fosm => "fosm".into(),
-                            },
-                            ranking: match cfg.export.ranking {
-                                RankingKind::Global => "global".into(),
-                                RankingKind::Mean => "mean".into(),
-                                RankingKind::Variance => "variance".into(),
-                            },
-                            moments: match rel.moments {
-                                MomentsSource::Distribution => "distribution".into(),
-                                MomentsSource::Table3 => "table3".into(),
-                            },
+                            method: rel.method.name().into(),
+                            ranking: cfg.export.ranking.name().into(),
+                            moments: rel.moments_name.clone(),
                             exact: summary("exact", &exact),
                             fosm: summary("fosm", &fosm),
                             monte_carlo: mc,

@@ -7,9 +7,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::mechanism::params::{design_parameter, TABLE3};
-use crate::models::expression::ExpressionModel;
-use crate::models::paquad::{response_names as paquad_response_names, Pose};
+use crate::doe::{MomentMethod, OrderSelection, RankBy, SamplerKind};
+use crate::models::{self, ModelConfigError, ModelSetup};
 
 // ---------------------------------------------------------------------------------------------
 // Errors
@@ -140,14 +139,15 @@ impl<'a> Locator<'a> {
 // Raw (serde) form
 // ---------------------------------------------------------------------------------------------
 
-/// The study file as serde reads it (before validation).
+/// The study file as serde reads it (before validation). The `[model]` table is read by the
+/// model kind it names ([`crate::models::registry`]), from the file's text.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawStudyFile {
     /// `[study]`.
     pub study: RawStudy,
-    /// `[model]`.
-    pub model: RawModel,
+    /// `[model]`: `kind` and the kind's own fields.
+    pub model: toml::Table,
     /// `[parameters]`.
     #[serde(default)]
     pub parameters: RawParameters,
@@ -177,25 +177,14 @@ pub struct RawStudy {
     pub description: String,
 }
 
-/// `[model]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawModel {
-    /// `"paquad"` or `"expression"`.
-    pub kind: String,
-    /// PaQuad: poses `[z, alpha, beta, gamma]` in m and rad.
-    pub poses: Option<Vec<Vec<f64>>>,
-    /// PaQuad: list of responses `["f1", "f2", ..]`; expression: table `name = "formula"`.
-    pub responses: Option<toml::Value>,
-}
-
 /// `[parameters]`.
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawParameters {
     /// Half-width of the default uniform range relative to the nominal value (0.1 = +-10 %).
     pub relative_range: Option<f64>,
-    /// The parameters varied, in this order (PaQuad default: all 20 of Table 3).
+    /// The parameters varied, in this order (default: all the parameters the model knows, e.g.
+    /// the 20 of Table 3 for the PaQuad; for a model that knows none, the overrides' names).
     pub include: Option<Vec<String>>,
     /// Per-parameter settings, by name.
     #[serde(default)]
@@ -208,7 +197,7 @@ pub struct RawParameters {
 pub struct RawParameter {
     /// `"uniform"` (default) or `"normal"`.
     pub distribution: Option<String>,
-    /// Nominal value (PaQuad default: the value in the embedded mechanism file, `mechanisms/paquad.toml`).
+    /// Nominal value (default: the model's, e.g. the embedded mechanism file's for the PaQuad).
     pub nominal: Option<f64>,
     /// Uniform lower bound.
     pub lower: Option<f64>,
@@ -220,7 +209,7 @@ pub struct RawParameter {
     pub mean: Option<f64>,
     /// Normal standard deviation.
     pub std_dev: Option<f64>,
-    /// Unit (PaQuad default: m).
+    /// Unit (default: the model's, e.g. m for the PaQuad).
     pub unit: Option<String>,
 }
 
@@ -229,7 +218,7 @@ pub struct RawParameter {
 #[serde(deny_unknown_fields)]
 pub struct RawDesign {
     /// `"lhs"` (default), `"maximin"` or `"correlation"`.
-    pub sampler: Option<String>,
+    pub sampler: Option<SamplerKind>,
     /// Optimization iterations of the maximin / correlation samplers.
     pub iterations: Option<usize>,
     /// Training points per order = ceil(train_factor * terms) (default 2).
@@ -249,7 +238,7 @@ pub struct RawSurrogate {
     /// Polynomial orders to fit (subset of 1..4; default [1, 2]).
     pub orders: Option<Vec<i64>>,
     /// Order selection rule: `"paper"` (default) or `"rmse"`.
-    pub selection: Option<String>,
+    pub selection: Option<OrderSelection>,
     /// Use this order instead of the selected one.
     pub order: Option<i64>,
 }
@@ -262,10 +251,10 @@ pub struct RawReliability {
     pub response: String,
     /// f_allow, in the unit of the response.
     pub allowable: f64,
-    /// `"distribution"` (default) or `"table3"`.
+    /// `"distribution"` (default) or the model's reference moments (`"table3"` for the PaQuad).
     pub moments: Option<String>,
     /// `"exact"` (default) or `"fosm"`: which moments rank and export.
-    pub method: Option<String>,
+    pub method: Option<MomentMethod>,
     /// Monte Carlo check size (0: none; default 100000).
     pub monte_carlo: Option<usize>,
 }
@@ -279,7 +268,7 @@ pub struct RawExport {
     /// Export the parameters whose index is at least this.
     pub min_index: Option<f64>,
     /// `"global"` (eq. (46) as printed), `"mean"` (default, the paper's Table 5) or `"variance"`.
-    pub ranking: Option<String>,
+    pub ranking: Option<RankBy>,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -292,7 +281,7 @@ pub type DistributionSpec = crate::doe::Distribution;
 /// One varied parameter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParameterSpec {
-    /// Name (a Table 3 name for PaQuad; a formula variable for expression models).
+    /// Name (a name the model knows, or a formula variable).
     pub name: String,
     /// Unit.
     pub unit: String,
@@ -300,45 +289,26 @@ pub struct ParameterSpec {
     pub nominal: f64,
     /// Distribution.
     pub distribution: DistributionSpec,
-    /// Index into Table 3 (PaQuad parameters).
-    pub table3: Option<usize>,
+    /// The model's reference variance of the parameter, if it has one (unit^2).
+    pub reference_variance: Option<f64>,
 }
 
-/// The model of a study.
-#[derive(Debug, Clone, PartialEq)]
-pub enum ModelSpec {
-    /// The PaQuad PM.
-    Paquad {
-        /// Poses.
-        poses: Vec<Pose>,
-        /// Frequency indices (1-based).
-        frequencies: Vec<usize>,
-    },
-    /// Closed-form formulas (name, formula), in alphabetical order of name.
-    Expression {
-        /// (name, formula).
-        responses: Vec<(String, String)>,
-    },
+/// The model of a study: the validated `[model]` table of its kind. Two are equal when they are
+/// of one kind with the same settings.
+#[derive(Debug, Clone)]
+pub struct StudyModel(pub std::sync::Arc<dyn ModelSetup>);
+
+impl PartialEq for StudyModel {
+    fn eq(&self, other: &Self) -> bool {
+        format!("{:?}", self.0) == format!("{:?}", other.0)
+    }
 }
 
-/// Which sampler builds each set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SamplerKind {
-    /// Plain LHS.
-    Lhs,
-    /// Maximin-optimized LHS.
-    Maximin,
-    /// Correlation-reduced LHS.
-    Correlation,
-}
-
-/// Order selection rule.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SelectionKind {
-    /// The paper's rule (best overall accuracy with an acceptable worst error).
-    Paper,
-    /// The smallest validation RMSE.
-    Rmse,
+impl std::ops::Deref for StudyModel {
+    type Target = dyn ModelSetup;
+    fn deref(&self) -> &Self::Target {
+        self.0.as_ref()
+    }
 }
 
 /// Source of the input moments of the reliability analysis.
@@ -346,28 +316,9 @@ pub enum SelectionKind {
 pub enum MomentsSource {
     /// Mean and variance of each parameter's distribution.
     Distribution,
-    /// Mean = nominal, variance = the paper's Table 3 column (PaQuad parameters only).
-    Table3,
-}
-
-/// Moment method that ranks and exports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MethodKind {
-    /// Exact moments of the polynomial surrogate.
-    Exact,
-    /// First-order second-moment, eqs. (44)-(45).
-    Fosm,
-}
-
-/// Ranking index that orders the exported design variables.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RankingKind {
-    /// Eq. (46) as printed.
-    Global,
-    /// |kappa| / max |kappa| (the paper's Table 5 epsilon column).
-    Mean,
-    /// |sigma| / max |sigma|.
-    Variance,
+    /// Mean = nominal, variance = the model's reference variance of each parameter (the
+    /// PaQuad's is the paper's Table 3 column, `moments = "table3"`).
+    Reference,
 }
 
 /// One set of design points: the training or the validation set of an order.
@@ -400,7 +351,7 @@ pub struct SurrogateSpec {
     /// Orders, increasing.
     pub orders: Vec<u8>,
     /// Selection rule.
-    pub selection: SelectionKind,
+    pub selection: OrderSelection,
     /// Override of the selected order.
     pub order: Option<u8>,
 }
@@ -416,8 +367,10 @@ pub struct ReliabilitySpec {
     pub allowable: f64,
     /// Moments source.
     pub moments: MomentsSource,
+    /// The name the study file gave the moments (`distribution`, `table3`, ...).
+    pub moments_name: String,
     /// Method used for ranking and export.
-    pub method: MethodKind,
+    pub method: MomentMethod,
     /// Monte Carlo size (0 = none).
     pub monte_carlo: usize,
 }
@@ -430,7 +383,7 @@ pub struct ExportSpec {
     /// Minimum index.
     pub min_index: Option<f64>,
     /// Ranking.
-    pub ranking: RankingKind,
+    pub ranking: RankBy,
 }
 
 /// A validated study file.
@@ -447,7 +400,7 @@ pub struct StudyConfig {
     /// Description.
     pub description: String,
     /// Model.
-    pub model: ModelSpec,
+    pub model: StudyModel,
     /// Response names of the model.
     pub responses: Vec<String>,
     /// Varied parameters, in design order.
@@ -501,6 +454,11 @@ impl StudyConfig {
     pub fn n_points(&self) -> usize {
         self.design.sets.iter().map(|s| s.size).sum()
     }
+
+    /// The varied parameters' names and nominal values, in design order.
+    pub fn nominal_parameters(&self) -> Vec<(String, f64)> {
+        self.parameters.iter().map(|p| (p.name.clone(), p.nominal)).collect()
+    }
 }
 
 fn positive(loc: &Locator, section: &str, key: &str, v: f64) -> Result<f64, ConfigError> {
@@ -510,131 +468,76 @@ fn positive(loc: &Locator, section: &str, key: &str, v: f64) -> Result<f64, Conf
     Ok(v)
 }
 
-fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result<StudyConfig, ConfigError> {
-    // [study]
-    let name = raw.study.name.trim().to_string();
-    if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
-        return Err(loc.err(
-            "study",
-            "name",
-            format!("must be a non-empty name without slashes, got {:?}", raw.study.name),
-        ));
+impl Locator<'_> {
+    /// A model's error, placed in the file.
+    fn model_err(&self, e: ModelConfigError) -> ConfigError {
+        match e {
+            ModelConfigError::Toml(e) => self.from_toml(&e),
+            ModelConfigError::Field { section, key, message } => self.err(&section, &key, message),
+        }
     }
+}
 
-    // [model]
-    let model = match raw.model.kind.as_str() {
-        "paquad" => {
-            let poses_raw = raw.model.poses.clone().unwrap_or_else(|| vec![vec![1.0, 0.0, 0.0, 0.0]]);
-            if poses_raw.is_empty() {
-                return Err(loc.err("model", "poses", "needs at least one pose [z, alpha, beta, gamma]"));
-            }
-            let mut poses = Vec::new();
-            for p in &poses_raw {
-                if p.len() != 4 || p.iter().any(|v| !v.is_finite()) {
-                    return Err(loc.err(
-                        "model",
-                        "poses",
-                        format!("each pose is [z, alpha, beta, gamma] (m, rad), 4 finite numbers, got {p:?}"),
-                    ));
-                }
-                if p[0] <= 0.0 {
-                    return Err(loc.err("model", "poses", format!("z must be > 0 m, got {}", p[0])));
-                }
-                poses.push(Pose { z: p[0], alpha: p[1], beta: p[2], gamma: p[3] });
-            }
-            let list = match &raw.model.responses {
-                None => vec!["f1".to_string()],
-                Some(toml::Value::Array(a)) => {
-                    let mut v = Vec::new();
-                    for item in a {
-                        match item.as_str() {
-                            Some(s) => v.push(s.to_string()),
-                            None => {
-                                return Err(loc.err(
-                                    "model",
-                                    "responses",
-                                    format!("expected names like \"f1\", got {item}"),
-                                ))
-                            }
-                        }
-                    }
-                    v
-                }
-                Some(other) => {
-                    return Err(loc.err(
-                        "model",
-                        "responses",
-                        format!(
-                            "a paquad model takes a list of frequencies like [\"f1\", \"f2\"], got {}",
-                            other.type_str()
-                        ),
-                    ))
-                }
-            };
-            let mut frequencies = Vec::new();
-            for s in &list {
-                let k = s.strip_prefix('f').and_then(|n| n.parse::<usize>().ok()).filter(|&k| (1..=256).contains(&k));
-                match k {
-                    Some(k) if !frequencies.contains(&k) => frequencies.push(k),
-                    Some(_) => return Err(loc.err("model", "responses", format!("duplicate response {s:?}"))),
-                    None => {
-                        return Err(loc.err(
-                            "model",
-                            "responses",
-                            format!("unknown response {s:?} (expected f1, f2, ...)"),
-                        ))
-                    }
-                }
-            }
-            if frequencies.is_empty() {
-                return Err(loc.err("model", "responses", "needs at least one response"));
-            }
-            ModelSpec::Paquad { poses, frequencies }
-        }
-        "expression" => {
-            if raw.model.poses.is_some() {
-                return Err(loc.err("model", "poses", "an expression model has no poses"));
-            }
-            let table = match &raw.model.responses {
-                Some(toml::Value::Table(t)) => t.clone(),
-                Some(other) => {
-                    return Err(loc.err(
-                        "model",
-                        "responses",
-                        format!("an expression model takes a table name = \"formula\", got {}", other.type_str()),
-                    ))
-                }
-                None => {
-                    return Err(loc.err(
-                        "model",
-                        "responses",
-                        "an expression model needs responses = { name = \"formula\" }",
-                    ))
-                }
-            };
-            let mut responses = Vec::new();
-            for (k, v) in &table {
-                match v.as_str() {
-                    Some(f) => responses.push((k.clone(), f.to_string())),
-                    None => {
-                        return Err(loc.err(
-                            "model.responses",
-                            k,
-                            format!("formula must be a string, got {}", v.type_str()),
-                        ))
-                    }
-                }
-            }
-            if responses.is_empty() {
-                return Err(loc.err("model", "responses", "needs at least one response"));
-            }
-            ModelSpec::Expression { responses }
-        }
-        other => return Err(loc.err("model", "kind", format!("must be \"paquad\" or \"expression\", got {other:?}"))),
+fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result<StudyConfig, ConfigError> {
+    let name = validate_study(loc, &raw.study)?;
+    let model = validate_model(loc, text, &raw.model)?;
+    let parameters = validate_parameters(loc, model.as_ref(), &raw.parameters)?;
+    // The nominal design must make sense to the model (e.g. every pose reachable): a pose that
+    // is not is a mistake in the study file, not a failed sample.
+    let nominal: Vec<(String, f64)> = parameters.iter().map(|p| (p.name.clone(), p.nominal)).collect();
+    model.check(&nominal).map_err(|e| loc.model_err(e))?;
+    let responses = model.response_names();
+    let surrogate = validate_surrogate(loc, &raw.surrogate)?;
+    let design = validate_design(loc, &raw.design, &raw.surrogate, &surrogate, parameters.len())?;
+    let reliability = match &raw.reliability {
+        None => None,
+        Some(r) => Some(validate_reliability(loc, r, model.as_ref(), &responses, &parameters)?),
     };
+    let export = validate_export(loc, &raw.export)?;
+    Ok(StudyConfig {
+        path: path.to_path_buf(),
+        text: text.to_string(),
+        name,
+        seed: raw.study.seed,
+        description: raw.study.description.clone(),
+        model: StudyModel(model.into()),
+        responses,
+        parameters,
+        design,
+        surrogate,
+        reliability,
+        export,
+    })
+}
 
-    // [parameters]
-    let rp = &raw.parameters;
+/// `[study]`: the name must name a directory.
+fn validate_study(loc: &Locator, raw: &RawStudy) -> Result<String, ConfigError> {
+    let name = raw.name.trim().to_string();
+    if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
+        return Err(loc.err("study", "name", format!("must be a non-empty name without slashes, got {:?}", raw.name)));
+    }
+    Ok(name)
+}
+
+/// `[model]`: the registered kind named by `kind` parses its own table.
+fn validate_model(loc: &Locator, text: &str, raw: &toml::Table) -> Result<Box<dyn ModelSetup>, ConfigError> {
+    let kinds: Vec<String> = models::registry().iter().map(|k| format!("{:?}", k.name())).collect();
+    let name = match raw.get("kind") {
+        Some(toml::Value::String(s)) => s.as_str(),
+        Some(other) => return Err(loc.err("model", "kind", format!("must be a string, got {}", other.type_str()))),
+        None => return Err(loc.err("model", "", format!("missing field `kind` (one of {})", kinds.join(", ")))),
+    };
+    let kind = models::kind(name)
+        .ok_or_else(|| loc.err("model", "kind", format!("must be one of {}, got {name:?}", kinds.join(", "))))?;
+    kind.parse(text).map_err(|e| loc.model_err(e))
+}
+
+/// `[parameters]`: the varied parameters, their units, nominal values and distributions.
+fn validate_parameters(
+    loc: &Locator,
+    model: &dyn ModelSetup,
+    rp: &RawParameters,
+) -> Result<Vec<ParameterSpec>, ConfigError> {
     let rel = match rp.relative_range {
         Some(r) => {
             if !(r.is_finite() && r > 0.0 && r < 1.0) {
@@ -644,234 +547,184 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
         }
         None => 0.1,
     };
-    let is_paquad = matches!(model, ModelSpec::Paquad { .. });
-    let names: Vec<String> = match (&rp.include, is_paquad) {
+    let known = model.known_parameters();
+    let names: Vec<String> = match (&rp.include, &known) {
         (Some(list), _) => list.clone(),
-        (None, true) => TABLE3.iter().map(|p| p.name.to_string()).collect(),
-        (None, false) => rp.overrides.keys().cloned().collect(),
+        (None, Some(k)) => k.names.clone(),
+        (None, None) => rp.overrides.keys().cloned().collect(),
     };
     if names.is_empty() {
         return Err(loc.err("parameters", "include", "needs at least one parameter"));
     }
+    let is_known = |n: &str| known.as_ref().is_none_or(|k| k.names.iter().any(|m| m == n));
     for (i, n) in names.iter().enumerate() {
         if names[..i].contains(n) {
             return Err(loc.err("parameters", "include", format!("duplicate parameter {n:?}")));
         }
-        if is_paquad && design_parameter(n).is_none() {
+        if let (false, Some(k)) = (is_known(n), &known) {
             return Err(loc.err(
                 "parameters",
                 "include",
-                format!(
-                    "unknown parameter {n:?} (the Table 3 names are {})",
-                    TABLE3.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
-                ),
+                format!("unknown parameter {n:?} ({} are {})", k.label, k.names.join(", ")),
             ));
         }
     }
     for k in rp.overrides.keys() {
         if !names.contains(k) {
-            let why = if is_paquad && design_parameter(k).is_none() {
-                "unknown parameter"
-            } else {
-                "parameter not in `include`"
-            };
+            let why = if is_known(k) { "parameter not in `include`" } else { "unknown parameter" };
             return Err(loc.err(&format!("parameters.overrides.{k}"), "", format!("{why} {k:?}")));
         }
     }
     let mut parameters = Vec::new();
     for n in &names {
-        let section = format!("parameters.overrides.{n}");
         let o = rp.overrides.get(n).cloned().unwrap_or_default();
-        let t3 = TABLE3.iter().position(|p| p.name == n);
-        let t3 = if is_paquad { t3 } else { None };
-        for (k, v) in [
-            ("nominal", o.nominal),
-            ("lower", o.lower),
-            ("upper", o.upper),
-            ("mean", o.mean),
-            ("std_dev", o.std_dev),
-            ("relative_range", o.relative_range),
-        ] {
-            if let Some(v) = v {
-                if !v.is_finite() {
-                    return Err(loc.err(&section, k, format!("must be finite, got {v}")));
-                }
+        parameters.push(validate_parameter(loc, n, &o, model.parameter_info(n), rel)?);
+    }
+    Ok(parameters)
+}
+
+/// `[parameters.overrides.NAME]` of one parameter (`info`: what the model knows of it; `rel`:
+/// the default relative range).
+fn validate_parameter(
+    loc: &Locator,
+    n: &str,
+    o: &RawParameter,
+    info: models::ParameterInfo,
+    rel: f64,
+) -> Result<ParameterSpec, ConfigError> {
+    let section = format!("parameters.overrides.{n}");
+    for (k, v) in [
+        ("nominal", o.nominal),
+        ("lower", o.lower),
+        ("upper", o.upper),
+        ("mean", o.mean),
+        ("std_dev", o.std_dev),
+        ("relative_range", o.relative_range),
+    ] {
+        if let Some(v) = v {
+            if !v.is_finite() {
+                return Err(loc.err(&section, k, format!("must be finite, got {v}")));
             }
         }
-        let kind = o.distribution.clone().unwrap_or_else(|| "uniform".into());
-        let table_nominal = t3.map(|i| mechanism_design()[i]);
-        let (nominal, distribution) = match kind.as_str() {
-            "uniform" => {
-                if o.mean.is_some() || o.std_dev.is_some() {
-                    return Err(loc.err(
-                        &section,
-                        if o.mean.is_some() { "mean" } else { "std_dev" },
-                        "a uniform parameter takes lower/upper or relative_range, not mean/std_dev",
-                    ));
-                }
-                match (o.lower, o.upper) {
-                    (Some(lo), Some(hi)) => {
-                        if o.relative_range.is_some() {
-                            return Err(loc.err(
-                                &section,
-                                "relative_range",
-                                "give either lower/upper or relative_range, not both",
-                            ));
-                        }
-                        if lo >= hi {
-                            return Err(loc.err(
-                                &section,
-                                "lower",
-                                format!("lower must be < upper, got lower {lo} >= upper {hi}"),
-                            ));
-                        }
-                        let nom = o.nominal.or(table_nominal).unwrap_or(0.5 * (lo + hi));
-                        (nom, DistributionSpec::Uniform { lower: lo, upper: hi })
-                    }
-                    (Some(_), None) => return Err(loc.err(&section, "upper", "missing (lower is given)")),
-                    (None, Some(_)) => return Err(loc.err(&section, "lower", "missing (upper is given)")),
-                    (None, None) => {
-                        let nom = match o.nominal.or(table_nominal) {
-                            Some(v) => v,
-                            None => {
-                                return Err(loc.err(
-                                    &section,
-                                    "nominal",
-                                    format!(
-                                        "parameter {n:?} needs lower/upper, or a nominal value with a relative range"
-                                    ),
-                                ))
-                            }
-                        };
-                        let r = match o.relative_range {
-                            Some(r) if !(r > 0.0 && r < 1.0) => {
-                                return Err(loc.err(&section, "relative_range", format!("must be in (0, 1), got {r}")))
-                            }
-                            Some(r) => r,
-                            None => rel,
-                        };
-                        if nom == 0.0 {
-                            return Err(loc.err(
-                                &section,
-                                "nominal",
-                                "a relative range around a nominal value of 0 is empty: give lower/upper",
-                            ));
-                        }
-                        let (a, b) = (nom * (1.0 - r), nom * (1.0 + r));
-                        (nom, DistributionSpec::Uniform { lower: a.min(b), upper: a.max(b) })
-                    }
-                }
-            }
-            "normal" => {
-                if o.lower.is_some() || o.upper.is_some() || o.relative_range.is_some() {
-                    return Err(loc.err(
-                        &section,
-                        if o.lower.is_some() {
-                            "lower"
-                        } else if o.upper.is_some() {
-                            "upper"
-                        } else {
-                            "relative_range"
-                        },
-                        "a normal parameter takes mean/std_dev, not bounds",
-                    ));
-                }
-                let mean = match o.mean.or(o.nominal).or(table_nominal) {
-                    Some(m) => m,
-                    None => return Err(loc.err(&section, "mean", "missing")),
-                };
-                let sd = match o.std_dev {
-                    Some(s) => positive(loc, &section, "std_dev", s)?,
-                    None => return Err(loc.err(&section, "std_dev", "missing (a normal parameter needs std_dev)")),
-                };
-                (o.nominal.unwrap_or(mean), DistributionSpec::Normal { mean, std_dev: sd })
-            }
-            other => {
+    }
+    let kind = o.distribution.clone().unwrap_or_else(|| "uniform".into());
+    let (nominal, distribution) = match kind.as_str() {
+        "uniform" => uniform_parameter(loc, &section, n, o, info.nominal, rel)?,
+        "normal" => {
+            if o.lower.is_some() || o.upper.is_some() || o.relative_range.is_some() {
                 return Err(loc.err(
                     &section,
-                    "distribution",
-                    format!("must be \"uniform\" or \"normal\", got {other:?}"),
-                ))
+                    if o.lower.is_some() {
+                        "lower"
+                    } else if o.upper.is_some() {
+                        "upper"
+                    } else {
+                        "relative_range"
+                    },
+                    "a normal parameter takes mean/std_dev, not bounds",
+                ));
             }
-        };
-        if t3.is_some() {
-            // Table 3 parameters are dimensions of the structure (m): every value the design can
-            // take must be positive (a normal is sampled over its whole range, so its mean must be
-            // at least 6 standard deviations above 0, the coded range's edge being 3).
-            let (key, low) = match distribution {
-                DistributionSpec::Uniform { lower, .. } => (if o.lower.is_some() { "lower" } else { "nominal" }, lower),
-                DistributionSpec::Normal { mean, std_dev } => {
-                    (if o.mean.is_some() { "mean" } else { "std_dev" }, mean - 6.0 * std_dev)
-                }
+            let mean = match o.mean.or(o.nominal).or(info.nominal) {
+                Some(m) => m,
+                None => return Err(loc.err(&section, "mean", "missing")),
             };
-            if nominal <= 0.0 {
-                return Err(loc.err(
-                    &section,
-                    "nominal",
-                    format!("{n} is a dimension (m) and must be > 0, got {nominal}"),
-                ));
-            }
-            if low <= 0.0 {
-                return Err(loc.err(
-                    &section,
-                    key,
-                    format!("{n} is a dimension (m): its range must stay > 0, but it reaches {low}"),
-                ));
-            }
+            let sd = match o.std_dev {
+                Some(s) => positive(loc, &section, "std_dev", s)?,
+                None => return Err(loc.err(&section, "std_dev", "missing (a normal parameter needs std_dev)")),
+            };
+            (o.nominal.unwrap_or(mean), DistributionSpec::Normal { mean, std_dev: sd })
         }
-        let unit = o.unit.clone().unwrap_or_else(|| t3.map(|i| TABLE3[i].unit.to_string()).unwrap_or_default());
-        parameters.push(ParameterSpec { name: n.clone(), unit, nominal, distribution, table3: t3 });
-    }
-
-    // Every pose must be reachable by the nominal design (the mechanism file with the study's
-    // nominal values): a pose that is not is a mistake in the study file, not a failed sample.
-    if let ModelSpec::Paquad { poses, .. } = &model {
-        let mut mech = crate::mechanism::file::Mechanism::default();
-        for p in &parameters {
-            if let Some(i) = p.table3 {
-                let mut v = mech.design.to_array();
-                v[i] = p.nominal;
-                mech.design = crate::mechanism::file::Design::from_array(v);
-            }
-        }
-        let kin = mech.kinematics();
-        for (i, p) in poses.iter().enumerate() {
-            let pose = crate::kinematics::Pose::new(p.z, p.alpha, p.beta, p.gamma);
-            if let Err(e) = kin.solve(pose) {
-                return Err(loc.err(
-                    "model",
-                    "poses",
-                    format!(
-                        "pose {} [{}, {}, {}, {}] is unreachable by the nominal design: {e}",
-                        i + 1,
-                        p.z,
-                        p.alpha,
-                        p.beta,
-                        p.gamma
-                    ),
-                ));
-            }
-        }
-    }
-
-    // The responses, and the formulas' variables.
-    let responses = match &model {
-        ModelSpec::Paquad { poses, frequencies } => paquad_response_names(poses.len(), frequencies),
-        ModelSpec::Expression { responses } => {
-            if let Err(e) = ExpressionModel::new(&names, responses) {
-                let key = match &e {
-                    crate::models::expression::ExpressionError::Parse { response, .. }
-                    | crate::models::expression::ExpressionError::UnknownVariable { response, .. } => response.clone(),
-                    _ => String::new(),
-                };
-                return Err(loc.err("model.responses", &key, e.to_string()));
-            }
-            responses.iter().map(|(n, _)| n.clone()).collect()
+        other => {
+            return Err(loc.err(&section, "distribution", format!("must be \"uniform\" or \"normal\", got {other:?}")))
         }
     };
+    if let Some(what) = &info.positive {
+        // Every value the design can take must be positive (a normal is sampled over its whole
+        // range, so its mean must be at least 6 standard deviations above 0, the coded range's
+        // edge being 3).
+        let (key, low) = match distribution {
+            DistributionSpec::Uniform { lower, .. } => (if o.lower.is_some() { "lower" } else { "nominal" }, lower),
+            DistributionSpec::Normal { mean, std_dev } => {
+                (if o.mean.is_some() { "mean" } else { "std_dev" }, mean - 6.0 * std_dev)
+            }
+        };
+        if nominal <= 0.0 {
+            return Err(loc.err(&section, "nominal", format!("{n} is {what} and must be > 0, got {nominal}")));
+        }
+        if low <= 0.0 {
+            return Err(loc.err(
+                &section,
+                key,
+                format!("{n} is {what}: its range must stay > 0, but it reaches {low}"),
+            ));
+        }
+    }
+    let unit = o.unit.clone().or(info.unit).unwrap_or_default();
+    Ok(ParameterSpec { name: n.to_string(), unit, nominal, distribution, reference_variance: info.reference_variance })
+}
 
-    // [surrogate]
-    let rs = &raw.surrogate;
+/// A uniform parameter: bounds, or a relative range around the nominal value.
+fn uniform_parameter(
+    loc: &Locator,
+    section: &str,
+    n: &str,
+    o: &RawParameter,
+    model_nominal: Option<f64>,
+    rel: f64,
+) -> Result<(f64, DistributionSpec), ConfigError> {
+    if o.mean.is_some() || o.std_dev.is_some() {
+        return Err(loc.err(
+            section,
+            if o.mean.is_some() { "mean" } else { "std_dev" },
+            "a uniform parameter takes lower/upper or relative_range, not mean/std_dev",
+        ));
+    }
+    match (o.lower, o.upper) {
+        (Some(lo), Some(hi)) => {
+            if o.relative_range.is_some() {
+                return Err(loc.err(section, "relative_range", "give either lower/upper or relative_range, not both"));
+            }
+            if lo >= hi {
+                return Err(loc.err(section, "lower", format!("lower must be < upper, got lower {lo} >= upper {hi}")));
+            }
+            let nom = o.nominal.or(model_nominal).unwrap_or(0.5 * (lo + hi));
+            Ok((nom, DistributionSpec::Uniform { lower: lo, upper: hi }))
+        }
+        (Some(_), None) => Err(loc.err(section, "upper", "missing (lower is given)")),
+        (None, Some(_)) => Err(loc.err(section, "lower", "missing (upper is given)")),
+        (None, None) => {
+            let nom = match o.nominal.or(model_nominal) {
+                Some(v) => v,
+                None => {
+                    return Err(loc.err(
+                        section,
+                        "nominal",
+                        format!("parameter {n:?} needs lower/upper, or a nominal value with a relative range"),
+                    ))
+                }
+            };
+            let r = match o.relative_range {
+                Some(r) if !(r > 0.0 && r < 1.0) => {
+                    return Err(loc.err(section, "relative_range", format!("must be in (0, 1), got {r}")))
+                }
+                Some(r) => r,
+                None => rel,
+            };
+            if nom == 0.0 {
+                return Err(loc.err(
+                    section,
+                    "nominal",
+                    "a relative range around a nominal value of 0 is empty: give lower/upper",
+                ));
+            }
+            let (a, b) = (nom * (1.0 - r), nom * (1.0 + r));
+            Ok((nom, DistributionSpec::Uniform { lower: a.min(b), upper: a.max(b) }))
+        }
+    }
+}
+
+/// `[surrogate]`: the orders, in increasing order, and the selection.
+fn validate_surrogate(loc: &Locator, rs: &RawSurrogate) -> Result<SurrogateSpec, ConfigError> {
     let mut orders: Vec<u8> = Vec::new();
     for &o in rs.orders.as_deref().unwrap_or(&[1, 2]) {
         if !(1..=4).contains(&o) {
@@ -885,44 +738,35 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
     if orders.is_empty() {
         return Err(loc.err("surrogate", "orders", "needs at least one order"));
     }
-    let given_orders = orders.clone();
     orders.sort_unstable();
-    let selection = match rs.selection.as_deref().unwrap_or("paper") {
-        "paper" => SelectionKind::Paper,
-        "rmse" => SelectionKind::Rmse,
-        other => {
-            return Err(loc.err("surrogate", "selection", format!("must be \"paper\" or \"rmse\", got {other:?}")))
-        }
-    };
     let order = match rs.order {
         None => None,
-        Some(o) if o >= 1 && o <= 4 && orders.contains(&(o as u8)) => Some(o as u8),
+        Some(o) if (1..=4).contains(&o) && orders.contains(&(o as u8)) => Some(o as u8),
         Some(o) => {
             return Err(loc.err("surrogate", "order", format!("must be one of the fitted orders {orders:?}, got {o}")))
         }
     };
+    Ok(SurrogateSpec { orders, selection: rs.selection.unwrap_or(OrderSelection::Paper), order })
+}
 
-    // [design]
-    let rd = &raw.design;
-    let sampler = match rd.sampler.as_deref().unwrap_or("lhs") {
-        "lhs" => SamplerKind::Lhs,
-        "maximin" => SamplerKind::Maximin,
-        "correlation" => SamplerKind::Correlation,
-        other => {
-            return Err(loc.err(
-                "design",
-                "sampler",
-                format!("must be \"lhs\", \"maximin\" or \"correlation\", got {other:?}"),
-            ))
-        }
-    };
+/// `[design]`: the sampler and the size of every set (`rs`: the orders as the file gives them,
+/// which the explicit sizes follow).
+fn validate_design(
+    loc: &Locator,
+    rd: &RawDesign,
+    rs: &RawSurrogate,
+    surrogate: &SurrogateSpec,
+    dim: usize,
+) -> Result<DesignSpec, ConfigError> {
+    let sampler = rd.sampler.unwrap_or(SamplerKind::Lhs);
     let iterations = rd.iterations.unwrap_or(1000);
     if iterations == 0 && sampler != SamplerKind::Lhs {
         return Err(loc.err("design", "iterations", "must be > 0, got 0"));
     }
     let tf = positive(loc, "design", "train_factor", rd.train_factor.unwrap_or(2.0))?;
     let vf = positive(loc, "design", "validation_factor", rd.validation_factor.unwrap_or(1.0))?;
-    let dim = parameters.len();
+    let orders = &surrogate.orders;
+    let given_orders: Vec<u8> = rs.orders.as_deref().unwrap_or(&[1, 2]).iter().map(|&o| o as u8).collect();
     let sizes = |key: &str, given: &Option<Vec<usize>>, factor: f64| -> Result<Vec<usize>, ConfigError> {
         match given {
             Some(v) => {
@@ -973,76 +817,64 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
         let total = total.map_or_else(|| format!("more than {}", usize::MAX), |t| t.to_string());
         return Err(loc.err("design", key, format!("the design has {total} points; at most 100000000")));
     }
+    Ok(DesignSpec { sampler, iterations, sets })
+}
 
-    // [reliability]
-    let reliability = match &raw.reliability {
-        None => None,
-        Some(r) => {
-            let idx = match responses.iter().position(|n| *n == r.response) {
-                Some(i) => i,
-                None => {
-                    return Err(loc.err(
-                        "reliability",
-                        "response",
-                        format!(
-                            "unknown response {:?} (the model's responses are {})",
-                            r.response,
-                            responses.join(", ")
-                        ),
-                    ))
-                }
-            };
-            if !r.allowable.is_finite() {
-                return Err(loc.err("reliability", "allowable", format!("must be finite, got {}", r.allowable)));
-            }
-            let moments = match r.moments.as_deref().unwrap_or("distribution") {
-                "distribution" => MomentsSource::Distribution,
-                "table3" => {
-                    if let Some(p) = parameters.iter().find(|p| p.table3.is_none()) {
-                        return Err(loc.err(
-                            "reliability",
-                            "moments",
-                            format!("\"table3\" needs Table 3 parameters, but {:?} is not one", p.name),
-                        ));
-                    }
-                    MomentsSource::Table3
-                }
-                other => {
-                    return Err(loc.err(
-                        "reliability",
-                        "moments",
-                        format!("must be \"distribution\" or \"table3\", got {other:?}"),
-                    ))
-                }
-            };
-            let method = match r.method.as_deref().unwrap_or("exact") {
-                "exact" => MethodKind::Exact,
-                "fosm" => MethodKind::Fosm,
-                other => {
-                    return Err(loc.err(
-                        "reliability",
-                        "method",
-                        format!("must be \"exact\" or \"fosm\", got {other:?}"),
-                    ))
-                }
-            };
-            let mc = r.monte_carlo.unwrap_or(100_000);
-            if mc > 100_000_000 {
-                return Err(loc.err("reliability", "monte_carlo", format!("at most 100000000, got {mc}")));
-            }
-            Some(ReliabilitySpec {
-                response: r.response.clone(),
-                response_index: idx,
-                allowable: r.allowable,
-                moments,
-                method,
-                monte_carlo: mc,
-            })
+/// `[reliability]`: the response, f_allow, the input moments and the method.
+fn validate_reliability(
+    loc: &Locator,
+    r: &RawReliability,
+    model: &dyn ModelSetup,
+    responses: &[String],
+    parameters: &[ParameterSpec],
+) -> Result<ReliabilitySpec, ConfigError> {
+    let idx = responses.iter().position(|n| *n == r.response).ok_or_else(|| {
+        loc.err(
+            "reliability",
+            "response",
+            format!("unknown response {:?} (the model's responses are {})", r.response, responses.join(", ")),
+        )
+    })?;
+    if !r.allowable.is_finite() {
+        return Err(loc.err("reliability", "allowable", format!("must be finite, got {}", r.allowable)));
+    }
+    let moments_name = r.moments.clone().unwrap_or_else(|| "distribution".into());
+    let reference = model.reference_moments();
+    let moments = if moments_name == "distribution" {
+        MomentsSource::Distribution
+    } else if Some(moments_name.as_str()) == reference {
+        if let Some(p) = parameters.iter().find(|p| p.reference_variance.is_none()) {
+            return Err(loc.err(
+                "reliability",
+                "moments",
+                format!("{moments_name:?} needs parameters with reference moments, but {:?} has none", p.name),
+            ));
         }
+        MomentsSource::Reference
+    } else {
+        let allowed = match reference {
+            Some(name) => format!("\"distribution\" or {name:?}"),
+            None => "\"distribution\" (this model has no reference moments)".to_string(),
+        };
+        return Err(loc.err("reliability", "moments", format!("must be {allowed}, got {moments_name:?}")));
     };
+    let mc = r.monte_carlo.unwrap_or(100_000);
+    if mc > 100_000_000 {
+        return Err(loc.err("reliability", "monte_carlo", format!("at most 100000000, got {mc}")));
+    }
+    Ok(ReliabilitySpec {
+        response: r.response.clone(),
+        response_index: idx,
+        allowable: r.allowable,
+        moments,
+        moments_name,
+        method: r.method.unwrap_or(MomentMethod::Exact),
+        monte_carlo: mc,
+    })
+}
 
-    // [export]
-    let re = &raw.export;
+/// `[export]`: which ranked parameters are exported.
+fn validate_export(loc: &Locator, re: &RawExport) -> Result<ExportSpec, ConfigError> {
     if re.top.is_some() && re.min_index.is_some() {
         return Err(loc.err("export", "min_index", "give either top or min_index, not both"));
     }
@@ -1054,33 +886,7 @@ fn validate(path: &Path, text: &str, loc: &Locator, raw: RawStudyFile) -> Result
             return Err(loc.err("export", "min_index", format!("must be >= 0, got {m}")));
         }
     }
-    let ranking = match re.ranking.as_deref().unwrap_or("mean") {
-        "global" => RankingKind::Global,
-        "mean" => RankingKind::Mean,
-        "variance" => RankingKind::Variance,
-        other => {
-            return Err(loc.err(
-                "export",
-                "ranking",
-                format!("must be \"global\", \"mean\" or \"variance\", got {other:?}"),
-            ))
-        }
-    };
-
-    Ok(StudyConfig {
-        path: path.to_path_buf(),
-        text: text.to_string(),
-        name,
-        seed: raw.study.seed,
-        description: raw.study.description.clone(),
-        model,
-        responses,
-        parameters,
-        design: DesignSpec { sampler, iterations, sets },
-        surrogate: SurrogateSpec { orders, selection, order },
-        reliability,
-        export: ExportSpec { top: re.top, min_index: re.min_index, ranking },
-    })
+    Ok(ExportSpec { top: re.top, min_index: re.min_index, ranking: re.ranking.unwrap_or(RankBy::Mean) })
 }
 
 #[cfg(test)]
@@ -1167,11 +973,4 @@ mod tests {
         let e = parse(&bad).unwrap_err();
         assert_eq!(e.line, 6, "{e}");
     }
-}
-
-/// The 20 design values of the embedded mechanism file (the nominal values of PaQuad studies).
-fn mechanism_design() -> [f64; 20] {
-    use std::sync::OnceLock;
-    static DESIGN: OnceLock<[f64; 20]> = OnceLock::new();
-    *DESIGN.get_or_init(|| crate::mechanism::file::Mechanism::default().design.to_array())
 }

@@ -9,7 +9,7 @@
 
 use crate::doe::{sample, stream_seed, Criterion, DesignSpace, DoeError, Parameter, Sampler};
 
-use super::config::{SamplerKind, SetSpec, StudyConfig};
+use super::config::{SetSpec, StudyConfig};
 
 /// One set of design points.
 #[derive(Debug, Clone)]
@@ -52,15 +52,11 @@ pub fn design_space(cfg: &StudyConfig) -> Result<DesignSpace, DoeError> {
 
 /// The DoE sampler of a study.
 pub fn sampler(cfg: &StudyConfig) -> Sampler {
-    match cfg.design.sampler {
-        SamplerKind::Lhs => Sampler::Lhs,
-        SamplerKind::Maximin => Sampler::MaximinLhs { iterations: cfg.design.iterations },
-        SamplerKind::Correlation => Sampler::CorrelationReducedLhs { iterations: cfg.design.iterations },
-    }
+    cfg.design.sampler.with_iterations(cfg.design.iterations)
 }
 
 /// Stream number of a set (see the module docs).
-pub fn set_stream(spec: &SetSpec) -> u64 {
+pub(crate) fn set_stream(spec: &SetSpec) -> u64 {
     2 * spec.order as u64 + if spec.training { 0 } else { 1 }
 }
 

@@ -1,4 +1,5 @@
-//! Parallel evaluation of design points, streamed to a records file as they finish.
+//! Parallel evaluation of design points, streamed to a record sink (the records file) as they
+//! finish.
 //!
 //! One level of parallelism: rayon over design points in a pool of `threads` threads; the
 //! model runs sequentially inside each call. Each finished sample is appended to the records
@@ -15,7 +16,7 @@ use crate::io::progress::Progress;
 use crate::models::{EvalError, Model};
 
 use super::design::StudyDesign;
-use super::records::{Record, RecordsWriter, Status};
+use super::records::{Record, RecordSink, Status};
 
 /// Failure of the evaluation stage as a whole (single samples failing are recorded, not errors).
 #[derive(Debug, thiserror::Error)]
@@ -74,12 +75,12 @@ pub fn evaluate_point(model: &dyn Model, x: &[f64]) -> Result<Vec<f64>, EvalErro
 }
 
 /// Evaluate the design points `todo` (global indices) with `threads` threads, appending each
-/// record to `writer` as it finishes. `stop` ends the loop early (samples in flight finish).
+/// record to `sink` as it finishes (the records file, memory, ...). `stop` ends the loop early (samples in flight finish).
 pub fn evaluate(
     design: &StudyDesign,
     model: &dyn Model,
     todo: &[usize],
-    writer: &RecordsWriter,
+    sink: &dyn RecordSink,
     threads: usize,
     progress: &dyn Progress,
     stop: &AtomicBool,
@@ -113,9 +114,7 @@ pub fn evaluate(
                     }
                 }
             };
-            writer
-                .append(&rec)
-                .map_err(|e| EvaluateError::Write { path: writer.path().display().to_string(), source: e })?;
+            sink.put(&rec).map_err(|e| EvaluateError::Write { path: sink.name(), source: e })?;
             done.fetch_add(1, Ordering::Relaxed);
             progress.advance(1);
             Ok(())

@@ -3,12 +3,10 @@
 //! ([`analysis`]), and the results directory ([`results`], [`report`]).
 
 pub mod analysis;
-pub mod bench;
 pub mod config;
 pub mod design;
+pub mod error;
 pub mod evaluate;
-pub mod map;
-pub mod preview;
 pub mod records;
 pub mod report;
 pub mod results;

@@ -121,6 +121,49 @@ pub fn read(path: &Path) -> std::io::Result<ReadReport> {
     Ok(rep)
 }
 
+/// Where the evaluation puts each finished sample: the records file ([`RecordsWriter`]), memory
+/// ([`MemorySink`]) or anything else that can take a record from several threads at once.
+pub trait RecordSink: Sync {
+    /// Store one record (called from the evaluation threads, in completion order).
+    fn put(&self, r: &Record) -> std::io::Result<()>;
+    /// What to call the sink in an error message (a path).
+    fn name(&self) -> String;
+}
+
+impl RecordSink for RecordsWriter {
+    fn put(&self, r: &Record) -> std::io::Result<()> {
+        self.append(r)
+    }
+    fn name(&self) -> String {
+        self.path.display().to_string()
+    }
+}
+
+/// Records kept in memory (tests, and callers that want the samples without files).
+#[derive(Debug, Default)]
+pub struct MemorySink {
+    records: Mutex<Vec<Record>>,
+}
+
+impl MemorySink {
+    /// The records received, sorted by design index.
+    pub fn into_records(self) -> Vec<Record> {
+        let mut v = self.records.into_inner().unwrap_or_else(|p| p.into_inner());
+        v.sort_by_key(|r| r.index);
+        v
+    }
+}
+
+impl RecordSink for MemorySink {
+    fn put(&self, r: &Record) -> std::io::Result<()> {
+        self.records.lock().unwrap_or_else(|p| p.into_inner()).push(r.clone());
+        Ok(())
+    }
+    fn name(&self) -> String {
+        "memory".into()
+    }
+}
+
 /// Appends records to one records file from many threads; each record is one `write` of a
 /// whole line (no buffering in the process, so a line reaches the OS as soon as it is done).
 #[derive(Debug)]

@@ -3,42 +3,14 @@
 
 use std::fmt::Write;
 
-use super::analysis::Analysis;
+use std::path::Path;
+
+use crate::io::plots::{accuracy_by_order, file_name, predicted_vs_actual, sensitivity_bars};
+
+use super::analysis::{Analysis, AnalysisDetail};
 use super::config::StudyConfig;
 use super::design::StudyDesign;
 use super::records::{Record, Status};
-
-/// The paper's Table 4 (first natural frequency): RS, RAAE, RMAE, RMSE for orders 1..4.
-pub const PAPER_TABLE4: [[f64; 4]; 4] = [
-    [0.98898, 0.99985, 0.99985, 0.99984],
-    [0.01807, 0.00157, 0.00175, 0.0022],
-    [0.05898, 0.00789, 0.00676, 0.0107],
-    [0.02401, 0.00201, 0.00232, 0.00284],
-];
-
-/// The paper's Table 5 (first natural frequency): name, kappa, sigma (x 1e-3), epsilon.
-pub const PAPER_TABLE5: [(&str, f64, f64, f64); 20] = [
-    ("d_sc", 0.0024, 0.1057, 0.0017),
-    ("l_sd1", -0.0005, -0.003, 0.0004),
-    ("h_sd1", 0.0006, 0.1566, 0.0004),
-    ("b_sd1", -0.0006, 0.0005, 0.0005),
-    ("l_sd2", 0.0082, -0.0909, 0.0058),
-    ("h_sd2", 0.0041, -0.0892, 0.0029),
-    ("b_sd2", 0.0148, -0.0737, 0.0105),
-    ("l_b", 0.0019, 0.1608, 0.0013),
-    ("h_b", 0.0073, -0.0519, 0.0052),
-    ("b_b", 0.0449, -0.3417, 0.0318),
-    ("d_sj", 0.0684, -1.0789, 0.0483),
-    ("l_sj", 0.0011, -1.1146, 0.0008),
-    ("l_ip1", 0.0018, -0.0772, 0.0013),
-    ("h_ip1", 0.0107, 4.8707, 0.0076),
-    ("b_ip1", 0.0123, -0.2166, 0.0087),
-    ("l_ip2", 0.0884, -0.006, 0.0625),
-    ("h_ip2", 1.4142, -1.0022, 1.0),
-    ("b_ip2", 0.1063, -0.0094, 0.0752),
-    ("d_hj", 0.3499, -0.5964, 0.2474),
-    ("l_hj", 0.0007, 0.2139, 0.0005),
-];
 
 fn g(v: Option<f64>) -> String {
     match v {
@@ -80,10 +52,13 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         let _ = writeln!(s);
     }
 
+    let params: Vec<String> = cfg.parameters.iter().map(|p| p.name.clone()).collect();
+    let reference = cfg.model.reference(&params);
     let _ = writeln!(
         s,
         "## Accuracy of the response surfaces (Table 4)\n\nOn the validation sets. RMSE is the conventional sqrt(mean squared error); \
-         eq. (42) as printed is the spread of the responses, not an error. Paper: first natural frequency at pose I.\n"
+         eq. (42) as printed is the spread of the responses, not an error.{}\n",
+        reference.map(|r| format!(" {}", r.source)).unwrap_or_default()
     );
     for (resp, sel) in &a.selected {
         let fits: Vec<_> = a.fits.iter().filter(|f| &f.response == resp).collect();
@@ -92,14 +67,14 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
             "### {resp} (selected order: {})\n",
             sel.map(|o| o.to_string()).unwrap_or_else(|| "none".into())
         );
-        // The paper's Table 4 is for the first natural frequency (of the PaQuad model).
-        let paper = resp == "f1" && matches!(cfg.model, super::config::ModelSpec::Paquad { .. });
+        // The model's published accuracy table is of one response.
+        let paper = reference.filter(|r| r.response == resp);
         let mut head = "| metric (accepted level) |".to_string();
         let mut sep = "|---|".to_string();
         for f in &fits {
             let _ = write!(head, " order {} |", f.order);
             sep.push_str("---|");
-            if paper {
+            if paper.is_some() {
                 head.push_str(" paper |");
                 sep.push_str("---|");
             }
@@ -115,8 +90,8 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
             let mut line = format!("| {label} |");
             for f in &fits {
                 let _ = write!(line, " {} |", g(f.accuracy.as_ref().map(get)));
-                if paper {
-                    let _ = write!(line, " {} |", PAPER_TABLE4[k][(f.order - 1) as usize]);
+                if let Some(p) = &paper {
+                    let _ = write!(line, " {} |", p.accuracy[k][(f.order - 1) as usize]);
                 }
             }
             let _ = writeln!(s, "{line}");
@@ -124,7 +99,7 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         let mut line = "| points used (train / validation) |".to_string();
         for f in &fits {
             let _ = write!(line, " {} / {} |", f.n_train, f.n_validation);
-            if paper {
+            if paper.is_some() {
                 let _ = write!(line, " {} / {} |", 2 * f.n_terms, f.n_terms);
             }
         }
@@ -132,7 +107,7 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         let mut line = "| condition number, Q2 |".to_string();
         for f in &fits {
             let _ = write!(line, " {}, {} |", g(f.condition_number), g(f.q2));
-            if paper {
+            if paper.is_some() {
                 line.push_str(" |");
             }
         }
@@ -173,7 +148,9 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         );
         let _ = writeln!(s, "| parameter | kappa | sigma (x 1e-3) | epsilon (46) | epsilon mean | rank | paper kappa | paper sigma (x 1e-3) | paper epsilon |\n|---|---|---|---|---|---|---|---|---|");
         for r in &sen.rows {
-            let paper = PAPER_TABLE5.iter().find(|p| p.0 == r.parameter && sen.response == "f1");
+            let paper = reference
+                .filter(|p| p.response == sen.response)
+                .and_then(|p| p.sensitivity.iter().find(|p| p.0 == r.parameter));
             let (pk, ps, pe) = match paper {
                 Some(p) => (format!("{}", p.1), format!("{}", p.2), format!("{}", p.3)),
                 None => ("-".into(), "-".into(), "-".into()),
@@ -192,4 +169,42 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         let _ = writeln!(s, "\nExported design variables ({}): {}\n", sen.ranking, sen.exported.join(", "));
     }
     s
+}
+
+/// All plots of an analysis into `dir` (created): `accuracy_<response>.svg`,
+/// `predicted_<response>.svg` (selected order), `sensitivity_<response>.svg`.
+pub fn write_plots(dir: &Path, a: &Analysis, d: &AnalysisDetail) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    for (resp, sel) in &a.selected {
+        let rows: Vec<(u8, [f64; 4])> = a
+            .fits
+            .iter()
+            .filter(|f| &f.response == resp)
+            .filter_map(|f| f.accuracy.map(|x| (f.order, [x.rs, x.raae, x.rmae, x.rmse])))
+            .collect();
+        accuracy_by_order(&dir.join(format!("accuracy_{}.svg", file_name(resp))), resp, &rows)?;
+        if let Some(o) = sel {
+            if let Some(k) = a.fits.iter().position(|f| &f.response == resp && f.order == *o) {
+                predicted_vs_actual(
+                    &dir.join(format!("predicted_{}.svg", file_name(resp))),
+                    &format!("{resp}, order {o}: validation set"),
+                    &d.validation[k],
+                )?;
+            }
+        }
+    }
+    if let Some(s) = &a.sensitivity {
+        let names: Vec<String> = s.rows.iter().map(|r| r.parameter.clone()).collect();
+        sensitivity_bars(
+            &dir.join(format!("sensitivity_{}.svg", file_name(&s.response))),
+            &format!("Sensitivity of {} ({} moments)", s.response, s.method),
+            &names,
+            &[
+                ("epsilon, eq. (46)", s.rows.iter().map(|r| r.epsilon).collect()),
+                ("|kappa| / max", s.rows.iter().map(|r| r.epsilon_mean).collect()),
+                ("|sigma| / max", s.rows.iter().map(|r| r.epsilon_variance).collect()),
+            ],
+        )?;
+    }
+    Ok(())
 }

@@ -22,29 +22,16 @@ use sha2::{Digest, Sha256};
 use crate::doe::Criterion;
 use crate::io::progress::Progress;
 use crate::io::tables::{atomic_write_bytes, Table};
-use crate::models::expression::ExpressionModel;
-use crate::models::paquad::{PaquadConfig, PaquadModel};
 use crate::models::Model;
 
 use super::analysis::{analyze, Analysis, AnalysisDetail};
-use super::config::{ModelSpec, StudyConfig};
+use super::config::StudyConfig;
 use super::design::StudyDesign;
 use super::evaluate::{evaluate, EvaluateError};
 use super::records::{self, part_path, Record, RecordsWriter, Status};
 
-/// Errors of the study pipeline: bad input (exit code 2) or a failure (exit code 1).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum StudyError {
-    /// Bad input: a file, directory or setting the user gave.
-    #[error("{0}")]
-    Input(String),
-    /// Internal or numerical failure, or I/O on the results.
-    #[error("{0}")]
-    Failure(String),
-    /// Stopped before the end; the message says how to resume.
-    #[error("{0}")]
-    Interrupted(String),
-}
+use super::error::{inconsistent, io_err};
+pub use super::error::{ResumePoint, StudyError};
 
 /// Options of `paquad run`.
 #[derive(Debug, Clone)]
@@ -157,48 +144,40 @@ pub fn sha256_hex(text: &str) -> String {
     Sha256::digest(text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// The model of a study.
+/// The model of a study, built by its kind from the varied parameters.
 pub fn build_model(cfg: &StudyConfig) -> Result<Box<dyn Model>, StudyError> {
-    match &cfg.model {
-        ModelSpec::Expression { responses } => {
-            let names: Vec<String> = cfg.parameters.iter().map(|p| p.name.clone()).collect();
-            Ok(Box::new(ExpressionModel::new(&names, responses).map_err(|e| StudyError::Input(e.to_string()))?))
-        }
-        ModelSpec::Paquad { poses, frequencies } => {
-            let varied = cfg.parameters.iter().map(|p| p.table3.expect("validated Table 3 name")).collect();
-            Ok(Box::new(PaquadModel::new(PaquadConfig {
-                poses: poses.clone(),
-                frequencies: frequencies.clone(),
-                varied,
-                base: crate::mechanism::file::Mechanism::default().design.to_array(),
-                mechanism: crate::mechanism::file::Mechanism::default(),
-            })))
-        }
-    }
+    cfg.model.build(&cfg.nominal_parameters()).map_err(|e| StudyError::Model {
+        study: cfg.path.clone(),
+        message: match e {
+            crate::models::ModelConfigError::Toml(e) => e.message().to_string(),
+            crate::models::ModelConfigError::Field { key, message, .. } => format!("{key}: {message}"),
+        },
+    })
 }
 
 fn io_fail(path: &Path, e: impl std::fmt::Display) -> StudyError {
-    StudyError::Failure(format!("{}: {e}", path.display()))
+    io_err(path, e)
 }
 
 /// Read `manifest.json` of a results directory.
 pub fn read_manifest(dir: &Path) -> Result<Manifest, StudyError> {
     let p = dir.join("manifest.json");
     let text = std::fs::read_to_string(&p)
-        .map_err(|e| StudyError::Input(format!("{}: not a results directory ({e})", p.display())))?;
-    serde_json::from_str(&text).map_err(|e| StudyError::Input(format!("{}: invalid manifest: {e}", p.display())))
+        .map_err(|e| StudyError::Unreadable { path: p.clone(), reason: format!("not a results directory ({e})") })?;
+    serde_json::from_str(&text)
+        .map_err(|e| StudyError::Unreadable { path: p.clone(), reason: format!("invalid manifest: {e}") })
 }
 
 fn write_manifest(dir: &Path, m: &Manifest) -> Result<(), StudyError> {
     let p = dir.join("manifest.json");
     let mut text = serde_json::to_string_pretty(m).map_err(|e| io_fail(&p, e))?;
     text.push('\n');
-    atomic_write_bytes(&p, text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))
+    atomic_write_bytes(&p, text.as_bytes()).map_err(|e| io_err(&p, e))
 }
 
 /// All records of a results directory (every `records/part-*.jsonl`), one per design point in
 /// design order (`None`: not evaluated), and the number of lines dropped.
-pub fn collect_records(
+pub(crate) fn collect_records(
     dir: &Path,
     design: &StudyDesign,
     n_responses: usize,
@@ -208,7 +187,7 @@ pub fn collect_records(
 }
 
 /// Files `records/{prefix}K-of-N{suffix}` of a results directory, sorted, with (K, N).
-pub fn list_records(dir: &Path, prefix: &str, suffix: &str) -> Vec<(PathBuf, usize, usize)> {
+pub(crate) fn list_records(dir: &Path, prefix: &str, suffix: &str) -> Vec<(PathBuf, usize, usize)> {
     let mut out = Vec::new();
     if let Ok(rd) = std::fs::read_dir(dir.join("records")) {
         for e in rd.flatten() {
@@ -229,7 +208,7 @@ pub fn list_records(dir: &Path, prefix: &str, suffix: &str) -> Vec<(PathBuf, usi
 
 /// The records of these files, one slot per design point (first valid record wins), and the
 /// number of dropped lines.
-pub fn read_records(
+pub(crate) fn read_records(
     files: &[PathBuf],
     design: &StudyDesign,
     n_responses: usize,
@@ -240,26 +219,23 @@ pub fn read_records(
         let rep = records::read(f).map_err(|e| io_fail(f, e))?;
         dropped += rep.corrupt_lines + rep.torn_tail as usize;
         for r in rep.records {
-            let (set, x) = design.point(r.index).ok_or_else(|| {
-                StudyError::Input(format!("{}: record {} is outside the design of this study", f.display(), r.index))
-            })?;
+            let (set, x) = design
+                .point(r.index)
+                .ok_or_else(|| inconsistent(f, format!("record {} is outside the design of this study", r.index)))?;
             let same = set.spec.name == r.set
                 && r.x.len() == x.len()
                 && r.x.iter().zip(x).all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs().max(1e-300));
             if !same {
-                return Err(StudyError::Input(format!(
-                    "{}: record {} does not match the design of this study file and seed",
-                    f.display(),
-                    r.index
-                )));
+                return Err(inconsistent(
+                    f,
+                    format!("record {} does not match the design of this study file and seed", r.index),
+                ));
             }
             if r.status == Status::Ok && r.y.len() != n_responses {
-                return Err(StudyError::Input(format!(
-                    "{}: record {} has {} responses, the study has {n_responses}",
-                    f.display(),
-                    r.index,
-                    r.y.len()
-                )));
+                return Err(inconsistent(
+                    f,
+                    format!("record {} has {} responses, the study has {n_responses}", r.index, r.y.len()),
+                ));
             }
             let slot = &mut out[r.index];
             if slot.is_none() {
@@ -358,7 +334,7 @@ impl PartWork<'_> {
     fn evaluate(
         &self,
         label: &str,
-        resume: &str,
+        resume: &ResumePoint,
         threads: usize,
         progress: &dyn Progress,
         stop: &AtomicBool,
@@ -373,10 +349,8 @@ impl PartWork<'_> {
         let _ = writer.sync();
         match res {
             Ok(s) => Ok(s.seconds),
-            Err(EvaluateError::Interrupted { done }) => {
-                Err(StudyError::Interrupted(format!("interrupted after {done} new samples; continue with `{resume}`")))
-            }
-            Err(e) => Err(StudyError::Failure(e.to_string())),
+            Err(EvaluateError::Interrupted { done }) => Err(StudyError::Interrupted { done, resume: resume.clone() }),
+            Err(e) => Err(StudyError::Evaluation(e.to_string())),
         }
     }
 }
@@ -419,10 +393,10 @@ pub fn run(
     let dir = &opts.out;
     let (k, n) = opts.shard;
     if n == 0 || k >= n {
-        return Err(StudyError::Input(format!("--shard {k}/{n}: K must be in 0..N")));
+        return Err(StudyError::BadShard { k, n });
     }
     if dir.exists() && !dir.is_dir() {
-        return Err(StudyError::Input(format!("{}: exists and is not a directory", dir.display())));
+        return Err(StudyError::NotADirectory(dir.clone()));
     }
     if n > 1 {
         return run_shard(cfg, opts, progress, stop);
@@ -430,7 +404,8 @@ pub fn run(
     // Everything that can reject the input comes before the directory is touched (so that a bad
     // study never clears an existing directory, even with --force).
     let t = Instant::now();
-    let design = StudyDesign::build(cfg).map_err(|e| StudyError::Input(format!("{}: {e}", cfg.path.display())))?;
+    let design =
+        StudyDesign::build(cfg).map_err(|e| StudyError::Design { study: cfg.path.clone(), message: e.to_string() })?;
     let design_seconds = t.elapsed().as_secs_f64();
     let model = build_model(cfg)?;
     let exists_nonempty = dir.exists() && !is_empty_dir(dir);
@@ -439,40 +414,27 @@ pub fn run(
             match read_manifest(dir) {
                 Ok(m) => {
                     if m.study_sha256 != sha256_hex(&cfg.text) || m.seed != cfg.seed {
-                        return Err(StudyError::Input(format!(
-                            "{}: made by another study file or seed (manifest {} seed {}, this study {} seed {}); not resuming",
-                            dir.display(),
-                            &m.study_sha256[..12.min(m.study_sha256.len())],
-                            m.seed,
-                            &sha256_hex(&cfg.text)[..12],
-                            cfg.seed
-                        )));
+                        return Err(StudyError::OtherStudy {
+                            dir: dir.clone(),
+                            found_sha: m.study_sha256,
+                            found_seed: m.seed,
+                            sha: sha256_hex(&cfg.text),
+                            seed: cfg.seed,
+                        });
                     }
                 }
-                Err(_) => {
-                    return Err(StudyError::Input(format!(
-                        "{}: not empty and has no manifest.json: not a results directory of this study; not resuming",
-                        dir.display()
-                    )))
-                }
+                Err(_) => return Err(StudyError::NoManifest(dir.clone())),
             }
         } else if opts.force {
             if !dir.join("manifest.json").exists() && !dir.join("records").exists() {
-                return Err(StudyError::Input(format!(
-                    "{}: not empty and not a paquad results directory; refusing to clear it even with --force",
-                    dir.display()
-                )));
+                return Err(StudyError::ForeignDirectory(dir.clone()));
             }
             clear_outputs(dir)?;
         } else {
-            return Err(StudyError::Input(format!(
-                "{}: results directory exists and is not empty (use --force to overwrite, --resume to continue)",
-                dir.display()
-            )));
+            return Err(StudyError::DirectoryNotEmpty(dir.clone()));
         }
     }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| StudyError::Input(format!("{}: cannot create the results directory: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(|e| StudyError::CreateDir { path: dir.clone(), reason: e.to_string() })?;
 
     let mut timings = Timings { design: design_seconds, ..Default::default() };
 
@@ -483,10 +445,11 @@ pub fn run(
     if !dir.join("manifest.json").exists() {
         write_manifest(dir, &manifest_for(cfg, &design, &recs, opts.threads, n, dropped, timings.clone(), false))?;
     }
-    atomic_write_bytes(&dir.join("study.toml"), cfg.text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))?;
+    let study_copy = dir.join("study.toml");
+    atomic_write_bytes(&study_copy, cfg.text.as_bytes()).map_err(|e| io_err(&study_copy, e))?;
 
     // Evaluate what is missing of this shard (global index i belongs to shard i mod N).
-    let resume = format!("paquad run {} --out {} --resume", cfg.path.display(), dir.display());
+    let resume = ResumePoint { study: cfg.path.clone(), out: dir.clone(), shard: None };
     let part = part_path(dir, k, n);
     let todo = PartWork { design: &design, model: model.as_ref(), recs: &recs, k, n, part: &part };
     timings.evaluation = todo.evaluate("evaluating", &resume, opts.threads, progress, stop)?;
@@ -503,12 +466,11 @@ pub fn run(
     let recs: Vec<Record> = recs.into_iter().map(|r| r.expect("complete")).collect();
     let m = finish(cfg, &design, &recs, dir, opts.threads, n, dropped, timings, t_all)?;
     if m.n_ok == 0 && m.n_points > 0 {
-        return Err(StudyError::Failure(format!(
-            "all {} samples failed (first error: {}); the results in {} hold the failures only",
-            m.n_points,
-            m.failed_samples.first().map(|f| f.error.as_str()).unwrap_or("?"),
-            dir.display()
-        )));
+        return Err(StudyError::AllFailed {
+            n: m.n_points,
+            first_error: m.failed_samples.first().map(|f| f.error.clone()).unwrap_or_else(|| "?".into()),
+            dir: dir.clone(),
+        });
     }
     Ok(m)
 }
@@ -526,7 +488,7 @@ fn finish(
     mut timings: Timings,
     t_all: Instant,
 ) -> Result<Manifest, StudyError> {
-    let (analysis, detail) = analyze(cfg, design, recs).map_err(StudyError::Input)?;
+    let (analysis, detail) = analyze(cfg, design, recs).map_err(StudyError::Analysis)?;
     timings.fitting = detail.fit_seconds;
     timings.sensitivity = detail.sensitivity_seconds;
     let t = Instant::now();
@@ -550,35 +512,36 @@ pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>) -> Result<Manif
         None => {
             let manifest = read_manifest(dir)?;
             let text = std::fs::read_to_string(&study_path)
-                .map_err(|e| StudyError::Input(format!("{}: {e}", study_path.display())))?;
+                .map_err(|e| StudyError::Unreadable { path: study_path.clone(), reason: e.to_string() })?;
             if sha256_hex(&text) != manifest.study_sha256 {
-                return Err(StudyError::Input(format!(
-                    "{}: does not match the hash in manifest.json",
-                    study_path.display()
-                )));
+                return Err(inconsistent(&study_path, "does not match the hash in manifest.json"));
             }
             (manifest.threads, manifest.shards)
         }
     };
-    let mut cfg = StudyConfig::load(&study_path).map_err(|e| StudyError::Input(e.to_string()))?;
-    let design = StudyDesign::build(&cfg).map_err(|e| StudyError::Input(e.to_string()))?;
+    let mut cfg = StudyConfig::load(&study_path)?;
+    let design = StudyDesign::build(&cfg).map_err(|e| StudyError::Analysis(e.to_string()))?;
     if let Some(o) = override_cfg {
         for order in &o.surrogate.orders {
             if !cfg.surrogate.orders.contains(order) {
-                return Err(StudyError::Input(format!(
-                    "{}: [surrogate] orders: order {order} was not evaluated in {} (evaluated: {:?})",
-                    o.path.display(),
-                    dir.display(),
-                    cfg.surrogate.orders
-                )));
+                return Err(StudyError::Override {
+                    study: o.path.clone(),
+                    reason: format!(
+                        "[surrogate] orders: order {order} was not evaluated in {} (evaluated: {:?})",
+                        dir.display(),
+                        cfg.surrogate.orders
+                    ),
+                });
             }
         }
         if o.responses != cfg.responses || o.parameters != cfg.parameters {
-            return Err(StudyError::Input(format!(
-                "{}: its model or parameters differ from the study in {}; --study may change only [surrogate], [reliability] and [export]",
-                o.path.display(),
-                dir.display()
-            )));
+            return Err(StudyError::Override {
+                study: o.path.clone(),
+                reason: format!(
+                    "its model or parameters differ from the study in {}; it may change only [surrogate], [reliability] and [export]",
+                    dir.display()
+                ),
+            });
         }
         cfg.surrogate = o.surrogate.clone();
         cfg.reliability = o.reliability.clone();
@@ -587,17 +550,13 @@ pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>) -> Result<Manif
     let (recs, dropped) = collect_records(dir, &design, cfg.responses.len())?;
     let missing: Vec<usize> = recs.iter().enumerate().filter(|(_, r)| r.is_none()).map(|(i, _)| i).collect();
     if !missing.is_empty() {
-        return Err(StudyError::Input(format!(
-            "{}: {} of {} samples are missing (first: {}{}); finish the run with --resume",
-            dir.display(),
-            missing.len(),
-            recs.len(),
-            missing[0],
-            match sharded {
-                Some(n) => format!(", of part-{}-of-{n}", missing[0] % n),
-                None => String::new(),
-            }
-        )));
+        return Err(StudyError::Incomplete {
+            dir: dir.to_path_buf(),
+            missing: missing.len(),
+            total: recs.len(),
+            first: missing[0],
+            part: sharded.map(|n| (missing[0] % n, n)),
+        });
     }
     let recs: Vec<Record> = recs.into_iter().map(|r| r.expect("complete")).collect();
     let timings = Timings { evaluation: 0.0, ..Default::default() };
@@ -615,7 +574,7 @@ fn shard_study_path(dir: &Path, k: usize, n: usize) -> PathBuf {
 fn write_json(p: &Path, m: &Manifest) -> Result<(), StudyError> {
     let mut text = serde_json::to_string_pretty(m).map_err(|e| io_fail(p, e))?;
     text.push('\n');
-    atomic_write_bytes(p, text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))
+    atomic_write_bytes(p, text.as_bytes()).map_err(|e| io_err(p, e))
 }
 
 /// Shard K of N (N > 1): evaluates the design points i with i mod N = K into
@@ -635,26 +594,23 @@ fn run_shard(
     // Everything already in the directory must come from this study, seed and sharding.
     if let Ok(m) = read_manifest(dir) {
         if m.study_sha256 != sha || m.seed != cfg.seed {
-            return Err(StudyError::Input(format!(
-                "{}: made by another study file or seed; not adding a shard",
-                dir.display()
-            )));
+            return Err(inconsistent(dir, "made by another study file or seed; not adding a shard"));
         }
     }
     for (p, _, pn) in list_records(dir, "manifest-", ".json") {
         let text = std::fs::read_to_string(&p).map_err(|e| io_fail(&p, e))?;
         let m: Manifest = serde_json::from_str(&text)
-            .map_err(|e| StudyError::Input(format!("{}: invalid shard manifest: {e}", p.display())))?;
+            .map_err(|e| StudyError::Unreadable { path: p.clone(), reason: format!("invalid shard manifest: {e}") })?;
         if m.study_sha256 != sha || m.seed != cfg.seed {
-            return Err(StudyError::Input(format!("{}: a shard of another study file or seed", p.display())));
+            return Err(inconsistent(&p, "a shard of another study file or seed"));
         }
         if pn != n {
-            return Err(StudyError::Input(format!("{}: a shard of another sharding (N = {pn}, not {n})", p.display())));
+            return Err(inconsistent(&p, format!("a shard of another sharding (N = {pn}, not {n})")));
         }
     }
     for (p, _, pn) in list_records(dir, "part-", ".jsonl") {
         if pn != n {
-            return Err(StudyError::Input(format!("{}: records of another sharding (N = {pn}, not {n})", p.display())));
+            return Err(inconsistent(&p, format!("records of another sharding (N = {pn}, not {n})")));
         }
     }
     let own = part_path(dir, k, n);
@@ -668,19 +624,17 @@ fn run_shard(
                 }
             }
         } else if !opts.resume {
-            return Err(StudyError::Input(format!(
-                "{}: shard {k}/{n} exists (use --resume to continue it, --force to redo it)",
-                own.display()
-            )));
+            return Err(StudyError::ShardExists { path: own, k, n });
         }
     }
     std::fs::create_dir_all(dir.join("records"))
-        .map_err(|e| StudyError::Input(format!("{}: cannot create the results directory: {e}", dir.display())))?;
+        .map_err(|e| StudyError::CreateDir { path: dir.clone(), reason: e.to_string() })?;
     let t = Instant::now();
-    let design = StudyDesign::build(cfg).map_err(|e| StudyError::Input(format!("{}: {e}", cfg.path.display())))?;
+    let design =
+        StudyDesign::build(cfg).map_err(|e| StudyError::Design { study: cfg.path.clone(), message: e.to_string() })?;
     let mut timings = Timings { design: t.elapsed().as_secs_f64(), ..Default::default() };
     let model = build_model(cfg)?;
-    atomic_write_bytes(&own_study, cfg.text.as_bytes()).map_err(|e| StudyError::Failure(e.to_string()))?;
+    atomic_write_bytes(&own_study, cfg.text.as_bytes()).map_err(|e| io_err(&own_study, e))?;
     let (recs, dropped) = read_records(std::slice::from_ref(&own), &design, cfg.responses.len())?;
     let shard_manifest = |recs: &[Option<Record>], dropped, timings: Timings| {
         let mut m = manifest_for(cfg, &design, recs, opts.threads, n, dropped, timings, false);
@@ -689,7 +643,7 @@ fn run_shard(
         m
     };
     write_json(&own_manifest, &shard_manifest(&recs, dropped, timings.clone()))?;
-    let resume = format!("paquad run {} --out {} --shard {k}/{n} --resume", cfg.path.display(), dir.display());
+    let resume = ResumePoint { study: cfg.path.clone(), out: dir.clone(), shard: Some((k, n)) };
     let todo = PartWork { design: &design, model: model.as_ref(), recs: &recs, k, n, part: &own };
     timings.evaluation = todo.evaluate(&format!("shard {k}/{n}"), &resume, opts.threads, progress, stop)?;
     let (recs, dropped) = read_records(std::slice::from_ref(&own), &design, cfg.responses.len())?;
@@ -708,39 +662,40 @@ fn combine_shards(dir: &Path) -> Result<Option<usize>, StudyError> {
     }
     let ns: std::collections::BTreeSet<usize> = manifests.iter().map(|m| m.2).collect();
     if ns.len() > 1 {
-        return Err(StudyError::Input(format!("{}: parts of different shardings (N = {ns:?})", dir.display())));
+        return Err(inconsistent(dir, format!("parts of different shardings (N = {ns:?})")));
     }
     let n = *ns.iter().next().expect("non-empty");
     let have: Vec<usize> = manifests.iter().map(|m| m.1).collect();
     let missing: Vec<String> = (0..n).filter(|k| !have.contains(k)).map(|k| format!("part-{k}-of-{n}")).collect();
     if !missing.is_empty() {
-        return Err(StudyError::Input(format!("{}: missing parts: {}", dir.display(), missing.join(", "))));
+        return Err(inconsistent(dir, format!("missing parts: {}", missing.join(", "))));
     }
     let extra: Vec<String> = have.iter().filter(|&&k| k >= n).map(|k| format!("part-{k}-of-{n}")).collect();
     if !extra.is_empty() {
-        return Err(StudyError::Input(format!("{}: parts outside 0..{n}: {}", dir.display(), extra.join(", "))));
+        return Err(inconsistent(dir, format!("parts outside 0..{n}: {}", extra.join(", "))));
     }
     let mut first: Option<(String, u64)> = None;
     for (p, k, _) in &manifests {
         let text = std::fs::read_to_string(p).map_err(|e| io_fail(p, e))?;
         let m: Manifest = serde_json::from_str(&text)
-            .map_err(|e| StudyError::Input(format!("{}: invalid shard manifest: {e}", p.display())))?;
+            .map_err(|e| StudyError::Unreadable { path: p.clone(), reason: format!("invalid shard manifest: {e}") })?;
         match &first {
             None => first = Some((m.study_sha256.clone(), m.seed)),
             Some((sha, seed)) => {
                 if &m.study_sha256 != sha || m.seed != *seed {
-                    return Err(StudyError::Input(format!("{}: part {k} of another study file or seed", p.display())));
+                    return Err(inconsistent(p, format!("part {k} of another study file or seed")));
                 }
             }
         }
         let st = shard_study_path(dir, *k, n);
-        let text = std::fs::read_to_string(&st).map_err(|e| StudyError::Input(format!("{}: {e}", st.display())))?;
+        let text = std::fs::read_to_string(&st)
+            .map_err(|e| StudyError::Unreadable { path: st.clone(), reason: e.to_string() })?;
         if sha256_hex(&text) != m.study_sha256 {
-            return Err(StudyError::Input(format!("{}: does not match its shard manifest", st.display())));
+            return Err(inconsistent(&st, "does not match its shard manifest"));
         }
         if *k == 0 {
-            atomic_write_bytes(&dir.join("study.toml"), text.as_bytes())
-                .map_err(|e| StudyError::Failure(e.to_string()))?;
+            let copy = dir.join("study.toml");
+            atomic_write_bytes(&copy, text.as_bytes()).map_err(|e| io_err(&copy, e))?;
         }
     }
     Ok(Some(n))
@@ -749,18 +704,18 @@ fn combine_shards(dir: &Path) -> Result<Option<usize>, StudyError> {
 /// Read `analysis.json` of a results directory.
 pub fn read_analysis(dir: &Path) -> Result<Analysis, StudyError> {
     let p = dir.join("analysis.json");
-    let text = std::fs::read_to_string(&p).map_err(|e| {
-        StudyError::Input(format!("{}: no analysis in this directory ({e}); run `paquad analyze` first", p.display()))
-    })?;
-    serde_json::from_str(&text).map_err(|e| StudyError::Input(format!("{}: invalid analysis: {e}", p.display())))
+    let text =
+        std::fs::read_to_string(&p).map_err(|e| StudyError::NoAnalysis { path: p.clone(), reason: e.to_string() })?;
+    serde_json::from_str(&text)
+        .map_err(|e| StudyError::Unreadable { path: p.clone(), reason: format!("invalid analysis: {e}") })
 }
 
 fn tw(e: crate::io::tables::TableError) -> StudyError {
-    StudyError::Failure(e.to_string())
+    StudyError::Output(e.to_string())
 }
 
 /// Write the tables, the analysis, the report and the plots.
-pub fn write_outputs(
+pub(crate) fn write_outputs(
     cfg: &StudyConfig,
     design: &StudyDesign,
     recs: &[Record],
@@ -911,11 +866,11 @@ pub fn write_outputs(
     }
 
     // analysis.json, report, plots
-    let mut json = serde_json::to_string_pretty(analysis).map_err(|e| StudyError::Failure(e.to_string()))?;
+    let mut json = serde_json::to_string_pretty(analysis).map_err(|e| StudyError::Output(e.to_string()))?;
     json.push('\n');
     atomic_write_bytes(&dir.join("analysis.json"), json.as_bytes()).map_err(tw)?;
     let report = super::report::report(cfg, design, recs, analysis);
     atomic_write_bytes(&dir.join("report.md"), report.as_bytes()).map_err(tw)?;
-    crate::io::plots::write_plots(&dir.join("plots"), analysis, detail).map_err(StudyError::Failure)?;
+    super::report::write_plots(&dir.join("plots"), analysis, detail).map_err(StudyError::Output)?;
     Ok(())
 }

@@ -26,7 +26,7 @@ pub fn max_abs_correlation(points: &[Vec<f64>]) -> f64 {
 }
 
 /// Pearson correlation matrix of the columns of `points`.
-pub fn correlation_matrix(points: &[Vec<f64>]) -> Vec<Vec<f64>> {
+pub(crate) fn correlation_matrix(points: &[Vec<f64>]) -> Vec<Vec<f64>> {
     let n = points.len();
     let d = if n == 0 { 0 } else { points[0].len() };
     let mean: Vec<f64> = (0..d).map(|k| points.iter().map(|p| p[k]).sum::<f64>() / n as f64).collect();

@@ -13,7 +13,7 @@ use rand::RngExt;
 use super::{Criterion, Design};
 
 /// Exponent p of phi_p.
-pub const PHI_P: i32 = 15;
+pub(crate) const PHI_P: i32 = 15;
 
 /// Minimum pairwise Euclidean distance of a point set (infinite for fewer than 2 points).
 pub fn min_distance(points: &[Vec<f64>]) -> f64 {

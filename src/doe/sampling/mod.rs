@@ -74,6 +74,30 @@ pub enum Sampler {
     },
 }
 
+/// A sampler as a study file names it (`"lhs"`, `"maximin"`, `"correlation"`); with a number of
+/// optimization iterations it becomes a [`Sampler`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SamplerKind {
+    /// Plain Latin hypercube.
+    Lhs,
+    /// Maximin-optimized LHS.
+    Maximin,
+    /// Correlation-reduced LHS.
+    Correlation,
+}
+
+impl SamplerKind {
+    /// The sampler with `iterations` optimization steps (ignored by plain LHS).
+    pub fn with_iterations(self, iterations: usize) -> Sampler {
+        match self {
+            SamplerKind::Lhs => Sampler::Lhs,
+            SamplerKind::Maximin => Sampler::MaximinLhs { iterations },
+            SamplerKind::Correlation => Sampler::CorrelationReducedLhs { iterations },
+        }
+    }
+}
+
 /// Draws a design of `n` points in `dim` dimensions with the given sampler and seed.
 /// The same (sampler, n, dim, seed) always gives the same design.
 pub fn sample(sampler: &Sampler, n: usize, dim: usize, seed: u64) -> Result<Design, DoeError> {

@@ -16,7 +16,7 @@ use super::super::error::DoeError;
 use super::basis::PolynomialBasis;
 
 /// Condition number above which the design matrix is declared rank deficient.
-pub const MAX_CONDITION: f64 = 1e12;
+pub(crate) const MAX_CONDITION: f64 = 1e12;
 
 /// A fitted polynomial response surface y ~ sum_k c_k phi_k(x_coded).
 #[derive(Debug, Clone, PartialEq)]
@@ -194,7 +194,7 @@ impl ResponseSurface {
 /// quotient changes by less than 1e-6 relatively. Both Rayleigh quotients approach from below, so
 /// the estimate is a lower bound of the true condition number, typically within a few per cent
 /// (tested against the SVD). Deterministic.
-pub fn condition_estimate(r: faer::MatRef<'_, f64>, par: Par) -> f64 {
+pub(crate) fn condition_estimate(r: faer::MatRef<'_, f64>, par: Par) -> f64 {
     use faer::linalg::triangular_solve as tri;
     let p = r.nrows();
     let norm = |x: &Mat<f64>| x.col(0).iter().map(|v| v * v).sum::<f64>().sqrt();

@@ -27,7 +27,25 @@ pub enum MapError {
         /// What is wrong.
         message: String,
     },
-    /// Bad scalar input (z, gamma, modes).
+    /// A field of the [`MapSpec`] is out of range.
+    #[error("{field} {message}")]
+    Field {
+        /// The field (`modes`, ...).
+        field: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// The family pairing maps its paired columns, so the number of modes is fixed.
+    #[error(
+        "the family pairing maps the {columns} paired columns: the number of modes must be {columns}, got {modes}"
+    )]
+    FamilyColumns {
+        /// The paired columns.
+        columns: usize,
+        /// The number of modes asked for.
+        modes: usize,
+    },
+    /// Bad scalar input (z, gamma, an empty grid).
     #[error("{0}")]
     Input(String),
     /// The rayon pool could not be built.
@@ -91,13 +109,6 @@ pub struct MapSpec {
 }
 
 impl MapSpec {
-    /// The default of the paper's Fig. 6: z = 1 m, gamma = 0, alpha, beta in [-40, 40] deg by
-    /// 5 deg, 6 modes.
-    pub fn fig6() -> Self {
-        let ax = axis_deg("alpha", -40.0, 40.0, 5.0).expect("valid default axis");
-        MapSpec { z: 1.0, gamma: 0.0, alpha_deg: ax.clone(), beta_deg: ax, n_modes: 6, matching: Matching::Order }
-    }
-
     /// Names of the frequency columns: `f1..fN`, or `lateral_1, lateral_2, torsion_1,
     /// torsion_2, vertical_1, vertical_2` when paired by family.
     pub fn columns(&self) -> Vec<String> {
@@ -130,14 +141,10 @@ impl MapSpec {
             return Err(MapError::Input("z and gamma must be finite".into()));
         }
         if self.n_modes == 0 {
-            return Err(MapError::Input("--modes must be at least 1".into()));
+            return Err(MapError::Field { field: "modes", message: "must be at least 1".into() });
         }
         if self.matching == Matching::Family && self.n_modes != FAMILY_COLUMNS.len() {
-            return Err(MapError::Input(format!(
-                "--match family maps the {} paired columns: --modes must be {} (or left out)",
-                FAMILY_COLUMNS.len(),
-                FAMILY_COLUMNS.len()
-            )));
+            return Err(MapError::FamilyColumns { columns: FAMILY_COLUMNS.len(), modes: self.n_modes });
         }
         if self.is_empty() {
             return Err(MapError::Input("the grid is empty".into()));

@@ -26,12 +26,6 @@ pub const TABLE5_EPSILON_F1: [f64; 20] = [
     0.0087, 0.0625, 1.0, 0.0752, 0.2474, 0.0005,
 ];
 
-/// The paper's Table 5 mean-value index `kappa_j` of f1 (eq. (44)), in Table 3 order.
-pub const TABLE5_KAPPA_F1: [f64; 20] = [
-    0.0024, -0.0005, 0.0006, -0.0006, 0.0082, 0.0041, 0.0148, 0.0019, 0.0073, 0.0449, 0.0684, 0.0011, 0.0018, 0.0107,
-    0.0123, 0.0884, 1.4142, 0.1063, 0.3499, 0.0007,
-];
-
 /// The elasticities at one pose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Elasticities {

@@ -19,9 +19,14 @@ use crate::modal::Method;
 /// Why the benchmark could not run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BenchError {
-    /// Bad input.
-    #[error("{0}")]
-    Input(String),
+    /// A field of the [`BenchSpec`] is out of range.
+    #[error("{field} {message}")]
+    Field {
+        /// The field (`evaluations`, `modes`, `spread`).
+        field: &'static str,
+        /// What is wrong.
+        message: String,
+    },
     /// The rayon pool could not be built.
     #[error("cannot build a pool of {threads} threads: {message}")]
     Threads {
@@ -83,7 +88,7 @@ pub struct BenchReport {
 
 /// The `n` random design sets (Table 3 order) for `seed`: parameter `j` of set `i` is
 /// `p_j (1 + spread u)`, `u ~ U(-1, 1)`, drawn in a fixed order from one seeded RNG.
-pub fn random_designs(mech: &Mechanism, n: usize, seed: u64, spread: f64) -> Vec<[f64; 20]> {
+pub(crate) fn random_designs(mech: &Mechanism, n: usize, seed: u64, spread: f64) -> Vec<[f64; 20]> {
     let nominal = mech.design.to_array();
     let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(seed);
     (0..n).map(|_| std::array::from_fn(|j| nominal[j] * (1.0 + spread * rng.random_range(-1.0..1.0)))).collect()
@@ -92,13 +97,13 @@ pub fn random_designs(mech: &Mechanism, n: usize, seed: u64, spread: f64) -> Vec
 /// Time `spec.evaluations` evaluations of `mech`, reporting each to `progress`.
 pub fn run_bench(mech: &Mechanism, spec: &BenchSpec, progress: &dyn Progress) -> Result<BenchReport, BenchError> {
     if spec.evaluations == 0 {
-        return Err(BenchError::Input("--evaluations must be at least 1".into()));
+        return Err(BenchError::Field { field: "evaluations", message: "must be at least 1".into() });
     }
     if spec.n_modes == 0 {
-        return Err(BenchError::Input("--modes must be at least 1".into()));
+        return Err(BenchError::Field { field: "modes", message: "must be at least 1".into() });
     }
     if !(spec.spread.is_finite() && (0.0..1.0).contains(&spec.spread)) {
-        return Err(BenchError::Input(format!("--spread {} must be in [0, 1)", spec.spread)));
+        return Err(BenchError::Field { field: "spread", message: format!("{} must be in [0, 1)", spec.spread) });
     }
     let designs = random_designs(mech, spec.evaluations, spec.seed, spec.spread);
     let pool = rayon::ThreadPoolBuilder::new()
