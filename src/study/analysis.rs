@@ -265,35 +265,7 @@ pub fn analyze(
             }
             fits.push(f);
         }
-        // Selection.
-        let cands: Vec<(u8, Accuracy)> =
-            fits[first_fit..].iter().filter_map(|f| f.accuracy.map(|a| (f.order, a))).collect();
-        let fitted: Vec<u8> = fits[first_fit..].iter().filter(|f| f.skipped.is_none()).map(|f| f.order).collect();
-        let choice = if let Some(o) = cfg.surrogate.order {
-            let s = select_order(&cands, SelectionRule::Fixed { order: o }).or(fitted.contains(&o).then_some(o));
-            if s.is_none() {
-                notes.push(format!("{response}: the requested order {o} could not be fitted"));
-            }
-            s
-        } else {
-            match cfg.surrogate.selection {
-                OrderSelection::Paper => {
-                    match select_order(&cands, SelectionRule::Paper { thresholds: Thresholds::default() }) {
-                        Some(o) => Some(o),
-                        None => {
-                            let o = smallest_rmse(&cands).or(fitted.last().copied());
-                            if let Some(o) = o {
-                                notes.push(format!(
-                                "{response}: no order meets all Table 4 thresholds; order {o} (smallest validation RMSE) is used"
-                            ));
-                            }
-                            o
-                        }
-                    }
-                }
-                OrderSelection::Rmse => smallest_rmse(&cands).or(fitted.last().copied()),
-            }
-        };
+        let choice = choose_order(cfg, response, &fits[first_fit..], &mut notes);
         if let Some(o) = choice {
             for f in fits[first_fit..].iter_mut() {
                 f.selected = f.order == o;
@@ -311,77 +283,13 @@ pub fn analyze(
         let k = order.and_then(|o| fits.iter().position(|f| f.response == rel.response && f.order == o));
         match k.and_then(|k| surfaces[k].as_ref()) {
             None => notes.push(format!("no surrogate of {} could be fitted: no sensitivity analysis", rel.response)),
-            Some(surface) => {
-                let moments = input_moments(cfg, space);
-                let exact = reliability(surface, space, rel.allowable, &moments, MomentMethod::Exact);
-                let fosm = reliability(surface, space, rel.allowable, &moments, MomentMethod::Fosm);
-                match (exact, fosm) {
-                    (Ok(exact), Ok(fosm)) => {
-                        let chosen = match rel.method {
-                            MomentMethod::Exact => &exact,
-                            MomentMethod::Fosm => &fosm,
-                        };
-                        let by = cfg.export.ranking;
-                        let ranked = rank(space, chosen, by);
-                        let exported: Vec<String> = match (cfg.export.top, cfg.export.min_index) {
-                            (Some(n), _) => select(&ranked, Selection::Top(n)),
-                            (None, Some(x)) => select(&ranked, Selection::MinIndex(x)),
-                            (None, None) => ranked.clone(),
-                        }
-                        .into_iter()
-                        .map(|r| r.name)
-                        .collect();
-                        let mc = (rel.monte_carlo > 0).then(|| {
-                            monte_carlo(
-                                surface,
-                                space,
-                                rel.allowable,
-                                &moments,
-                                rel.monte_carlo,
-                                stream_seed(cfg.seed, MONTE_CARLO_STREAM),
-                            )
-                        });
-                        let rows = (0..dim)
-                            .map(|j| SensitivityRow {
-                                parameter: space.parameters[j].name.clone(),
-                                kappa: chosen.kappa[j],
-                                sigma: chosen.sigma[j],
-                                epsilon: chosen.epsilon[j],
-                                epsilon_mean: chosen.epsilon_mean[j],
-                                epsilon_variance: chosen.epsilon_variance[j],
-                                rank: ranked
-                                    .iter()
-                                    .find(|r| r.name == space.parameters[j].name)
-                                    .map(|r| r.rank)
-                                    .unwrap_or(0),
-                                kappa_fosm: fosm.kappa[j],
-                                sigma_fosm: fosm.sigma[j],
-                                epsilon_fosm: fosm.epsilon[j],
-                                kappa_exact: exact.kappa[j],
-                                sigma_exact: exact.sigma[j],
-                                epsilon_exact: exact.epsilon[j],
-                                input_mean: moments.mean[j],
-                                input_variance: moments.variance[j],
-                            })
-                            .collect();
-                        sensitivity = Some(SensitivitySummary {
-                            response: rel.response.clone(),
-                            order: order.unwrap_or(0),
-                            allowable: rel.allowable,
-                            method: rel.method.name().into(),
-                            ranking: cfg.export.ranking.name().into(),
-                            moments: rel.moments_name.clone(),
-                            exact: summary("exact", &exact),
-                            fosm: summary("fosm", &fosm),
-                            monte_carlo: mc,
-                            rows,
-                            ranked,
-                            exported,
-                        });
-                    }
-                    (Err(e), _) | (_, Err(e)) => notes.push(format!("reliability of {}: {e}", rel.response)),
+            Some(surface) => match sensitivity_of(cfg, space, surface, rel) {
+                Ok(mut summary) => {
+                    summary.order = order.unwrap_or(0);
+                    sensitivity = Some(summary);
                 }
-            }
+                Err(e) => notes.push(format!("reliability of {}: {e}", rel.response)),
+            },
         }
     }
 
@@ -431,4 +339,100 @@ mod accuracy_nan {
             rmse: nan(r.rmse),
         }))
     }
+}
+
+/// The order of `response` chosen among its fits (the study's override, or its selection
+/// rule); a note says when the rule had to fall back.
+fn choose_order(cfg: &StudyConfig, response: &str, fits: &[FitSummary], notes: &mut Vec<String>) -> Option<u8> {
+    let cands: Vec<(u8, Accuracy)> = fits.iter().filter_map(|f| f.accuracy.map(|a| (f.order, a))).collect();
+    let fitted: Vec<u8> = fits.iter().filter(|f| f.skipped.is_none()).map(|f| f.order).collect();
+    if let Some(o) = cfg.surrogate.order {
+        let s = select_order(&cands, SelectionRule::Fixed { order: o }).or(fitted.contains(&o).then_some(o));
+        if s.is_none() {
+            notes.push(format!("{response}: the requested order {o} could not be fitted"));
+        }
+        s
+    } else {
+        match cfg.surrogate.selection {
+            OrderSelection::Paper => {
+                match select_order(&cands, SelectionRule::Paper { thresholds: Thresholds::default() }) {
+                    Some(o) => Some(o),
+                    None => {
+                        let o = smallest_rmse(&cands).or(fitted.last().copied());
+                        if let Some(o) = o {
+                            notes.push(format!(
+                            "{response}: no order meets all Table 4 thresholds; order {o} (smallest validation RMSE) is used"
+                        ));
+                        }
+                        o
+                    }
+                }
+            }
+            OrderSelection::Rmse => smallest_rmse(&cands).or(fitted.last().copied()),
+        }
+    }
+}
+
+/// Reliability, sensitivities, ranking and the Monte Carlo check of `surface` (the selected
+/// surface of the reliability response; the caller sets the summary's order).
+fn sensitivity_of(
+    cfg: &StudyConfig,
+    space: &DesignSpace,
+    surface: &ResponseSurface,
+    rel: &super::config::ReliabilitySpec,
+) -> Result<SensitivitySummary, crate::doe::DoeError> {
+    let dim = space.dim();
+    let moments = input_moments(cfg, space);
+    let exact = reliability(surface, space, rel.allowable, &moments, MomentMethod::Exact)?;
+    let fosm = reliability(surface, space, rel.allowable, &moments, MomentMethod::Fosm)?;
+    let chosen = match rel.method {
+        MomentMethod::Exact => &exact,
+        MomentMethod::Fosm => &fosm,
+    };
+    let by = cfg.export.ranking;
+    let ranked = rank(space, chosen, by);
+    let exported: Vec<String> = match (cfg.export.top, cfg.export.min_index) {
+        (Some(n), _) => select(&ranked, Selection::Top(n)),
+        (None, Some(x)) => select(&ranked, Selection::MinIndex(x)),
+        (None, None) => ranked.clone(),
+    }
+    .into_iter()
+    .map(|r| r.name)
+    .collect();
+    let mc = (rel.monte_carlo > 0).then(|| {
+        monte_carlo(surface, space, rel.allowable, &moments, rel.monte_carlo, stream_seed(cfg.seed, MONTE_CARLO_STREAM))
+    });
+    let rows = (0..dim)
+        .map(|j| SensitivityRow {
+            parameter: space.parameters[j].name.clone(),
+            kappa: chosen.kappa[j],
+            sigma: chosen.sigma[j],
+            epsilon: chosen.epsilon[j],
+            epsilon_mean: chosen.epsilon_mean[j],
+            epsilon_variance: chosen.epsilon_variance[j],
+            rank: ranked.iter().find(|r| r.name == space.parameters[j].name).map(|r| r.rank).unwrap_or(0),
+            kappa_fosm: fosm.kappa[j],
+            sigma_fosm: fosm.sigma[j],
+            epsilon_fosm: fosm.epsilon[j],
+            kappa_exact: exact.kappa[j],
+            sigma_exact: exact.sigma[j],
+            epsilon_exact: exact.epsilon[j],
+            input_mean: moments.mean[j],
+            input_variance: moments.variance[j],
+        })
+        .collect();
+    Ok(SensitivitySummary {
+        response: rel.response.clone(),
+        order: 0,
+        allowable: rel.allowable,
+        method: rel.method.name().into(),
+        ranking: cfg.export.ranking.name().into(),
+        moments: rel.moments_name.clone(),
+        exact: summary("exact", &exact),
+        fosm: summary("fosm", &fosm),
+        monte_carlo: mc,
+        rows,
+        ranked,
+        exported,
+    })
 }

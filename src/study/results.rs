@@ -797,7 +797,20 @@ pub(crate) fn write_outputs(
         .write_csv(&dir.join("accuracy.csv"))
         .map_err(tw)?;
 
-    // sensitivity and design variables
+    write_sensitivity(cfg, analysis, dir)?;
+
+    // analysis.json, report, plots
+    let mut json = serde_json::to_string_pretty(analysis).map_err(|e| StudyError::Output(e.to_string()))?;
+    json.push('\n');
+    atomic_write_bytes(&dir.join("analysis.json"), json.as_bytes()).map_err(tw)?;
+    let report = super::report::report(cfg, design, recs, analysis);
+    atomic_write_bytes(&dir.join("report.md"), report.as_bytes()).map_err(tw)?;
+    super::report::write_plots(&dir.join("plots"), analysis, detail).map_err(StudyError::Output)?;
+    Ok(())
+}
+
+/// `sensitivity.csv` and `design_variables.csv` (removed when the study has no sensitivity).
+fn write_sensitivity(cfg: &StudyConfig, analysis: &Analysis, dir: &Path) -> Result<(), StudyError> {
     let sens_path = dir.join("sensitivity.csv");
     let dv_path = dir.join("design_variables.csv");
     match &analysis.sensitivity {
@@ -865,12 +878,5 @@ pub(crate) fn write_outputs(
         }
     }
 
-    // analysis.json, report, plots
-    let mut json = serde_json::to_string_pretty(analysis).map_err(|e| StudyError::Output(e.to_string()))?;
-    json.push('\n');
-    atomic_write_bytes(&dir.join("analysis.json"), json.as_bytes()).map_err(tw)?;
-    let report = super::report::report(cfg, design, recs, analysis);
-    atomic_write_bytes(&dir.join("report.md"), report.as_bytes()).map_err(tw)?;
-    super::report::write_plots(&dir.join("plots"), analysis, detail).map_err(StudyError::Output)?;
     Ok(())
 }
