@@ -6,7 +6,7 @@
 use super::ik::load_mechanism;
 use super::table2::mode_name;
 use super::{CliError, CliResult};
-use crate::mechanism::calibrate::{calibrate_rounds, default_params, key_name, rewrite_toml, CalParam};
+use crate::mechanism::calibrate::{calibrate_rounds_targets, default_params, key_name, rewrite_toml, CalParam, TargetTerms};
 use crate::mechanism::file::DEFAULT_TOML;
 use crate::mechanism::paper::{compare_with, Matching};
 use crate::mechanism::HJointMode;
@@ -48,6 +48,10 @@ pub struct CalibrateArgs {
     /// geometry.out_part_height, geometry.e0, geometry.p_hc, stiffness.h_joint_rotation.
     #[arg(long = "extra", value_name = "KEY=LO:HI")]
     pub extra: Vec<String>,
+    /// Weight of issue 11's target terms (lateral split f2/f1 at pose I in 1.03-1.08, rise
+    /// f(V)/f(I) of columns 2-5 in 1.2-1.5; calibration poses only) in the objective; 0: off.
+    #[arg(long = "target-weight", default_value_t = 0.0)]
+    pub target_weight: f64,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -95,7 +99,11 @@ pub fn run(args: CalibrateArgs) -> CliResult {
     if args.rounds == 0 {
         return Err(CliError::input("--rounds must be at least 1"));
     }
-    let cal = calibrate_rounds(&base, &params, args.evaluations, args.restarts, args.rounds, matching);
+    if !(args.target_weight >= 0.0 && args.target_weight.is_finite()) {
+        return Err(CliError::input("--target-weight must be a finite value >= 0"));
+    }
+    let targets = TargetTerms { weight: args.target_weight };
+    let cal = calibrate_rounds_targets(&base, &params, args.evaluations, args.restarts, args.rounds, matching, targets);
     let cmp = compare_with(&cal.mechanism, matching);
     if let Some(path) = &args.write {
         let text = match &args.mechanism {
@@ -124,7 +132,10 @@ pub fn run(args: CalibrateArgs) -> CliResult {
         if out.starts_with("# PaQuad PM mechanism file, UNCALIBRATED") {
             let first = out.find('\n').unwrap_or(out.len());
             let matching = matching.name();
-            let extra: String = args.extra.iter().map(|x| format!(" --extra {x}")).collect();
+            let mut extra: String = args.extra.iter().map(|x| format!(" --extra {x}")).collect();
+            if args.target_weight > 0.0 {
+                extra += &format!(" --target-weight {}", args.target_weight);
+            }
             out.replace_range(..first, &format!("# PaQuad PM mechanism file, calibrated by `paquad calibrate --h-joint {h} --column-top {top} --match {matching}{extra} --evaluations {} --restarts {} --rounds {}` from mechanisms/paquad-start.toml.", args.evaluations, args.restarts, args.rounds));
         }
         std::fs::write(path, out).map_err(|e| CliError::input(format!("--write {}: {e}", path.display())))?;

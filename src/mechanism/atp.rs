@@ -19,7 +19,7 @@
 //! [`HJointMode`].
 
 use super::builder::{diag6, frame_rows, Builder};
-use super::file::{HJointMode, Mechanism};
+use super::file::{HJointMode, Mechanism, OutPartSupport};
 use crate::fe::Section;
 use crate::kinematics::IkSolution;
 
@@ -80,11 +80,18 @@ pub fn build(b: &mut Builder, mech: &Mechanism, ik: &IkSolution) -> AtpNodes {
     }
 
     // Eq. (22): the out-part is fixed to the screw end (same node R7N3).
-    // Eq. (23): R8-R5 R joint about w.
+    // Eq. (23): R8-R5 R joint about w; with `out_part_support = "screw"` it shares only the
+    // axial translation (DoF 0) and, as `h_joint` says, the rotation about w (DoF 3): the
+    // out-part's lateral translations and tilts are then carried by the central screw R7E2.
+    let lateral: &[usize] = match mech.options.out_part_support {
+        OutPartSupport::Joint => &[],
+        OutPartSupport::Screw => &[1, 2, 4, 5],
+    };
+    let free_with = |extra: &[usize]| -> Vec<usize> { lateral.iter().chain(extra).copied().collect() };
     match mech.options.h_joint {
-        HJointMode::Faithful => b.joint(r8, r5, &[3]),
+        HJointMode::Faithful => b.joint(r8, r5, &free_with(&[3])),
         HJointMode::Stiffened => {
-            b.joint(r8, r5, &[3]);
+            b.joint(r8, r5, &free_with(&[3]));
             let kh = mech.stiffness.h_joint_rotation;
             let mut k6 = [[0.0; 6]; 6];
             for i in 0..3 {
@@ -94,9 +101,9 @@ pub fn build(b: &mut Builder, mech: &Mechanism, ik: &IkSolution) -> AtpNodes {
             }
             b.spring(r8, r5, k6);
         }
-        HJointMode::Locked => b.joint(r8, r5, &[]),
+        HJointMode::Locked => b.joint(r8, r5, &free_with(&[])),
         HJointMode::Grounded => {
-            b.joint(r8, r5, &[]);
+            b.joint(r8, r5, &free_with(&[]));
             b.fix(r8, &[0, 3]);
         }
     }

@@ -176,6 +176,67 @@ pub fn objective_with(m: &Mechanism, poses: &[usize], matching: Matching) -> f64
     s / (6 * poses.len()) as f64
 }
 
+/// Issue 11's targets as terms of the calibration objective, all measured on the calibration
+/// poses I and V only (the held-out poses stay held out): the split of the two lateral
+/// columns at pose I, f2 / f1 within [`SPLIT_RANGE`], and the rise of columns 2-5 from pose I
+/// to pose V (z = 1.0 -> 0.85 m) within [`RISE_RANGE`]; each a squared log-distance outside
+/// its range (zero inside), times `weight`. `weight = 0` is the plain Table 2 fit.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TargetTerms {
+    /// Weight of the split and rise terms against the mean squared log-error of Table 2.
+    pub weight: f64,
+}
+
+/// Issue 11, target 1: f2 / f1 at pose I (paper 44.17 / 41.93 = 1.053).
+pub const SPLIT_RANGE: (f64, f64) = (1.03, 1.08);
+/// Issue 11, target 4: f(V) / f(I) of columns 2-5 (paper 1.32-1.36).
+pub const RISE_RANGE: (f64, f64) = (1.2, 1.5);
+
+fn outside(x: f64, range: (f64, f64)) -> f64 {
+    if x < range.0 {
+        (x / range.0).ln().powi(2)
+    } else if x > range.1 {
+        (x / range.1).ln().powi(2)
+    } else {
+        0.0
+    }
+}
+
+/// The target terms of [`TargetTerms`] from the paired frequencies at pose I and pose V.
+pub fn target_penalty(f_i: &[f64; 6], f_v: &[f64; 6]) -> f64 {
+    let mut s = outside(f_i[1] / f_i[0], SPLIT_RANGE);
+    for k in 1..5 {
+        s += outside(f_v[k] / f_i[k], RISE_RANGE);
+    }
+    s
+}
+
+/// [`objective_with`] plus the [`TargetTerms`] (pose I and V frequencies taken from the same
+/// solves; poses I and V must be among `poses` for the terms to count).
+pub fn objective_with_targets(m: &Mechanism, poses: &[usize], matching: Matching, targets: TargetTerms) -> f64 {
+    let mut s = 0.0;
+    let mut at: [Option<[f64; 6]>; 8] = [None; 8];
+    for &p in poses {
+        match matched_frequencies(m, TABLE2[p].pose, matching) {
+            Ok(f) => {
+                for k in 0..6 {
+                    let r = (f[k] / TABLE2[p].analytical[k]).ln();
+                    s += r * r;
+                }
+                at[p] = Some(f);
+            }
+            _ => s += 10.0 * 6.0,
+        }
+    }
+    let mut s = s / (6 * poses.len()) as f64;
+    if targets.weight > 0.0 {
+        if let (Some(fi), Some(fv)) = (at[0], at[4]) {
+            s += targets.weight * target_penalty(&fi, &fv);
+        }
+    }
+    s
+}
+
 /// Bounded Nelder-Mead minimisation of `f` over the box [lo, hi] (points are projected onto
 /// the box). Standard coefficients (1, 2, 0.5, 0.5); returns (x, f(x), evaluations).
 pub fn nelder_mead(
@@ -287,6 +348,18 @@ pub fn calibrate_with(
     restarts: usize,
     matching: Matching,
 ) -> Calibration {
+    calibrate_targets(base, params, max_evals, restarts, matching, TargetTerms::default())
+}
+
+/// [`calibrate_with`] with the [`TargetTerms`] of issue 11 in the objective.
+pub fn calibrate_targets(
+    base: &Mechanism,
+    params: &[CalParam],
+    max_evals: usize,
+    restarts: usize,
+    matching: Matching,
+    targets: TargetTerms,
+) -> Calibration {
     let lo: Vec<f64> = params.iter().map(|p| p.lo.ln()).collect();
     let hi: Vec<f64> = params.iter().map(|p| p.hi.ln()).collect();
     let x0: Vec<f64> = params.iter().map(|p| get(base, p.key).unwrap_or(p.lo).clamp(p.lo, p.hi).ln()).collect();
@@ -317,7 +390,7 @@ pub fn calibrate_with(
         }) {
             return 1e2;
         }
-        objective_with(&m, &CALIBRATION_POSES, matching)
+        objective_with_targets(&m, &CALIBRATION_POSES, matching, targets)
     };
     let objective_start = f(&x0);
     let mut x = x0.clone();
@@ -349,9 +422,22 @@ pub fn calibrate_rounds(
     rounds: usize,
     matching: Matching,
 ) -> Calibration {
-    let mut cal = calibrate_with(base, params, max_evals, restarts, matching);
+    calibrate_rounds_targets(base, params, max_evals, restarts, rounds, matching, TargetTerms::default())
+}
+
+/// [`calibrate_rounds`] with the [`TargetTerms`] of issue 11 in the objective.
+pub fn calibrate_rounds_targets(
+    base: &Mechanism,
+    params: &[CalParam],
+    max_evals: usize,
+    restarts: usize,
+    rounds: usize,
+    matching: Matching,
+    targets: TargetTerms,
+) -> Calibration {
+    let mut cal = calibrate_targets(base, params, max_evals, restarts, matching, targets);
     for _ in 1..rounds {
-        let next = calibrate_with(&cal.mechanism, params, max_evals, restarts, matching);
+        let next = calibrate_targets(&cal.mechanism, params, max_evals, restarts, matching, targets);
         cal = Calibration {
             values: cal.values.iter().zip(&next.values).map(|(a, b)| (a.0, a.1, b.2, a.3, a.4)).collect(),
             objective_start: cal.objective_start,

@@ -111,6 +111,83 @@ pub fn kinetic_energy(built: &BuiltMechanism, shape: &[f64]) -> Result<BTreeMap<
     Ok(out)
 }
 
+/// Strain energy of one mode shape split by part, labelled like [`kinetic_energy`]: beam
+/// sections by substructure ("limb 2 ball screw", "ATP in-part 2", ...) and springs by the
+/// joint they model ("limb 1 S joint", "limb 3 guide blocks", "ATP H-joint spring"). The
+/// strain energy of a beam is `u_e^T k_e u_e / 2` with k_e of eqs. (8), (12), that of a
+/// spring `d^T k d / 2` with d the relative motion of its nodes (the S joints of eqs.
+/// (32)-(33)). With an M-orthonormal shape the parts add up to `omega^2 / 2` (J per unit
+/// modal amplitude, omega in rad/s).
+pub fn strain_energy_by_part(built: &BuiltMechanism, shape: &[f64]) -> Result<BTreeMap<String, f64>, FeError> {
+    let model = &built.model;
+    let map = DofMap::new(model)?;
+    let limb_of = limb_of_beams(built);
+    let mut out = BTreeMap::new();
+    for e in 0..model.beams.len() {
+        let (nodes, ke, _, _) = beam_blocks(model, &map, e)?;
+        let en = beam_energy(&nodes, &ke, shape);
+        let sec = &model.sections[model.beams[e].section].name;
+        let label = match limb_of[e] {
+            Some(k) => format!("limb {} {sec}", k + 1),
+            None => format!("ATP {sec}"),
+        };
+        *out.entry(label).or_insert(0.0) += en;
+    }
+    for s in &model.springs {
+        let pa = map.node_or(s.nodes[0], "spring")?;
+        let pb = map.node_or(s.nodes[1], "spring")?;
+        let d = global6(model, pb, shape) - global6(model, pa, shape);
+        let en = half_quad(&d, &nalgebra::SMatrix::<f64, 6, 6>::from_fn(|r, c| s.k[r][c]));
+        *out.entry(spring_label(built, s.nodes)).or_insert(0.0) += en;
+    }
+    Ok(out)
+}
+
+/// The joint a spring of a built mechanism models (see [`strain_energy_by_part`]).
+fn spring_label(built: &BuiltMechanism, nodes: [usize; 2]) -> String {
+    let has = |n: usize| nodes.contains(&n);
+    for k in 0..4 {
+        if has(built.bars[k].n[1]) && has(built.atp.d[k]) {
+            return format!("limb {} S joint", k + 1);
+        }
+        let t = &built.translation[k].n;
+        if has(t[3]) || has(t[5]) {
+            return format!("limb {} guide blocks", k + 1);
+        }
+    }
+    if has(built.atp.r5) || has(built.atp.r7[2]) {
+        return "ATP H-joint spring".to_string();
+    }
+    "other spring".to_string()
+}
+
+/// Strain and kinetic energy shares of one mode by part, side by side: `(part, strain share,
+/// kinetic share)` for every part holding at least `min_share` of either, sorted by decreasing
+/// strain share. A part's strain share says how much a stiffer part raises the frequency, its
+/// kinetic share how much a heavier part lowers it (Rayleigh: d ln f = (dK-share - dM-share)/2).
+pub fn energy_by_part(
+    built: &BuiltMechanism,
+    shape: &[f64],
+    min_share: f64,
+) -> Result<Vec<(String, f64, f64)>, FeError> {
+    let se = strain_energy_by_part(built, shape)?;
+    let ke = kinetic_energy(built, shape)?;
+    let st: f64 = se.values().sum();
+    let kt: f64 = ke.values().sum();
+    let st = if st > 0.0 { st } else { 1.0 };
+    let kt = if kt > 0.0 { kt } else { 1.0 };
+    let mut names: Vec<&String> = se.keys().chain(ke.keys()).collect();
+    names.sort();
+    names.dedup();
+    let mut out: Vec<(String, f64, f64)> = names
+        .into_iter()
+        .map(|n| (n.clone(), se.get(n).copied().unwrap_or(0.0) / st, ke.get(n).copied().unwrap_or(0.0) / kt))
+        .filter(|(_, s, k)| *s >= min_share || *k >= min_share)
+        .collect();
+    out.sort_by(|a, b| b.1.total_cmp(&a.1).then(b.2.total_cmp(&a.2)));
+    Ok(out)
+}
+
 /// Limb (0..4) of each beam of a built mechanism, `None` for the ATP's beams. Beams split by
 /// the mesh option inherit the limb of a neighbour sharing a node.
 fn limb_of_beams(built: &BuiltMechanism) -> Vec<Option<usize>> {
@@ -162,6 +239,9 @@ pub struct ModeDescription {
     /// Kinetic energy shares by part ("limb 2 carriage", "ATP out-part (R8)", ...), sorted
     /// by decreasing share, those above 1 %.
     pub parts: Vec<(String, f64)>,
+    /// Strain energy shares by part and joint ("limb 1 S joint", "ATP in-part 2", ...), sorted
+    /// by decreasing share, those above 1 % ([`strain_energy_by_part`]), beside `parts`.
+    pub strain_parts: Vec<(String, f64)>,
     /// Motion of each slider's R-joint centre iN7 in the limb's (radial, tangential,
     /// vertical) axes, m per unit modal amplitude.
     pub slider_rtz: [[f64; 3]; 4],
@@ -202,6 +282,12 @@ pub fn describe_mode(built: &BuiltMechanism, shape: &[f64]) -> Result<ModeDescri
     let mut parts: Vec<(String, f64)> =
         ke.iter().map(|(k, v)| (k.clone(), v / total)).filter(|(_, s)| *s >= 0.01).collect();
     parts.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let se = strain_energy_by_part(built, shape)?;
+    let se_total: f64 = se.values().sum();
+    let se_total = if se_total > 0.0 { se_total } else { 1.0 };
+    let mut strain_parts: Vec<(String, f64)> =
+        se.iter().map(|(k, v)| (k.clone(), v / se_total)).filter(|(_, s)| *s >= 0.01).collect();
+    strain_parts.sort_by(|a, b| b.1.total_cmp(&a.1));
     let mut slider_rtz = [[0.0; 3]; 4];
     for k in 0..4 {
         let p = map.node_or(built.translation[k].n[6], "slider")?;
@@ -221,6 +307,7 @@ pub fn describe_mode(built: &BuiltMechanism, shape: &[f64]) -> Result<ModeDescri
         limb_share,
         atp_share,
         parts,
+        strain_parts,
         slider_rtz,
         atp_motion,
         out_part_spin,

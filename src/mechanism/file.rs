@@ -260,6 +260,56 @@ impl ColumnTop {
     }
 }
 
+/// What holds each slider (carriage iE3, iE4 with the nut iN5) laterally (issue 11).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SliderSupport {
+    /// Guide blocks at the carriage ends iN4, iN6, laterally `guide_lateral` in series with
+    /// the rail column, plus yaw and tilt (the default before issue 11).
+    #[default]
+    Guides,
+    /// The guides hold only the carriage's yaw and tilt; laterally the slider is carried by
+    /// the ball screw alone (iE1, iE2 as one beam from the motor end to the bearing, the nut
+    /// at q): a lateral stiffness that depends on the slider height, ~ L^3 / (q^3 (L - q)^2)
+    /// for the fixed-pinned screw.
+    Screw,
+}
+
+impl SliderSupport {
+    /// `guides` or `screw`, as in the mechanism file.
+    pub fn name(self) -> &'static str {
+        match self {
+            SliderSupport::Guides => "guides",
+            SliderSupport::Screw => "screw",
+        }
+    }
+}
+
+/// How the out-part R8 is carried laterally (issue 11).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OutPartSupport {
+    /// Eq. (23): the R joint R8-R5 shares the five DoFs other than the rotation about w (and
+    /// that one too unless `h_joint` frees it): the out-part moves rigidly with in-part 2.
+    #[default]
+    Joint,
+    /// The R joint R8-R5 shares only the axial translation along w (and the rotation about w
+    /// as `h_joint` says); laterally and in tilt the out-part is carried by the central screw
+    /// element R7E2 (diameter d_hj), clamped in in-part 1's nut R7N2 (eq. (25)): a departure
+    /// from eq. (23) that puts d_hj in the lateral load path of the 34 kg out-part.
+    Screw,
+}
+
+impl OutPartSupport {
+    /// `joint` or `screw`, as in the mechanism file.
+    pub fn name(self) -> &'static str {
+        match self {
+            OutPartSupport::Joint => "joint",
+            OutPartSupport::Screw => "screw",
+        }
+    }
+}
+
 /// Modelling options.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -268,6 +318,12 @@ pub struct Options {
     pub h_joint: HJointMode,
     /// Rail column support.
     pub column_top: ColumnTop,
+    /// What holds the sliders laterally (absent: `guides`).
+    #[serde(default)]
+    pub slider_support: SliderSupport,
+    /// How the out-part is carried laterally (absent: `joint`).
+    #[serde(default)]
+    pub out_part_support: OutPartSupport,
     /// Elements per part beam (mesh refinement), >= 1.
     pub mesh: usize,
 }

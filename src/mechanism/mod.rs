@@ -18,4 +18,4 @@ pub use crate::kinematics::Pose;
 pub use assembly::{
     build, evaluate, evaluate_with, reduced_system, BuiltMechanism, EvalOptions, Evaluation, MechanismError,
 };
-pub use file::{ColumnTop, Design, FileError, HJointMode, Mechanism};
+pub use file::{ColumnTop, Design, FileError, HJointMode, Mechanism, OutPartSupport, SliderSupport};

@@ -16,7 +16,7 @@
 //! `b_sd1` apart) and a tilt stiffness `guide_rotation`, both to rigid ground.
 
 use super::builder::{diag6, Builder};
-use super::file::{ColumnTop, Mechanism};
+use super::file::{ColumnTop, Mechanism, SliderSupport};
 use crate::fe::Section;
 use crate::kinematics::{r_axis, radial, IkSolution};
 use nalgebra::{Matrix2, Vector3};
@@ -117,6 +117,12 @@ pub fn build(b: &mut Builder, mech: &Mechanism, ik: &IkSolution, k: usize) -> Tr
         [kt * tx + kr * (1.0 - tx), kt * ty + kr * (1.0 - ty)]
     };
     let yaw = s.guide_lateral * d.b_sd1 * d.b_sd1 / 4.0;
+    // `slider_support = "screw"`: the guides keep the yaw and tilt, the ball screw alone
+    // carries the slider laterally.
+    let (kt, kr) = match mech.options.slider_support {
+        SliderSupport::Guides => (kt, kr),
+        SliderSupport::Screw => (Matrix2::zeros(), Matrix2::zeros()),
+    };
     for (i, &blk) in [n4, n6].iter().enumerate() {
         let gnode = b.ground(b.pos(blk));
         let j = 1 - i;
