@@ -6,7 +6,9 @@
 use super::ik::load_mechanism;
 use super::table2::mode_name;
 use super::{CliError, CliResult};
-use crate::mechanism::calibrate::{calibrate_rounds_targets, default_params, key_name, rewrite_toml, CalParam, TargetTerms};
+use crate::mechanism::calibrate::{
+    calibrate_rounds_targets, default_params, key_name, rewrite_toml, CalParam, TargetTerms,
+};
 use crate::mechanism::file::DEFAULT_TOML;
 use crate::mechanism::paper::{compare_with, Matching};
 use crate::mechanism::HJointMode;
