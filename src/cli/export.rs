@@ -11,6 +11,7 @@ use super::{CliError, CliResult};
 use paquad::doe::{select, Selection};
 use paquad::io::tables::{atomic_write_bytes, Table};
 use paquad::study::config::{DistributionSpec, StudyConfig};
+use paquad::study::lock::lock_dir;
 use paquad::study::results::read_analysis;
 
 /// Output format.
@@ -48,6 +49,11 @@ pub struct ExportArgs {
 
 /// Run the command.
 pub fn run(args: ExportArgs) -> CliResult {
+    // Writing a file from the directory: refused while a run or an analyze writes it.
+    let _lock = match &args.out {
+        Some(_) if args.dir.is_dir() => Some(lock_dir(&args.dir).map_err(cli_error)?),
+        _ => None,
+    };
     let a = read_analysis(&args.dir).map_err(cli_error)?;
     let s = a.sensitivity.as_ref().ok_or_else(|| {
         CliError::input(format!(

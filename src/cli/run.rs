@@ -54,6 +54,8 @@ pub fn cli_error(e: StudyError) -> CliError {
         StudyError::ShardExists { .. } => " (use --resume to continue it, --force to redo it)",
         StudyError::Incomplete { .. } => "; finish the run with --resume",
         StudyError::NoAnalysis { .. } => "; run `paquad analyze` first",
+        StudyError::InUse { parts, .. } if !parts.is_empty() => "; wait for the shards to finish",
+        StudyError::InUse { .. } => "; wait for it to finish (one writer per results directory)",
         _ => "",
     };
     let message = format!("{e}{advice}");

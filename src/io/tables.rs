@@ -113,8 +113,9 @@ pub(crate) fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
-/// Write a file through `write` into a temporary file next to `path`, then rename it over
-/// `path` (atomic on POSIX file systems).
+/// Write a file through `write` into a temporary file next to `path`, sync it, rename it over
+/// `path` (atomic on POSIX file systems) and sync the directory: after a crash or a power loss
+/// `path` holds either the old or the new content, whole.
 pub(crate) fn atomic_write(
     path: &Path,
     write: impl FnOnce(&mut std::fs::File) -> Result<(), String>,
@@ -128,7 +129,10 @@ pub(crate) fn atomic_write(
     }
     f.sync_all().map_err(|e| err(e.to_string()))?;
     drop(f);
-    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))?;
+    // Sync the directory too, so that the rename itself survives a power loss.
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::File::open(parent).and_then(|d| d.sync_all()).map_err(|e| err(e.to_string()))
 }
 
 /// Write bytes to `path` atomically.

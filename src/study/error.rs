@@ -53,6 +53,16 @@ pub enum StudyError {
     /// A new run into a results directory that already holds results.
     #[error("{}: results directory exists and is not empty", .0.display())]
     DirectoryNotEmpty(PathBuf),
+    /// Another process is writing the directory (or parts of it): its lock is held.
+    #[error("{}: in use by {}", dir.display(), in_use_text(holder, parts))]
+    InUse {
+        /// The results directory.
+        dir: PathBuf,
+        /// Who holds the directory lock, as it wrote it (when no shard holds it).
+        holder: String,
+        /// The shards (K, N) whose part locks are held, with their holders.
+        parts: Vec<((usize, usize), String)>,
+    },
     /// A non-empty directory that is not a results directory (it is never cleared).
     #[error("{}: not empty and not a paquad results directory", .0.display())]
     ForeignDirectory(PathBuf),
@@ -180,6 +190,14 @@ pub enum StudyError {
         /// The error.
         reason: String,
     },
+}
+
+fn in_use_text(holder: &str, parts: &[((usize, usize), String)]) -> String {
+    if parts.is_empty() {
+        return holder.to_string();
+    }
+    let list: Vec<String> = parts.iter().map(|((k, n), who)| format!("part-{k}-of-{n} ({who})")).collect();
+    format!("the running shard{} {}", if parts.len() > 1 { "s" } else { "" }, list.join(", "))
 }
 
 fn short(sha: &str) -> &str {

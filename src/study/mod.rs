@@ -7,6 +7,7 @@ pub mod config;
 pub mod design;
 pub mod error;
 pub mod evaluate;
+pub mod lock;
 pub mod records;
 pub mod report;
 pub mod results;

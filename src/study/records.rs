@@ -11,7 +11,7 @@
 //! shards never write the same file.
 
 use std::fs::{File, OpenOptions};
-use std::io::{Read, Seek, SeekFrom, Write};
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -180,11 +180,12 @@ impl RecordsWriter {
             std::fs::create_dir_all(parent)?;
         }
         let rep = read(path)?;
-        let mut file = OpenOptions::new().create(true).read(true).write(true).truncate(false).open(path)?;
+        // Append mode: every write goes to the end of the file, whatever else writes it, so no
+        // record can overwrite another (the lock keeps a second writer out in the first place).
+        let file = OpenOptions::new().create(true).read(true).append(true).open(path)?;
         if rep.torn_tail {
             file.set_len(rep.complete_len)?;
         }
-        file.seek(SeekFrom::End(0))?;
         Ok(RecordsWriter { file: Mutex::new(file), path: path.to_path_buf() })
     }
 

@@ -28,6 +28,7 @@ use super::analysis::{analyze, Analysis, AnalysisDetail};
 use super::config::StudyConfig;
 use super::design::StudyDesign;
 use super::evaluate::{evaluate, EvaluateError};
+use super::lock::{lock_dir, lock_part, DIR_LOCK};
 use super::records::{self, part_path, Record, RecordsWriter, Status};
 
 use super::error::{inconsistent, io_err};
@@ -355,12 +356,13 @@ impl PartWork<'_> {
     }
 }
 
-/// True when `dir` holds nothing but temporary files of an interrupted atomic write.
+/// True when `dir` holds nothing but temporary files of an interrupted atomic write and the
+/// directory lock.
 fn is_empty_dir(dir: &Path) -> bool {
     match std::fs::read_dir(dir) {
         Ok(rd) => rd.flatten().all(|e| {
             let n = e.file_name().to_string_lossy().to_string();
-            n.starts_with('.') && n.contains(".tmp-")
+            (n.starts_with('.') && n.contains(".tmp-")) || n == DIR_LOCK
         }),
         Err(_) => true,
     }
@@ -408,7 +410,11 @@ pub fn run(
         StudyDesign::build(cfg).map_err(|e| StudyError::Design { study: cfg.path.clone(), message: e.to_string() })?;
     let design_seconds = t.elapsed().as_secs_f64();
     let model = build_model(cfg)?;
-    let exists_nonempty = dir.exists() && !is_empty_dir(dir);
+    // One writer per directory: the lock comes before anything in it is read or written, and
+    // is held to the end (a second run, a --force, an analyze on the same directory are refused).
+    std::fs::create_dir_all(dir).map_err(|e| StudyError::CreateDir { path: dir.clone(), reason: e.to_string() })?;
+    let mut lock = lock_dir(dir)?;
+    let exists_nonempty = !is_empty_dir(dir);
     if exists_nonempty {
         if opts.resume {
             match read_manifest(dir) {
@@ -434,7 +440,7 @@ pub fn run(
             return Err(StudyError::DirectoryNotEmpty(dir.clone()));
         }
     }
-    std::fs::create_dir_all(dir).map_err(|e| StudyError::CreateDir { path: dir.clone(), reason: e.to_string() })?;
+    lock.stamp()?;
 
     let mut timings = Timings { design: design_seconds, ..Default::default() };
 
@@ -505,6 +511,8 @@ fn finish(
 /// replaces the surrogate, reliability and export settings (not the design).
 pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>) -> Result<Manifest, StudyError> {
     let t_all = Instant::now();
+    // Refused while a run or a shard writes the directory (naming the shards in use).
+    let mut lock = if dir.is_dir() { Some(lock_dir(dir)?) } else { None };
     let sharded = combine_shards(dir)?;
     let study_path = dir.join("study.toml");
     let (threads, shards) = match sharded {
@@ -559,6 +567,9 @@ pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>) -> Result<Manif
         });
     }
     let recs: Vec<Record> = recs.into_iter().map(|r| r.expect("complete")).collect();
+    if let Some(l) = lock.as_mut() {
+        l.stamp()?;
+    }
     let timings = Timings { evaluation: 0.0, ..Default::default() };
     finish(&cfg, &design, &recs, dir, threads, shards, dropped, timings, t_all)
 }
@@ -590,6 +601,11 @@ fn run_shard(
     let t_all = Instant::now();
     let dir = &opts.out;
     let (k, n) = opts.shard;
+    std::fs::create_dir_all(dir.join("records"))
+        .map_err(|e| StudyError::CreateDir { path: dir.clone(), reason: e.to_string() })?;
+    // Shards of one study run side by side; the same shard twice, or a whole-directory writer
+    // beside them, is refused.
+    let _lock = lock_part(dir, k, n)?;
     let sha = sha256_hex(&cfg.text);
     // Everything already in the directory must come from this study, seed and sharding.
     if let Ok(m) = read_manifest(dir) {
@@ -627,8 +643,6 @@ fn run_shard(
             return Err(StudyError::ShardExists { path: own, k, n });
         }
     }
-    std::fs::create_dir_all(dir.join("records"))
-        .map_err(|e| StudyError::CreateDir { path: dir.clone(), reason: e.to_string() })?;
     let t = Instant::now();
     let design =
         StudyDesign::build(cfg).map_err(|e| StudyError::Design { study: cfg.path.clone(), message: e.to_string() })?;
