@@ -7,9 +7,10 @@ use std::path::PathBuf;
 
 use super::run::cli_error;
 use super::{CliError, CliResult};
-use paquad::io::tables::Table;
 use paquad::study::analysis::FitSummary;
+use paquad::study::compare::{compare_rows, write_compare_csv};
 use paquad::study::config::StudyConfig;
+use paquad::study::report::reference_for;
 use paquad::study::results::read_analysis;
 
 /// Arguments of `paquad compare`.
@@ -30,68 +31,98 @@ fn fmt(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.5}")).unwrap_or_else(|| "-".into())
 }
 
-/// Run the command.
+/// Run the command: one table per response with the directories side by side (a column per
+/// directory and order), the paper's values at the right when a directory's study is the
+/// paper's.
 pub fn run(args: CompareArgs) -> CliResult {
     let mut rows: Vec<(String, String, FitSummary)> = Vec::new();
     let mut text = String::new();
-    for dir in &args.dirs {
+    let mut runs = Vec::new();
+    for (d, dir) in args.dirs.iter().enumerate() {
         let a = read_analysis(dir).map_err(cli_error)?;
-        // The model's published accuracy table, when the study's model has one.
-        let reference = StudyConfig::load(&dir.join("study.toml"))
-            .ok()
-            .and_then(|c| c.model.reference(&c.parameters.iter().map(|p| p.name.clone()).collect::<Vec<_>>()));
-        for (resp, sel) in &a.selected {
-            let fits: Vec<&FitSummary> = a.fits.iter().filter(|f| &f.response == resp).collect();
-            text.push_str(&format!(
-                "{} ({}), response {resp}, selected order {}\n",
-                a.study,
-                dir.display(),
-                sel.map(|o| o.to_string()).unwrap_or_else(|| "none".into())
-            ));
-            let mut head = format!("  {:<14}", "metric");
-            for f in &fits {
-                head.push_str(&format!(" {:>12}", format!("order {}", f.order)));
-            }
-            let paper = reference.filter(|r| &r.response == resp);
-            if paper.is_some() {
-                head.push_str("   paper (f1, pose I):");
-                for f in &fits {
-                    head.push_str(&format!(" {:>8}", format!("o{}", f.order)));
-                }
-            }
-            text.push_str(&head);
-            text.push('\n');
-            let metrics: [(&str, fn(&paquad::doe::Accuracy) -> f64); 4] = [
-                ("RS (> 0.9)", |a| a.rs),
-                ("RAAE (< 0.2)", |a| a.raae),
-                ("RMAE (< 0.3)", |a| a.rmae),
-                ("RMSE (< 0.2)", |a| a.rmse),
-            ];
-            for (k, (name, get)) in metrics.iter().enumerate() {
-                let mut line = format!("  {name:<14}");
-                for f in &fits {
-                    line.push_str(&format!(" {:>12}", fmt(f.accuracy.as_ref().map(get))));
-                }
-                if let Some(p) = &paper {
-                    line.push_str(&" ".repeat(22));
-                    for f in &fits {
-                        line.push_str(&format!(" {:>8}", p.accuracy[k][(f.order - 1) as usize]));
-                    }
-                }
-                text.push_str(&line);
-                text.push('\n');
-            }
-            let mut line = format!("  {:<14}", "points");
-            for f in &fits {
-                line.push_str(&format!(" {:>12}", format!("{}/{}", f.n_train, f.n_validation)));
-            }
-            text.push_str(&line);
-            text.push_str("\n\n");
-            for f in fits {
-                rows.push((a.study.clone(), dir.display().to_string(), f.clone()));
+        let reference = StudyConfig::load(&dir.join("study.toml")).ok().and_then(|c| reference_for(&c));
+        let selected: Vec<String> = a
+            .selected
+            .iter()
+            .map(|(r, o)| format!("{r}: {}", o.map(|o| format!("order {o}")).unwrap_or_else(|| "none".into())))
+            .collect();
+        text.push_str(&format!(
+            "[{}] {} (study {}), selected {}\n",
+            d + 1,
+            dir.display(),
+            a.study,
+            selected.join(", ")
+        ));
+        rows.extend(compare_rows(dir, &a));
+        runs.push((a, reference));
+    }
+    text.push('\n');
+    let mut responses: Vec<String> = Vec::new();
+    for (a, _) in &runs {
+        for (r, _) in &a.selected {
+            if !responses.contains(r) {
+                responses.push(r.clone());
             }
         }
     }
+    let metrics: [(&str, fn(&paquad::doe::Accuracy) -> f64); 4] = [
+        ("RS (> 0.9)", |a| a.rs),
+        ("RAAE (< 0.2)", |a| a.raae),
+        ("RMAE (< 0.3)", |a| a.rmae),
+        ("RMSE (< 0.2)", |a| a.rmse),
+    ];
+    for resp in &responses {
+        // The columns: (run, fit) for every run that has the response.
+        let cols: Vec<(usize, &FitSummary)> = runs
+            .iter()
+            .enumerate()
+            .flat_map(|(d, (a, _))| a.fits.iter().filter(move |f| &f.response == resp).map(move |f| (d, f)))
+            .collect();
+        let paper = runs.iter().find_map(|(_, r)| r.filter(|r| &r.response == resp));
+        text.push_str(&format!("response {resp}\n"));
+        let mut head = format!("  {:<14}", "metric");
+        for (d, f) in &cols {
+            head.push_str(&format!(
+                " {:>12}",
+                format!("[{}] o{}{}", d + 1, f.order, if f.selected { "*" } else { "" })
+            ));
+        }
+        if paper.is_some() {
+            head.push_str("   paper (f1, pose I):");
+            for o in 1..=4 {
+                head.push_str(&format!(" {:>8}", format!("o{o}")));
+            }
+        }
+        text.push_str(&head);
+        text.push('\n');
+        for (k, (name, get)) in metrics.iter().enumerate() {
+            let mut line = format!("  {name:<14}");
+            for (_, f) in &cols {
+                line.push_str(&format!(" {:>12}", fmt(f.accuracy.as_ref().map(get))));
+            }
+            if let Some(p) = &paper {
+                line.push_str(&" ".repeat(22));
+                for o in 0..4 {
+                    line.push_str(&format!(" {:>8}", p.accuracy[k][o]));
+                }
+            }
+            text.push_str(&line);
+            text.push('\n');
+        }
+        let mut line = format!("  {:<14}", "points");
+        for (_, f) in &cols {
+            line.push_str(&format!(" {:>12}", format!("{}/{}", f.n_train, f.n_validation)));
+        }
+        if let Some(p) = &paper {
+            line.push_str(&" ".repeat(22));
+            for (t, v) in p.points {
+                line.push_str(&format!(" {:>8}", format!("{t}/{v}")));
+            }
+        }
+        text.push_str(&line);
+        text.push_str("\n\n");
+    }
+    text.push_str("[K] oN: directory K, order N; * the selected order.\n");
     let csv = args.csv.clone().unwrap_or_else(|| {
         if args.dirs.len() == 1 {
             args.dirs[0].join("compare.csv")
@@ -99,29 +130,7 @@ pub fn run(args: CompareArgs) -> CliResult {
             PathBuf::from("compare.csv")
         }
     });
-    let acc =
-        |g: fn(&paquad::doe::Accuracy) -> f64| rows.iter().map(|r| r.2.accuracy.as_ref().map(g)).collect::<Vec<_>>();
-    let th = paquad::doe::Thresholds::default();
-    Table::new("compare")
-        .str("study", rows.iter().map(|r| r.0.clone()).collect())
-        .str("dir", rows.iter().map(|r| r.1.clone()).collect())
-        .str("response", rows.iter().map(|r| r.2.response.clone()).collect())
-        .u64("order", rows.iter().map(|r| r.2.order as u64).collect())
-        .u64("n_terms", rows.iter().map(|r| r.2.n_terms as u64).collect())
-        .u64("n_train", rows.iter().map(|r| r.2.n_train as u64).collect())
-        .u64("n_validation", rows.iter().map(|r| r.2.n_validation as u64).collect())
-        .opt_f64("RS", acc(|a| a.rs))
-        .opt_f64("RAAE", acc(|a| a.raae))
-        .opt_f64("RMAE", acc(|a| a.rmae))
-        .opt_f64("RMSE", acc(|a| a.rmse))
-        .opt_f64("Q2", rows.iter().map(|r| r.2.q2).collect())
-        .bool(
-            "thresholds_met",
-            rows.iter().map(|r| r.2.accuracy.map(|a| a.flags(&th).all()).unwrap_or(false)).collect(),
-        )
-        .bool("selected", rows.iter().map(|r| r.2.selected).collect())
-        .write_csv(&csv)
-        .map_err(|e| CliError::failure(e.to_string()))?;
+    write_compare_csv(&rows, &csv).map_err(|e| CliError::failure(e.to_string()))?;
     if !args.quiet {
         print!("{text}");
         println!("written: {}", csv.display());

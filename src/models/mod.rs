@@ -124,7 +124,8 @@ pub struct KnownParameters {
 }
 
 /// Published results that a study of this model can be set beside: accuracy (RS, RAAE, RMAE,
-/// RMSE of orders 1 to 4) and sensitivity (name, kappa, sigma x 1e-3, epsilon) of one response.
+/// RMSE of orders 1 to 4) and sensitivity (name, kappa, sigma x 1e-3, epsilon) of one response,
+/// with the design they came from (the study engine compares only a study of that design).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reference {
     /// The response the tables are of (`f1`).
@@ -135,6 +136,10 @@ pub struct Reference {
     pub accuracy: [[f64; 4]; 4],
     /// Per parameter: name, kappa, sigma (x 1e-3), epsilon.
     pub sensitivity: &'static [(&'static str, f64, f64, f64)],
+    /// Training and validation points of orders 1 to 4.
+    pub points: [(usize, usize); 4],
+    /// Every parameter uniform over nominal x (1 -+ this).
+    pub relative_range: f64,
 }
 
 /// A model kind's validated `[model]` table: what the study engine needs to know before any
@@ -160,7 +165,9 @@ pub trait ModelSetup: std::fmt::Debug + Send + Sync {
     /// The model for a study varying these parameters (names and nominal values, in the order
     /// of the parameter vector).
     fn build(&self, parameters: &[(String, f64)]) -> Result<Box<dyn Model>, ModelConfigError>;
-    /// Published reference results for a study with these parameters, if they apply.
+    /// Published reference results for a study of this model setup varying these parameters
+    /// (in this order), if they apply; the study engine then also checks the design
+    /// ([`Reference::points`], [`Reference::relative_range`]).
     fn reference(&self, _parameters: &[String]) -> Option<Reference> {
         None
     }

@@ -148,6 +148,8 @@ pub const PAPER_REFERENCE: Reference = Reference {
         ("d_hj", 0.3499, -0.5964, 0.2474),
         ("l_hj", 0.0007, 0.2139, 0.0005),
     ],
+    points: [(42, 21), (462, 231), (502, 251), (542, 271)],
+    relative_range: 0.1,
 };
 
 /// `[model] kind = "paquad"`.
@@ -349,8 +351,15 @@ impl ModelSetup for PaquadSetup {
         })))
     }
 
-    fn reference(&self, _parameters: &[String]) -> Option<Reference> {
-        Some(PAPER_REFERENCE)
+    /// The paper's Tables 4 and 5 apply to a study at pose I alone, varying the 20 Table 3
+    /// parameters in their order, on the embedded mechanism file.
+    fn reference(&self, parameters: &[String]) -> Option<Reference> {
+        let pose_i = self.poses.len() == 1 && {
+            let p = self.poses[0];
+            (p.z - 1.0).abs() < 1e-12 && p.alpha == 0.0 && p.beta == 0.0 && p.gamma == 0.0
+        };
+        let all_20 = parameters.len() == TABLE3.len() && parameters.iter().zip(&TABLE3).all(|(n, p)| n == p.name);
+        (pose_i && all_20 && self.mechanism == Mechanism::default()).then_some(PAPER_REFERENCE)
     }
 }
 

@@ -3,6 +3,7 @@
 //! ([`analysis`]), and the results directory ([`results`], [`report`]).
 
 pub mod analysis;
+pub mod compare;
 pub mod config;
 pub mod design;
 pub mod error;

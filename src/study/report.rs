@@ -7,6 +7,8 @@ use std::path::Path;
 
 use crate::io::plots::{accuracy_by_order, file_name, predicted_vs_actual, sensitivity_bars};
 
+use crate::models::Reference;
+
 use super::analysis::{Analysis, AnalysisDetail};
 use super::config::StudyConfig;
 use super::design::StudyDesign;
@@ -18,6 +20,27 @@ fn g(v: Option<f64>) -> String {
         Some(x) => format!("{x}"),
         None => "-".into(),
     }
+}
+
+/// The model's published reference results, when the study is the one they came from: the
+/// model says the setup and parameters match ([`crate::models::ModelSetup::reference`]), and
+/// the design does too (each order's set sizes as published, every parameter uniform over its
+/// nominal value x (1 -+ the published relative range)).
+pub fn reference_for(cfg: &StudyConfig) -> Option<Reference> {
+    let params: Vec<String> = cfg.parameters.iter().map(|p| p.name.clone()).collect();
+    let r = cfg.model.reference(&params)?;
+    let sizes_match = cfg.design.sets.iter().all(|s| {
+        let (t, v) = r.points[(s.order - 1) as usize];
+        s.size == if s.training { t } else { v }
+    });
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-300);
+    let ranges_match = cfg.parameters.iter().all(|p| match p.distribution {
+        crate::doe::Distribution::Uniform { lower, upper } => {
+            close(lower, p.nominal * (1.0 - r.relative_range)) && close(upper, p.nominal * (1.0 + r.relative_range))
+        }
+        _ => false,
+    });
+    (sizes_match && ranges_match).then_some(r)
 }
 
 /// The report text (deterministic: no timings, no dates).
@@ -52,8 +75,7 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         let _ = writeln!(s);
     }
 
-    let params: Vec<String> = cfg.parameters.iter().map(|p| p.name.clone()).collect();
-    let reference = cfg.model.reference(&params);
+    let reference = reference_for(cfg);
     let _ = writeln!(
         s,
         "## Accuracy of the response surfaces (Table 4)\n\nOn the validation sets. RMSE is the conventional sqrt(mean squared error); \
@@ -99,8 +121,9 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         let mut line = "| points used (train / validation) |".to_string();
         for f in &fits {
             let _ = write!(line, " {} / {} |", f.n_train, f.n_validation);
-            if paper.is_some() {
-                let _ = write!(line, " {} / {} |", 2 * f.n_terms, f.n_terms);
+            if let Some(p) = &paper {
+                let (t, v) = p.points[(f.order - 1) as usize];
+                let _ = write!(line, " {t} / {v} |");
             }
         }
         let _ = writeln!(s, "{line}");

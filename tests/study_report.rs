@@ -1,0 +1,105 @@
+//! What report.md and `compare` set beside the paper: the paper's columns appear only for the
+//! paper's study (its pose, parameters and design), with the paper's own point counts; `run
+//! --force` rewrites compare.csv as `paquad compare` makes it; `compare DIR DIR` sets the
+//! directories side by side.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use paquad::study::config::StudyConfig;
+use paquad::study::report::reference_for;
+
+const BIN: &str = env!("CARGO_BIN_EXE_paquad");
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn fresh(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("paquad-report-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn paquad(args: &[&str]) -> Output {
+    let o = Command::new(BIN).current_dir(root()).args(args).output().unwrap();
+    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+fn run(study: &str, out: &Path) {
+    paquad(&["run", study, "--out", out.to_str().unwrap(), "--force", "--quiet"]);
+}
+
+#[test]
+fn the_paper_is_the_reference_of_the_paper_study_only() {
+    let load = |rel: &str| StudyConfig::load(&root().join(rel)).unwrap();
+    let paper = load("studies/paper.toml");
+    let r = reference_for(&paper).expect("the paper's study has the paper's tables");
+    assert_eq!(r.response, "f1");
+    // The paper's own point counts (2p training, p validation for p terms).
+    assert_eq!(r.points, [(42, 21), (462, 231), (502, 251), (542, 271)]);
+    // Another pose, fewer parameters, another design, another model: no reference.
+    for (what, text) in [
+        (
+            "pose",
+            std::fs::read_to_string(root().join("studies/paper.toml"))
+                .unwrap()
+                .replace("poses = [[1.0, 0.0, 0.0, 0.0]]", "poses = [[0.85, 0.0, 0.0, 0.0]]"),
+        ),
+        (
+            "design",
+            std::fs::read_to_string(root().join("studies/paper.toml"))
+                .unwrap()
+                .replace("train_factor = 2.0", "train_factor = 3.0"),
+        ),
+        (
+            "range",
+            std::fs::read_to_string(root().join("studies/paper.toml"))
+                .unwrap()
+                .replace("relative_range = 0.1", "relative_range = 0.05"),
+        ),
+    ] {
+        assert_ne!(text, std::fs::read_to_string(root().join("studies/paper.toml")).unwrap(), "{what}: no change");
+        let c = StudyConfig::parse(Path::new("variant.toml"), &text).unwrap();
+        assert!(reference_for(&c).is_none(), "{what}: the paper's tables are not this study's");
+    }
+    assert!(reference_for(&load("studies/smoke.toml")).is_none(), "four parameters are not the paper's study");
+    assert!(reference_for(&load("studies/analytic/quadratic.toml")).is_none(), "an expression study");
+}
+
+#[test]
+fn reports_of_other_studies_have_no_paper_columns() {
+    let dir = fresh("quadratic");
+    run("studies/analytic/quadratic.toml", &dir);
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(!report.contains("Paper:") && !report.contains(" paper |"), "{report}");
+    // The committed paper study's report has them, with the paper's counts.
+    let paper = std::fs::read_to_string(root().join("results/paper/report.md")).unwrap();
+    assert!(paper.contains("Paper: first natural frequency at pose I."));
+    assert!(paper.contains("| 42 / 21 | 42 / 21 |"), "{paper}");
+}
+
+#[test]
+fn run_force_rewrites_compare_csv_and_compare_sets_directories_side_by_side() {
+    let a = fresh("cmp-a");
+    let b = fresh("cmp-b");
+    run("studies/analytic/quadratic.toml", &a);
+    // The same study with another seed: the same responses, other samples.
+    let other = fresh("cmp-seed.toml");
+    let text = std::fs::read_to_string(root().join("studies/analytic/quadratic.toml")).unwrap();
+    let seed_line = text.lines().find(|l| l.starts_with("seed =")).unwrap().to_string();
+    std::fs::write(&other, text.replace(&seed_line, "seed = 987654321")).unwrap();
+    run(other.to_str().unwrap(), &b);
+    let by_run = std::fs::read_to_string(a.join("compare.csv")).unwrap();
+    paquad(&["compare", a.to_str().unwrap(), "--quiet"]);
+    assert_eq!(std::fs::read_to_string(a.join("compare.csv")).unwrap(), by_run, "run and compare disagree");
+    run("studies/analytic/quadratic.toml", &a);
+    assert_eq!(std::fs::read_to_string(a.join("compare.csv")).unwrap(), by_run, "--force lost compare.csv");
+    let csv = fresh("cmp.csv");
+    let o = paquad(&["compare", a.to_str().unwrap(), b.to_str().unwrap(), "--csv", csv.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    // One header line holds the orders of both directories.
+    assert!(text.lines().any(|l| l.contains("[1] o1") && l.contains("[2] o1")), "not side by side:\n{text}");
+    assert!(text.contains(&format!("[1] {}", a.display())) && text.contains(&format!("[2] {}", b.display())));
+}
