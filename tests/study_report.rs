@@ -103,3 +103,26 @@ fn run_force_rewrites_compare_csv_and_compare_sets_directories_side_by_side() {
     assert!(text.lines().any(|l| l.contains("[1] o1") && l.contains("[2] o1")), "not side by side:\n{text}");
     assert!(text.contains(&format!("[1] {}", a.display())) && text.contains(&format!("[2] {}", b.display())));
 }
+
+#[test]
+fn analyze_with_another_study_file_says_so_in_the_directory() {
+    let dir = fresh("settings");
+    run("studies/analytic/quadratic.toml", &dir);
+    let text = std::fs::read_to_string(root().join("studies/analytic/quadratic.toml")).unwrap();
+    let over = fresh("settings-over.toml");
+    let changed = text.replace("orders = [1, 2, 3]", "orders = [1, 2]");
+    assert_ne!(changed, text);
+    std::fs::write(&over, &changed).unwrap();
+    paquad(&["analyze", dir.to_str().unwrap(), "--study", over.to_str().unwrap(), "--quiet"]);
+    // study.toml stays the file the samples were run with; the settings used are beside it.
+    assert_eq!(std::fs::read_to_string(dir.join("study.toml")).unwrap(), text);
+    assert_eq!(std::fs::read_to_string(dir.join("analysis-settings.toml")).unwrap(), changed);
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("Analysis settings") && report.contains(&over.display().to_string()), "{report}");
+    let acc = std::fs::read_to_string(dir.join("accuracy.csv")).unwrap();
+    assert!(!acc.lines().any(|l| l.starts_with("y,3,")), "order 3 still analyzed:\n{acc}");
+    // A plain analyze goes back to study.toml's settings and removes the copy.
+    paquad(&["analyze", dir.to_str().unwrap(), "--quiet"]);
+    assert!(!dir.join("analysis-settings.toml").exists());
+    assert!(!std::fs::read_to_string(dir.join("report.md")).unwrap().contains("Analysis settings"));
+}

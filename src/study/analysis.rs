@@ -149,6 +149,10 @@ pub struct Analysis {
     pub notes: Vec<String>,
     /// Reliability and sensitivity.
     pub sensitivity: Option<SensitivitySummary>,
+    /// Where the `[surrogate]`, `[reliability]` and `[export]` settings came from when not from
+    /// the study file as run (`paquad analyze --study FILE`): the file as given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settings_from: Option<String>,
 }
 
 /// Things the tables and plots need beyond the summary.
@@ -302,6 +306,7 @@ pub fn analyze(
             selected,
             notes,
             sensitivity,
+            settings_from: None,
         },
         AnalysisDetail { surfaces, validation, fit_seconds, sensitivity_seconds: t1.elapsed().as_secs_f64() },
     ))

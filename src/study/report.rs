@@ -60,6 +60,13 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         n_failed,
         cfg.responses.join(", ")
     );
+    if let Some(f) = &a.settings_from {
+        let _ = writeln!(
+            s,
+            "Analysis settings ([surrogate], [reliability], [export]) from `{f}`, copied here as \
+             `analysis-settings.toml`; the samples were run with `study.toml`.\n"
+        );
+    }
     let _ = writeln!(s, "| set | points | ok | failed |\n|---|---|---|---|");
     for set in &design.sets {
         let r = &recs[set.first_index..set.first_index + set.spec.size];

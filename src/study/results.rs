@@ -315,7 +315,12 @@ const OUTPUTS: &[&str] = &[
     "analysis.json",
     "report.md",
     "compare.csv",
+    SETTINGS_FILE,
 ];
+
+/// The analysis settings of `analyze` with another study file: that file's text, beside the
+/// `study.toml` the samples were run with.
+pub const SETTINGS_FILE: &str = "analysis-settings.toml";
 
 /// The samples of part K of N (global index i belongs to part i mod N) that have no record yet,
 /// and where their records go.
@@ -470,7 +475,7 @@ pub fn run(
         return Ok(m);
     }
     let recs: Vec<Record> = recs.into_iter().map(|r| r.expect("complete")).collect();
-    let m = finish(cfg, &design, &recs, dir, opts.threads, n, dropped, timings, t_all)?;
+    let m = finish(cfg, &design, &recs, dir, opts.threads, n, dropped, timings, t_all, None)?;
     if m.n_ok == 0 && m.n_points > 0 {
         return Err(StudyError::AllFailed {
             n: m.n_points,
@@ -493,8 +498,18 @@ fn finish(
     dropped: usize,
     mut timings: Timings,
     t_all: Instant,
+    settings: Option<&StudyConfig>,
 ) -> Result<Manifest, StudyError> {
-    let (analysis, detail) = analyze(cfg, design, recs).map_err(StudyError::Analysis)?;
+    // The directory says which settings its analysis files follow: another study file's
+    // (`analyze --study`), copied beside study.toml, or study.toml's (a stale copy goes).
+    let copy = dir.join(SETTINGS_FILE);
+    match settings {
+        Some(o) => atomic_write_bytes(&copy, o.text.as_bytes()).map_err(|e| io_err(&copy, e))?,
+        None if copy.exists() => std::fs::remove_file(&copy).map_err(|e| io_err(&copy, e))?,
+        None => {}
+    }
+    let (mut analysis, detail) = analyze(cfg, design, recs).map_err(StudyError::Analysis)?;
+    analysis.settings_from = settings.map(|o| o.path.display().to_string());
     timings.fitting = detail.fit_seconds;
     timings.sensitivity = detail.sensitivity_seconds;
     let t = Instant::now();
@@ -571,7 +586,7 @@ pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>) -> Result<Manif
         l.stamp()?;
     }
     let timings = Timings { evaluation: 0.0, ..Default::default() };
-    finish(&cfg, &design, &recs, dir, threads, shards, dropped, timings, t_all)
+    finish(&cfg, &design, &recs, dir, threads, shards, dropped, timings, t_all, override_cfg)
 }
 
 fn shard_manifest_path(dir: &Path, k: usize, n: usize) -> PathBuf {
