@@ -53,7 +53,9 @@ pub fn run(args: CompareArgs) -> CliResult {
             a.study,
             selected.join(", ")
         ));
-        rows.extend(compare_rows(dir, &a));
+        // The CSV inside the one directory compared names it `.`, as `paquad run` writes it.
+        let own = args.csv.is_none() && args.dirs.len() == 1;
+        rows.extend(compare_rows(if own { ".".to_string() } else { dir.display().to_string() }.as_str(), &a));
         runs.push((a, reference));
     }
     text.push('\n');

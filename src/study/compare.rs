@@ -7,9 +7,11 @@ use crate::io::tables::{Table, TableError};
 
 use super::analysis::{Analysis, FitSummary};
 
-/// The rows of one results directory: (study, directory as named, fit).
-pub fn compare_rows(dir: &Path, a: &Analysis) -> Vec<(String, String, FitSummary)> {
-    a.fits.iter().map(|f| (a.study.clone(), dir.display().to_string(), f.clone())).collect()
+/// The rows of one results directory: (study, `label`, fit). A `compare.csv` inside the
+/// results directory it compares labels it `.` (so that it does not depend on where the
+/// directory is); one comparing several directories labels each by its path.
+pub fn compare_rows(label: &str, a: &Analysis) -> Vec<(String, String, FitSummary)> {
+    a.fits.iter().map(|f| (a.study.clone(), label.to_string(), f.clone())).collect()
 }
 
 /// Write `compare.csv` of these rows (study, dir, response, order, sizes, RS, RAAE, RMAE,

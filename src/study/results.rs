@@ -836,7 +836,7 @@ pub(crate) fn write_outputs(
     atomic_write_bytes(&dir.join("report.md"), report.as_bytes()).map_err(tw)?;
     super::report::write_plots(&dir.join("plots"), analysis, detail).map_err(StudyError::Output)?;
     // The order comparison of this directory, as `paquad compare DIR` writes it.
-    super::compare::write_compare_csv(&super::compare::compare_rows(dir, analysis), &dir.join("compare.csv"))
+    super::compare::write_compare_csv(&super::compare::compare_rows(".", analysis), &dir.join("compare.csv"))
         .map_err(tw)?;
     Ok(())
 }
