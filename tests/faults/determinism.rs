@@ -6,45 +6,22 @@
 //! directory, so a new table or plot is covered without being listed here.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-const BIN: &str = env!("CARGO_BIN_EXE_paquad");
+use crate::common::{cmd, file_hashes, fresh};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Relative path -> contents of every file under `dir` but manifest.json and records/.
-fn outputs(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(base: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-        for e in std::fs::read_dir(dir).unwrap().flatten() {
-            let p = e.path();
-            let rel = p.strip_prefix(base).unwrap().display().to_string();
-            if rel == "manifest.json" || rel == "records" {
-                continue;
-            }
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else {
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
+/// Relative path -> SHA-256 of every file under `dir` but manifest.json and records/.
+fn outputs(dir: &Path) -> BTreeMap<String, String> {
+    file_hashes(dir).into_iter().filter(|(k, _)| k != "manifest.json" && !k.starts_with("records/")).collect()
 }
 
 fn check(study: &str, must_have: &[&str]) {
-    let tmp = std::env::temp_dir().join(format!("paquad-fault-det-{}-{}", std::process::id(), study.replace('/', "_")));
-    let _ = std::fs::remove_dir_all(&tmp);
+    let tmp = fresh(&format!("fault-det-{}", study.replace('/', "_")));
     let mut runs = Vec::new();
     for (i, threads) in ["1", "2", "2"].iter().enumerate() {
         let out = tmp.join(format!("run{i}"));
-        let o = Command::new(BIN)
+        let o = cmd()
             .args(["run", study, "--out", out.to_str().unwrap(), "--quiet", "--threads", threads])
-            .current_dir(root())
             .output()
             .unwrap();
         assert!(o.status.success(), "{study}: {}", String::from_utf8_lossy(&o.stderr));

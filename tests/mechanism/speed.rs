@@ -42,8 +42,8 @@ fn direct_reduced_assembly_equals_the_triplet_route() {
 #[test]
 fn shift_invert_matches_dense_and_sturm_counts() {
     // the 40-element cantilever of the reference set (the dense route's error there is ~3e-9,
-    // tests/fe_reference.rs)
-    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/a_cantilever_40el.json");
+    // tests/fe/reference.rs)
+    let path = crate::common::data("a_cantilever_40el.json");
     let model = paquad::io::frame_json::read_frame(&path).unwrap();
     let sys = ReducedSystem::new(&model).unwrap();
     let dense = eigen_reduced(&sys.k, &sys.m, 12, false, Method::Dense, 0).unwrap().values;

@@ -4,7 +4,8 @@
 use paquad::mechanism::calibrate::{calibrate_with, default_params, design_box_reaches_table2, get, objective_with};
 use paquad::mechanism::paper::{compare_with, Matching, CALIBRATION_POSES};
 use paquad::mechanism::{HJointMode, Mechanism};
-use std::process::Command;
+
+use crate::common::{cmd, root, temp};
 
 /// The embedded default, calibrated on poses I, III, V, VII with the family pairing, meets the
 /// issue's targets on the held-out poses II, IV, VI, VIII: mean absolute error at most 15 %
@@ -29,11 +30,7 @@ fn the_default_meets_the_held_out_targets_with_modes_paired_by_family() {
 /// bounds and keeps the design box feasible.
 #[test]
 fn a_short_calibration_is_deterministic_bounded_and_improves() {
-    let start = Mechanism::from_file(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/mechanisms/paquad-start.toml"
-    )))
-    .unwrap();
+    let start = Mechanism::from_file(&root().join("mechanisms/paquad-start.toml")).unwrap();
     let mut base = start.clone();
     base.options.h_joint = HJointMode::Locked;
     let params = default_params(HJointMode::Locked);
@@ -56,12 +53,12 @@ fn a_short_calibration_is_deterministic_bounded_and_improves() {
 /// marked and its first line naming the command's options.
 #[test]
 fn calibrate_cli_writes_a_loadable_file_naming_its_command() {
-    let dir = std::env::temp_dir().join(format!("paquad-cal-{}", std::process::id()));
+    let dir = temp("cal");
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("m.toml");
-    let start = concat!(env!("CARGO_MANIFEST_DIR"), "/mechanisms/paquad-start.toml");
-    let o = Command::new(env!("CARGO_BIN_EXE_paquad"))
-        .args(["calibrate", "--mechanism", start, "--h-joint", "locked", "--column-top", "fixed"])
+    let start = root().join("mechanisms/paquad-start.toml");
+    let o = cmd()
+        .args(["calibrate", "--mechanism", start.to_str().unwrap(), "--h-joint", "locked", "--column-top", "fixed"])
         .args(["--match", "order", "--evaluations", "20", "--restarts", "0", "--write"])
         .arg(&out)
         .output()

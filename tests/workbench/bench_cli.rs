@@ -1,10 +1,6 @@
 //! `paquad bench --json`: the shape of the report (never a time).
 
-use std::process::Command;
-
-fn paquad(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_paquad")).args(args).output().expect("run paquad")
-}
+use crate::common::paquad;
 
 #[test]
 fn bench_json_has_the_documented_keys() {

@@ -8,6 +8,8 @@ use paquad::modal::dense::{cholesky_lower, to_dense};
 use paquad::modal::lanczos::matvec;
 use paquad::modal::{solve, static_solve, Method, ModalError, ModalOptions, ReducedSystem};
 
+use crate::common::rotation;
+
 const PI: f64 = std::f64::consts::PI;
 
 fn steel() -> Material {
@@ -140,12 +142,6 @@ fn free_free_has_exactly_six_rigid_modes() {
     for (x, y) in a.frequencies_hz[6..].iter().zip(&b.frequencies_hz[6..]) {
         assert!(((x - y) / y).abs() < 1e-8, "{a:?} {b:?}");
     }
-}
-
-fn rotation(ax: [f64; 3], angle: f64) -> [[f64; 3]; 3] {
-    let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(nalgebra::Vector3::from(ax)), angle);
-    let m = r.matrix();
-    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
 }
 
 #[test]

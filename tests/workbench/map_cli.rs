@@ -2,18 +2,14 @@
 //! determinism over thread counts, recorded unreachable points, bad input exit codes.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use polars::prelude::*;
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("paquad-map-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use crate::common::{fresh, paquad};
 
-fn paquad(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_paquad")).args(args).output().expect("run paquad")
+fn tmp(name: &str) -> PathBuf {
+    fresh(&format!("map-cli-{name}"))
 }
 
 fn map(out: &Path, threads: &str, extra: &[&str]) -> Output {

@@ -37,8 +37,7 @@ proptest! {
 
     #[test]
     fn any_cut_of_the_file_keeps_exactly_the_complete_lines(rs in prop::collection::vec(record(), 1..8), cut in 0.0f64..1.0) {
-        let dir = std::env::temp_dir().join(format!("paquad-study-records-{}-{}", std::process::id(), rs.len()));
-        let _ = std::fs::remove_dir_all(&dir);
+        let dir = crate::common::fresh(&format!("study-records-{}", rs.len()));
         let path = dir.join("records/part-0-of-1.jsonl");
         {
             let w = RecordsWriter::open(&path).unwrap();

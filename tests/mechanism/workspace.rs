@@ -7,7 +7,8 @@ use paquad::mechanism::calibrate::{
 };
 use paquad::mechanism::paper::TABLE2;
 use paquad::mechanism::{HJointMode, Mechanism};
-use std::process::Command;
+
+use crate::common::{cmd, temp};
 
 fn full() -> usize {
     workspace_points(WORKSPACE_LIMIT_DEG, WORKSPACE_STEP_DEG)
@@ -111,12 +112,9 @@ fn every_corner_of_the_calibration_box_on_a_and_d0_reaches_the_workspace() {
 
 #[test]
 fn paquad_map_solves_every_grid_point_of_the_default_mechanism() {
-    let dir = std::env::temp_dir().join(format!("paquad-ws-map-{}", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_paquad"))
-        .args(["map", "--z", "1", "--step", "10", "--modes", "2", "-q", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let dir = temp("ws-map");
+    let out =
+        cmd().args(["map", "--z", "1", "--step", "10", "--modes", "2", "-q", "--out"]).arg(&dir).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let csv = std::fs::read_to_string(dir.join("map.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().skip(1).collect();

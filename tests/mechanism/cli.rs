@@ -1,9 +1,10 @@
 //! `paquad ik` and `paquad freq` through the real binary: output keys, bad input -> exit 2.
 
-use std::process::Command;
+use crate::common::temp;
 
+/// Exit code, stdout and stderr of paquad run with `args`.
 fn paquad(args: &[&str]) -> (i32, String, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_paquad")).args(args).output().unwrap();
+    let o = crate::common::paquad(args);
     (
         o.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&o.stdout).into(),
@@ -66,7 +67,7 @@ fn freq_bad_input_exits_2_naming_it() {
     let (code, _, err) = paquad(&["freq", "--pose", "1,0,0,0", "--set", "h_ip2=-1"]);
     assert_eq!(code, 2);
     assert!(err.contains("h_ip2"), "{err}");
-    let dir = std::env::temp_dir().join(format!("paquad-mech-{}", std::process::id()));
+    let dir = temp("mech");
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.toml");
     let text = paquad::mechanism::file::DEFAULT_TOML.replace("[stiffness]", "[stiffness]\nbogus_key = 1.0");

@@ -10,8 +10,7 @@ use std::f64::consts::PI;
 /// The stiffened mechanism file (the default when this analysis was made, docs/mechanism.md
 /// "The faithful first mode"): its constants give the faithful chain the numbers quoted there.
 fn stiffened_file() -> Mechanism {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/mechanisms/paquad-stiffened.toml");
-    Mechanism::from_file(std::path::Path::new(path)).unwrap()
+    Mechanism::from_file(&crate::common::root().join("mechanisms/paquad-stiffened.toml")).unwrap()
 }
 
 fn mode1(

@@ -3,47 +3,18 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-const BIN: &str = env!("CARGO_BIN_EXE_paquad");
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use crate::common::{cmd, csv, fresh, num, ok, paquad, root};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("paquad-cli-study-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn paquad(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).current_dir(root()).output().expect("run paquad")
+    fresh(&format!("cli-study-{name}"))
 }
 
 fn run_study(study: &str, out: &Path, extra: &[&str]) -> Output {
     let mut a = vec!["run", study, "--out", out.to_str().unwrap(), "--quiet"];
     a.extend_from_slice(extra);
     paquad(&a)
-}
-
-fn ok(o: &Output) {
-    assert!(o.status.success(), "exit {:?}, stderr: {}", o.status.code(), String::from_utf8_lossy(&o.stderr));
-}
-
-/// A CSV of numbers and simple strings (no quoted commas) as header -> column.
-fn csv(path: &Path) -> (Vec<String>, Vec<BTreeMap<String, String>>) {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut lines = text.lines();
-    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines
-        .map(|l| head.iter().cloned().zip(l.split(',').map(|s| s.trim_matches('"').to_string())).collect())
-        .collect();
-    (head, rows)
-}
-
-fn num(r: &BTreeMap<String, String>, k: &str) -> f64 {
-    r[k].parse().unwrap_or_else(|_| panic!("{k} = {:?}", r[k]))
 }
 
 const TABLES: &[&str] = &[
@@ -462,7 +433,7 @@ fn sharded_runs_combine_into_the_unsharded_tables() {
         // The shards run at the same time into one directory.
         let children: Vec<_> = (0..n)
             .map(|k| {
-                Command::new(BIN)
+                cmd()
                     .args([
                         "run",
                         "studies/analytic/quadratic.toml",
@@ -473,7 +444,6 @@ fn sharded_runs_combine_into_the_unsharded_tables() {
                         "1",
                     ])
                     .args(["--shard", &format!("{k}/{n}")])
-                    .current_dir(root())
                     .spawn()
                     .unwrap()
             })
@@ -530,9 +500,9 @@ fn interrupted_and_killed_runs_resume_to_the_same_tables() {
         if out.exists() {
             args.push("--resume");
         }
-        let mut child = Command::new(BIN).args(&args).current_dir(root()).spawn().unwrap();
+        let mut child = cmd().args(&args).spawn().unwrap();
         std::thread::sleep(std::time::Duration::from_millis(delay_ms));
-        let _ = Command::new("kill").args([signal, &child.id().to_string()]).status();
+        let _ = std::process::Command::new("kill").args([signal, &child.id().to_string()]).status();
         let st = child.wait().unwrap();
         // Stopped by the signal (130 after Ctrl-C; killed by SIGKILL), or already done.
         assert!(st.success() || st.code() == Some(130) || st.code().is_none(), "{signal}: {st:?}");

@@ -4,42 +4,12 @@
 //! those of an uninterrupted run. On the partial directory, a resume with another study file or
 //! another seed and a plain `run` without `--force` are refused (exit 2) and change nothing.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 use std::time::Duration;
 
-use sha2::{Digest, Sha256};
+use crate::common::{cmd, file_hashes, fresh, root};
 
-const BIN: &str = env!("CARGO_BIN_EXE_paquad");
 const STUDY: &str = "studies/faults/kill.toml";
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Relative path -> SHA-256 of every file under `dir`.
-fn snapshot(dir: &Path) -> BTreeMap<String, String> {
-    fn walk(base: &Path, dir: &Path, out: &mut BTreeMap<String, String>) {
-        for e in std::fs::read_dir(dir).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else {
-                let h = Sha256::digest(std::fs::read(&p).unwrap());
-                out.insert(
-                    p.strip_prefix(base).unwrap().display().to_string(),
-                    h.iter().map(|b| format!("{b:02x}")).collect(),
-                );
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    if dir.exists() {
-        walk(dir, dir, &mut out);
-    }
-    out
-}
 
 /// Complete records (lines ending in a newline) written so far.
 fn n_records(dir: &Path) -> usize {
@@ -56,18 +26,12 @@ fn splitmix(state: &mut u64) -> u64 {
 }
 
 fn run(out: &Path, extra: &[&str]) -> std::process::Output {
-    Command::new(BIN)
-        .args(["run", STUDY, "--out", out.to_str().unwrap(), "--quiet"])
-        .args(extra)
-        .current_dir(root())
-        .output()
-        .unwrap()
+    cmd().args(["run", STUDY, "--out", out.to_str().unwrap(), "--quiet"]).args(extra).output().unwrap()
 }
 
 #[test]
 fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_tables() {
-    let tmp = std::env::temp_dir().join(format!("paquad-fault-kill-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
+    let tmp = fresh("fault-kill");
     std::fs::create_dir_all(&tmp).unwrap();
     let full = tmp.join("full");
     let o = run(&full, &["--threads", "2"]);
@@ -83,9 +47,8 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_tables() {
     let mut counts = Vec::new();
     for (i, &ms) in delays.iter().enumerate() {
         let threads = if i % 2 == 0 { "2" } else { "1" };
-        let mut child = Command::new(BIN)
+        let mut child = cmd()
             .args(["run", STUDY, "--out", out.to_str().unwrap(), "--quiet", "--resume", "--threads", threads])
-            .current_dir(root())
             .spawn()
             .unwrap();
         std::thread::sleep(Duration::from_millis(ms));
@@ -94,7 +57,7 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_tables() {
         counts.push((ms, n_records(&out), st.code()));
         if i == 2 {
             // The partial directory refuses another study, another seed, and a plain run.
-            let before = snapshot(&out);
+            let before = file_hashes(&out);
             let other_seed = tmp.join("other-seed.toml");
             std::fs::write(
                 &other_seed,
@@ -110,9 +73,9 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_tables() {
                 if flag == "--threads" {
                     args.push("1");
                 }
-                let o = Command::new(BIN).args(&args).current_dir(root()).output().unwrap();
+                let o = cmd().args(&args).output().unwrap();
                 assert_eq!(o.status.code(), Some(2), "{study} {flag}: {}", String::from_utf8_lossy(&o.stderr));
-                assert_eq!(snapshot(&out), before, "{study} {flag} changed the directory");
+                assert_eq!(file_hashes(&out), before, "{study} {flag} changed the directory");
             }
         }
     }
@@ -126,7 +89,7 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_tables() {
     }
     let o = run(&out, &["--resume", "--threads", "2"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (a, b) = (snapshot(&full), snapshot(&out));
+    let (a, b) = (file_hashes(&full), file_hashes(&out));
     let tables: Vec<&String> = a.keys().filter(|k| *k != "manifest.json" && !k.starts_with("records/")).collect();
     assert!(tables.len() >= 12, "{tables:?}");
     for k in tables {

@@ -4,7 +4,8 @@
 use paquad::mechanism::params::TABLE3;
 use paquad::mechanism::{Mechanism, Pose};
 use paquad::study::preview::{elasticities, energy_shares, rank_by, DEFAULT_REL_STEP, TABLE5_EPSILON_F1};
-use std::process::Command;
+
+use crate::common::{cmd, fresh};
 
 fn pose_i() -> Pose {
     Pose::new(1.0, 0.0, 0.0, 0.0)
@@ -84,12 +85,8 @@ fn energy_shares_close_and_explain_the_signs() {
 
 #[test]
 fn preview_cli_writes_csv_and_markdown() {
-    let d = std::env::temp_dir().join(format!("paquad-preview-cli-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    let out = Command::new(env!("CARGO_BIN_EXE_paquad"))
-        .args(["sensitivity-preview", "--quiet", "--out", d.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let d = fresh("preview-cli");
+    let out = cmd().args(["sensitivity-preview", "--quiet", "--out", d.to_str().unwrap()]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let csv = std::fs::read_to_string(d.join("elasticities.csv")).unwrap();
     let header = csv.lines().next().unwrap();
@@ -111,10 +108,7 @@ fn preview_cli_writes_csv_and_markdown() {
     // The paper's ranking of f1 starts h_ip2, d_hj, b_ip2, l_ip2, d_sj.
     let top: Vec<&str> = rank_by(&TABLE5_EPSILON_F1).iter().take(5).map(|&j| TABLE3[j].name).collect();
     assert_eq!(top, ["h_ip2", "d_hj", "b_ip2", "l_ip2", "d_sj"]);
-    let bad = Command::new(env!("CARGO_BIN_EXE_paquad"))
-        .args(["sensitivity-preview", "--step", "0", "--out", d.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let bad = cmd().args(["sensitivity-preview", "--step", "0", "--out", d.to_str().unwrap()]).output().unwrap();
     assert_eq!(bad.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&d);
 }

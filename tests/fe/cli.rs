@@ -1,21 +1,12 @@
 //! `paquad frame` run as a binary: output on a reference case, Matrix Market export, and bad
 //! inputs -> exit code 2 with a one-line message naming the problem (never a panic).
 
-use std::path::PathBuf;
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_paquad"))
-}
-
-fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
-}
+use crate::common::{cmd, data, temp};
 
 #[test]
 fn frame_prints_reference_frequencies() {
     let path = data("c_portal_pinned_column_spring_base.json");
-    let out = bin().args(["frame", path.to_str().unwrap(), "--modes", "8"]).output().unwrap();
+    let out = cmd().args(["frame", path.to_str().unwrap(), "--modes", "8"]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let f: Vec<f64> = v["frequencies_hz"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
@@ -28,7 +19,7 @@ fn frame_prints_reference_frequencies() {
     }
     assert_eq!(v["n_free_dofs"], r["n_free_dofs"]);
     // default: 6 modes, ascending
-    let out = bin()
+    let out = cmd()
         .args(["frame", data("a_cantilever_4el.json").to_str().unwrap(), "--method", "shift-invert"])
         .output()
         .unwrap();
@@ -40,8 +31,8 @@ fn frame_prints_reference_frequencies() {
 
 #[test]
 fn export_writes_reduced_matrices() {
-    let dir = std::env::temp_dir().join(format!("paquad-fe-export-{}", std::process::id()));
-    let out = bin()
+    let dir = temp("fe-export");
+    let out = cmd()
         .args(["frame", data("a_cantilever_1el.json").to_str().unwrap(), "--export", dir.to_str().unwrap(), "--quiet"])
         .output()
         .unwrap();
@@ -59,11 +50,11 @@ fn export_writes_reduced_matrices() {
 }
 
 fn bad(name: &str, text: &str, needle: &str) {
-    let dir = std::env::temp_dir().join(format!("paquad-fe-bad-{}", std::process::id()));
+    let dir = temp("fe-bad");
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
-    let out = bin().args(["frame", p.to_str().unwrap()]).output().unwrap();
+    let out = cmd().args(["frame", p.to_str().unwrap()]).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{name}: {err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{name}: {err}");
@@ -103,7 +94,7 @@ fn bad_inputs_exit_2_with_one_line() {
         }),
         "more than one constraint",
     );
-    let out = bin().args(["frame", "/nonexistent/frame.json"]).output().unwrap();
+    let out = cmd().args(["frame", "/nonexistent/frame.json"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
 
@@ -111,12 +102,12 @@ fn bad_inputs_exit_2_with_one_line() {
 fn mechanism_is_a_numerical_failure_not_a_panic() {
     // free-free cantilever: 6 zero modes not allowed -> exit 1; allowed -> success
     let text = base_with(|v| v["fixed"] = serde_json::json!([]));
-    let p = std::env::temp_dir().join(format!("paquad-fe-free-{}.json", std::process::id()));
+    let p = temp("fe-free").with_extension("json");
     std::fs::write(&p, text).unwrap();
-    let out = bin().args(["frame", p.to_str().unwrap()]).output().unwrap();
+    let out = cmd().args(["frame", p.to_str().unwrap()]).output().unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains("zero-stiffness"));
-    let out = bin().args(["frame", p.to_str().unwrap(), "--rigid-modes", "6", "--modes", "7"]).output().unwrap();
+    let out = cmd().args(["frame", p.to_str().unwrap(), "--rigid-modes", "6", "--modes", "7"]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     std::fs::remove_file(&p).ok();
 }

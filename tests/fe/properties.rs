@@ -9,6 +9,8 @@ use paquad::modal::dense::{cholesky_lower, to_dense};
 use paquad::modal::{solve, Method, ModalOptions, ReducedSystem};
 use proptest::prelude::*;
 
+use crate::common::rotation;
+
 /// Build a frame from a pool of numbers in [-1, 1]: `n` nodes, a random tree of beams, one
 /// lumped mass. `None` when the draw is degenerate (short element, vecxz near the axis).
 fn frame(n: usize, p: &[f64], fixed: bool) -> Option<FrameModel> {
@@ -52,11 +54,6 @@ fn frame(n: usize, p: &[f64], fixed: bool) -> Option<FrameModel> {
     Some(m)
 }
 
-fn rot(a: [f64; 3], ang: f64) -> [[f64; 3]; 3] {
-    let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(Vector3::from(a)), ang);
-    std::array::from_fn(|i| std::array::from_fn(|j| r.matrix()[(i, j)]))
-}
-
 fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
     a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol * y.abs().max(1e-300))
 }
@@ -98,7 +95,7 @@ proptest! {
         }
         // rigid rotation: with frames (exact for everything) and with global DoFs (node 10 fully fixed)
         for frames in [true, false] {
-            let rm = m.rotated(rot(ax, ang), frames);
+            let rm = m.rotated(rotation(ax, ang), frames);
             let f = solve(&rm, &ModalOptions { n_modes: nm, ..Default::default() }).unwrap();
             prop_assert!(close(&f.frequencies_hz, &d.frequencies_hz, 1e-7), "{:?} vs {:?}", f.frequencies_hz, d.frequencies_hz);
         }

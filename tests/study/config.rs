@@ -1,12 +1,12 @@
 //! The shipped study files validate, with the sizes the paper's Section 5 implies.
 
-use std::path::PathBuf;
-
 use paquad::study::config::{n_terms, DistributionSpec, MomentsSource, StudyConfig};
 use paquad::study::design::StudyDesign;
 
+use crate::common::root;
+
 fn load(rel: &str) -> StudyConfig {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel);
+    let p = root().join(rel);
     StudyConfig::load(&p).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -45,7 +45,7 @@ fn term_counts_match_the_basis() {
 #[test]
 fn every_shipped_study_validates_and_its_design_is_deterministic() {
     let mut files = vec!["studies/paper.toml".to_string(), "studies/smoke.toml".to_string()];
-    for e in std::fs::read_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("studies/analytic")).unwrap() {
+    for e in std::fs::read_dir(root().join("studies/analytic")).unwrap() {
         let p = e.unwrap().path();
         files.push(format!("studies/analytic/{}", p.file_name().unwrap().to_string_lossy()));
     }

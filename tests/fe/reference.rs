@@ -7,8 +7,10 @@ use std::path::PathBuf;
 use paquad::io::frame_json::read_frame;
 use paquad::modal::{solve, Method, ModalOptions};
 
+use crate::common::root;
+
 fn cases() -> Vec<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let dir = root().join("tests/data");
     let mut v: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())

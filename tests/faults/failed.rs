@@ -4,44 +4,9 @@
 //! fits (checked by refitting the linear surface by least squares on the successful points only),
 //! count it in the manifest and the report, and the fits must say how many points they used.
 
-use std::collections::BTreeMap;
-use std::path::PathBuf;
-use std::process::Command;
-
 use paquad::mechanism::file::Mechanism;
 
-const BIN: &str = env!("CARGO_BIN_EXE_paquad");
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn csv(path: &std::path::Path) -> Vec<BTreeMap<String, String>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    lines
-        .map(|l| {
-            // The error column may hold commas inside quotes: split it off last.
-            let mut cells: Vec<String> = Vec::new();
-            let mut cur = String::new();
-            let mut quoted = false;
-            for ch in l.chars() {
-                match ch {
-                    '"' => quoted = !quoted,
-                    ',' if !quoted => cells.push(std::mem::take(&mut cur)),
-                    c => cur.push(c),
-                }
-            }
-            cells.push(cur);
-            head.iter().cloned().zip(cells).collect()
-        })
-        .collect()
-}
-
-fn num(r: &BTreeMap<String, String>, k: &str) -> f64 {
-    r[k].parse().unwrap_or_else(|_| panic!("{k} = {:?}", r[k]))
-}
+use crate::common::{cmd, csv, fresh, num};
 
 /// Solve the least-squares problem min |A c - y| by the normal equations (4 unknowns).
 fn least_squares(a: &[[f64; 4]], y: &[f64]) -> [f64; 4] {
@@ -71,15 +36,13 @@ fn least_squares(a: &[[f64; 4]], y: &[f64]) -> [f64; 4] {
 
 #[test]
 fn unreachable_poses_fail_samples_that_are_recorded_excluded_and_counted() {
-    let out = std::env::temp_dir().join(format!("paquad-fault-failed-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let o = Command::new(BIN)
+    let out = fresh("fault-failed");
+    let o = cmd()
         .args(["run", "studies/faults/unreachable.toml", "--out", out.to_str().unwrap(), "--quiet"])
-        .current_dir(root())
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let samples = csv(&out.join("samples.csv"));
+    let (_, samples) = csv(&out.join("samples.csv"));
     assert_eq!(samples.len(), 12 + 8 + 40 + 20);
 
     // Each sample failed exactly when the inverse kinematics of its design rejects the pose
@@ -125,7 +88,7 @@ fn unreachable_poses_fail_samples_that_are_recorded_excluded_and_counted() {
     }
 
     // The fits say how many points they used: the successful ones of their sets.
-    let acc = csv(&out.join("accuracy.csv"));
+    let (_, acc) = csv(&out.join("accuracy.csv"));
     assert_eq!(acc.len(), 4);
     for r in &acc {
         let o = &r["order"];
@@ -152,7 +115,7 @@ fn unreachable_poses_fail_samples_that_are_recorded_excluded_and_counted() {
         y.push(num(r, "f1"));
     }
     let want = least_squares(&a, &y);
-    let coef = csv(&out.join("coefficients.csv"));
+    let (_, coef) = csv(&out.join("coefficients.csv"));
     let got: Vec<f64> = ["1", "l_b", "h_ip2", "b_b"]
         .iter()
         .map(|t| {

@@ -4,17 +4,7 @@
 //! option) and what is wrong, never a panic (exit 101), and nothing written: an existing results
 //! directory keeps its exact file list and contents, a fresh output path is not created.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-use sha2::{Digest, Sha256};
-
-const BIN: &str = env!("CARGO_BIN_EXE_paquad");
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use crate::common::{cmd, copy_dir, data, fresh, snapshot};
 
 #[derive(Debug, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -39,54 +29,18 @@ struct Case {
     note: Option<String>,
 }
 
-/// Relative path -> SHA-256 of the contents, of every file under `dir`.
-fn snapshot(dir: &Path) -> BTreeMap<String, String> {
-    fn walk(base: &Path, dir: &Path, out: &mut BTreeMap<String, String>) {
-        let mut entries: Vec<_> = std::fs::read_dir(dir).unwrap().flatten().collect();
-        entries.sort_by_key(|e| e.file_name());
-        for e in entries {
-            let p = e.path();
-            let rel = p.strip_prefix(base).unwrap().display().to_string();
-            if p.is_dir() {
-                out.insert(format!("{rel}/"), String::new());
-                walk(base, &p, out);
-            } else {
-                let bytes = std::fs::read(&p).unwrap();
-                out.insert(rel, Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap().flatten() {
-        let t = to.join(e.file_name());
-        if e.path().is_dir() {
-            copy_dir(&e.path(), &t);
-        } else {
-            std::fs::copy(e.path(), t).unwrap();
-        }
-    }
-}
-
 #[test]
 fn every_bad_input_is_rejected_with_exit_2_a_one_line_message_and_no_writes() {
-    let data = root().join("tests/data/bad");
+    let data = data("bad");
     let cases: Cases = toml::from_str(&std::fs::read_to_string(data.join("cases.toml")).unwrap()).unwrap();
     assert!(cases.case.len() >= 30, "the corpus has {} cases", cases.case.len());
 
-    let tmp = std::env::temp_dir().join(format!("paquad-bad-inputs-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
+    let tmp = fresh("bad-inputs");
     std::fs::create_dir_all(&tmp).unwrap();
     // An existing, complete results directory.
     let results = tmp.join("results");
-    let o = Command::new(BIN)
+    let o = cmd()
         .args(["run", "studies/analytic/quadratic.toml", "--out", results.to_str().unwrap(), "--quiet"])
-        .current_dir(root())
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -129,7 +83,7 @@ fn every_bad_input_is_rejected_with_exit_2_a_one_line_message_and_no_writes() {
             }
         } else {
             let args: Vec<String> = c.args.iter().map(|a| fill(a)).collect();
-            let o = Command::new(BIN).args(&args).current_dir(root()).output().unwrap();
+            let o = cmd().args(&args).output().unwrap();
             (o.status.code(), String::from_utf8_lossy(&o.stderr).to_string())
         };
         let mut why = Vec::new();
@@ -152,9 +106,8 @@ fn every_bad_input_is_rejected_with_exit_2_a_one_line_message_and_no_writes() {
             why.push("changed the existing results directory".into());
             // Restore it for the next cases.
             let _ = std::fs::remove_dir_all(&results);
-            let o = Command::new(BIN)
+            let o = cmd()
                 .args(["run", "studies/analytic/quadratic.toml", "--out", results.to_str().unwrap(), "--quiet"])
-                .current_dir(root())
                 .output()
                 .unwrap();
             assert!(o.status.success());

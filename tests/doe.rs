@@ -1,0 +1,10 @@
+//! Integration tests of the design-of-experiments layer (`paquad::doe`): design spaces,
+//! samplers, response surfaces, accuracy metrics, reliability and ranking.
+
+mod common;
+
+mod metrics;
+mod reliability;
+mod sampling;
+mod space;
+mod surrogate;

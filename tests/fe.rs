@@ -1,0 +1,11 @@
+//! Integration tests of the generic frame FE model and the modal solvers (`paquad::fe`,
+//! `paquad::modal`, `paquad frame`): analytic solutions, joints, proptest properties, and the
+//! independent reference frames of `tests/data/`.
+
+mod common;
+
+mod analytic;
+mod cli;
+mod joints;
+mod properties;
+mod reference;

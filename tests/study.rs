@@ -1,0 +1,8 @@
+//! Integration tests of the study engine (`paquad::study`, `paquad run/analyze/compare/export`):
+//! study files, records files, and end-to-end runs of the analytic studies.
+
+mod common;
+
+mod cli;
+mod config;
+mod records;
