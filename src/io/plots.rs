@@ -21,8 +21,48 @@ fn err(e: impl std::fmt::Display) -> String {
     format!("plot: {e}")
 }
 
+/// Register the font plotters measures text with, once per process. The SVG names only the
+/// family (`font-family="sans-serif"`, rendered by the viewer), but plotters needs the width and
+/// height of each text to lay out legends and titles: it takes them from the font registered for
+/// that family (its `ab_glyph` feature). DejaVu Sans comes from the `dejavu` crate, so no system
+/// font library (fontconfig, freetype) and no system font is needed.
+fn register_fonts() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // A font that does not parse leaves the family unregistered: drawing text then fails
+        // with a plotters font error, which the plot functions return.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, measuring_font());
+    });
+}
+
+/// DejaVu Sans with its `hhea` ascent set so that ascent - descent = 1.24 em. plotters writes a
+/// font size of `size / 1.24` px into the SVG (an em of `size / 1.24` px) while `ab_glyph`
+/// scales a font so that ascent - descent spans `size` px; with this height both agree, and a
+/// text is measured at the width it is rendered at (as with plotters' font-kit backend, which
+/// scales to the em). Only the metrics are used: no glyph is drawn from it. The bytes are
+/// leaked once (plotters keeps `'static` font data).
+fn measuring_font() -> &'static [u8] {
+    let mut b = dejavu::sans::regular().to_vec();
+    let be16 = |b: &[u8], at: usize| u16::from_be_bytes([b[at], b[at + 1]]);
+    let table = |b: &[u8], tag: &[u8; 4]| -> Option<usize> {
+        let n = be16(b, 4) as usize;
+        (0..n)
+            .map(|i| 12 + 16 * i)
+            .find(|&r| &b[r..r + 4] == tag)
+            .map(|r| u32::from_be_bytes([b[r + 8], b[r + 9], b[r + 10], b[r + 11]]) as usize)
+    };
+    if let (Some(head), Some(hhea)) = (table(&b, b"head"), table(&b, b"hhea")) {
+        let units_per_em = be16(&b, head + 18) as f64;
+        let descender = be16(&b, hhea + 6) as i16;
+        let ascender = ((1.24 * units_per_em).round() as i32 + descender as i32) as i16;
+        b[hhea + 4..hhea + 6].copy_from_slice(&ascender.to_be_bytes());
+    }
+    Box::leak(b.into_boxed_slice())
+}
+
 /// Accuracy metrics (RS, RAAE, RMAE, RMSE) of each order of one response.
 pub fn accuracy_by_order(path: &Path, response: &str, rows: &[(u8, [f64; 4])]) -> Result<(), String> {
+    register_fonts();
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
@@ -57,6 +97,7 @@ pub fn accuracy_by_order(path: &Path, response: &str, rows: &[(u8, [f64; 4])]) -
 
 /// Predicted versus actual values on the validation set, with the diagonal.
 pub fn predicted_vs_actual(path: &Path, title: &str, pairs: &[(f64, f64)]) -> Result<(), String> {
+    register_fonts();
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (520, 520)).into_drawing_area();
@@ -101,6 +142,7 @@ pub fn predicted_vs_actual(path: &Path, title: &str, pairs: &[(f64, f64)]) -> Re
 /// Sensitivity bars like the paper's Fig. 9: eq. (46) epsilon, |kappa|/max and |sigma|/max per
 /// parameter.
 pub fn sensitivity_bars(path: &Path, title: &str, names: &[String], series: &[(&str, Vec<f64>)]) -> Result<(), String> {
+    register_fonts();
     let mut svg = String::new();
     {
         let w = (140 + 40 * names.len()).max(600) as u32;
@@ -239,6 +281,7 @@ pub fn draw_heat_map<DB: DrawingBackend>(
     values: &[Vec<Option<f64>>],
     range: (f64, f64),
 ) -> Result<(), String> {
+    register_fonts();
     let (vmin, vmax) = range;
     let half = |v: &[f64], i: usize| -> (f64, f64) {
         let d = if v.len() > 1 { (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64 } else { 1.0 };
