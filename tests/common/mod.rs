@@ -1,5 +1,5 @@
-//! Helpers shared by the integration test binaries (`tests/<layer>.rs`, each of which declares
-//! `mod common;`): the paquad binary run from the repository root, fresh temporary
+//! Helpers shared by the integration test binaries (`tests/<layer>/main.rs`, each of which
+//! declares `#[path = "../common/mod.rs"] mod common;`): the paquad binary run from the repository root, fresh temporary
 //! directories, paths to `tests/data/`, directory snapshots, CSV reading.
 //!
 //! Not every binary uses every helper, hence the `dead_code` allowance.

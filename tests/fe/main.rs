@@ -2,6 +2,7 @@
 //! `paquad::modal`, `paquad frame`): analytic solutions, joints, proptest properties, and the
 //! independent reference frames of `tests/data/`.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 mod analytic;

@@ -2,6 +2,7 @@
 //! `paquad freq`, `paquad calibrate`): inverse kinematics, the assembled model, mode families,
 //! the H joint, the workspace, the calibration, and the fast evaluation path.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 mod calibration;

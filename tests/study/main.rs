@@ -1,6 +1,7 @@
 //! Integration tests of the study engine (`paquad::study`, `paquad run/analyze/compare/export`):
 //! study files, records files, and end-to-end runs of the analytic studies.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 mod cli;

@@ -1,6 +1,7 @@
 //! Integration tests of the design-of-experiments layer (`paquad::doe`): design spaces,
 //! samplers, response surfaces, accuracy metrics, reliability and ranking.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 mod metrics;
