@@ -13,7 +13,7 @@
 //! model topology ([`reduce`]); the pattern, and the solver's AMD ordering of it, are cached
 //! per thread and reused across the designs and poses of a study. Neither cache can change a
 //! result (each is a deterministic function of what it is keyed by; tested in
-//! `tests/speed_equivalence.rs`).
+//! `tests/mechanism/speed.rs`).
 //!
 //! [`Method::Auto`] takes the dense route up to [`AUTO_DENSE_MAX`] reduced DoFs.
 //! Every kernel runs sequentially (`Par::Seq` for the dense factorizations); callers

@@ -13,23 +13,18 @@ use std::time::{Duration, Instant};
 
 use sha2::{Digest, Sha256};
 
-const BIN: &str = env!("CARGO_BIN_EXE_paquad");
+use crate::common;
+
 /// A PaQuad study of a few seconds on one thread (900 samples at two poses).
 const STUDY: &str = "studies/faults/kill.toml";
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn fresh(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("paquad-lock-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::fresh(&format!("lock-{tag}"))
 }
 
 fn cmd(args: &[&str]) -> Command {
-    let mut c = Command::new(BIN);
-    c.current_dir(root()).args(args);
+    let mut c = common::cmd();
+    c.args(args);
     c
 }
 

@@ -4,26 +4,21 @@
 //! directories side by side.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use paquad::study::config::StudyConfig;
 use paquad::study::report::reference_for;
 
-const BIN: &str = env!("CARGO_BIN_EXE_paquad");
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use crate::common::{ok, root};
 
 fn fresh(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("paquad-report-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    crate::common::fresh(&format!("report-{tag}"))
 }
 
+/// Run paquad, which must succeed.
 fn paquad(args: &[&str]) -> Output {
-    let o = Command::new(BIN).current_dir(root()).args(args).output().unwrap();
-    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    let o = crate::common::paquad(args);
+    ok(&o);
     o
 }
 
