@@ -13,7 +13,7 @@ fuzz_target!(|data: &[u8]| {
         let _ = paquad::study::design::design_space(&cfg);
         if cfg.n_points() <= 2000 {
             let _ = paquad::study::design::StudyDesign::build(&cfg);
-            let _ = paquad::study::results::build_model(&cfg);
+            let _ = paquad::study::results::build_model(&cfg, &Default::default());
         }
     }
 });

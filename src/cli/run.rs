@@ -50,6 +50,7 @@ pub fn cli_error(e: StudyError) -> CliError {
             ));
         }
         StudyError::DirectoryNotEmpty(_) => " (use --force to overwrite, --resume to continue)",
+        StudyError::ModelInputChanged { .. } => " (use --force to start over)",
         StudyError::ForeignDirectory(_) => "; refusing to clear it even with --force",
         StudyError::ShardExists { .. } => " (use --resume to continue it, --force to redo it)",
         StudyError::Incomplete { .. } => "; finish the run with --resume",

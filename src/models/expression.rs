@@ -4,7 +4,10 @@
 use exmex::prelude::*;
 use serde::Deserialize;
 
-use super::{check_finite, EvalError, KnownParameters, Model, ModelConfigError, ModelKind, ModelSetup, ParameterInfo};
+use super::{
+    check_finite, BuildContext, EvalError, KnownParameters, Model, ModelConfigError, ModelContext, ModelKind,
+    ModelSetup, ParameterInfo,
+};
 
 /// Why a formula could not be turned into a model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -145,7 +148,7 @@ impl ModelKind for ExpressionKind {
         "expression"
     }
 
-    fn parse(&self, study_text: &str) -> Result<Box<dyn ModelSetup>, ModelConfigError> {
+    fn parse(&self, study_text: &str, _ctx: &ModelContext) -> Result<Box<dyn ModelSetup>, ModelConfigError> {
         let raw: RawExpressionModel = super::model_table(study_text)?;
         if raw.poses.is_some() {
             return Err(ModelConfigError::model("poses", "an expression model has no poses"));
@@ -223,8 +226,12 @@ impl ModelSetup for ExpressionSetup {
         self.model(parameters).map(|_| ())
     }
 
-    fn build(&self, parameters: &[(String, f64)]) -> Result<Box<dyn Model>, ModelConfigError> {
+    fn build(&self, parameters: &[(String, f64)], _ctx: &BuildContext) -> Result<Box<dyn Model>, ModelConfigError> {
         Ok(Box::new(self.model(parameters)?))
+    }
+
+    fn describe(&self) -> Vec<(String, String)> {
+        self.responses.iter().map(|(n, f)| (format!("response {n}"), f.clone())).collect()
     }
 }
 

@@ -159,11 +159,104 @@ pub trait ModelSetup: std::fmt::Debug + Send + Sync {
     fn check(&self, parameters: &[(String, f64)]) -> Result<(), ModelConfigError>;
     /// The model for a study varying these parameters (names and nominal values, in the order
     /// of the parameter vector).
-    fn build(&self, parameters: &[(String, f64)]) -> Result<Box<dyn Model>, ModelConfigError>;
+    fn build(&self, parameters: &[(String, f64)], ctx: &BuildContext) -> Result<Box<dyn Model>, ModelConfigError>;
     /// Published reference results for a study with these parameters, if they apply.
     fn reference(&self, _parameters: &[String]) -> Option<Reference> {
         None
     }
+    /// The files the model reads besides the study file (e.g. a mechanism file), with their
+    /// SHA-256: the study records them with its results and refuses to resume when one changed.
+    fn inputs(&self) -> Vec<ModelInput> {
+        Vec::new()
+    }
+    /// The model's settings as (name, value) lines, for a plan shown before a run.
+    fn describe(&self) -> Vec<(String, String)> {
+        Vec::new()
+    }
+}
+
+/// A file a model reads besides the study file.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct ModelInput {
+    /// The `[model]` field that names it (`mechanism`).
+    pub field: String,
+    /// The path as the study file gives it.
+    pub path: String,
+    /// The path it was read from.
+    pub resolved: String,
+    /// SHA-256 (hex) of its bytes.
+    pub sha256: String,
+}
+
+impl ModelInput {
+    /// Read the file `given` (as the study file names it in `field`) through `ctx`: its text and
+    /// its record. The error names the field and the path.
+    pub fn read(ctx: &ModelContext, field: &str, given: &str) -> Result<(String, ModelInput), ModelConfigError> {
+        let resolved = ctx.resolve(given);
+        let bytes = std::fs::read(&resolved).map_err(|e| {
+            ModelConfigError::model(field, format!("cannot read {given:?} ({}): {e}", resolved.display()))
+        })?;
+        let text = String::from_utf8(bytes.clone())
+            .map_err(|_| ModelConfigError::model(field, format!("{given:?} is not UTF-8 text")))?;
+        let sha256 = sha256_hex(&bytes);
+        let input = ModelInput {
+            field: field.to_string(),
+            path: given.to_string(),
+            resolved: resolved.display().to_string(),
+            sha256,
+        };
+        Ok((text, input))
+    }
+}
+
+/// SHA-256 (hex) of bytes.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Where a study file is, for a model kind that reads other files named in its `[model]` table
+/// (relative paths are relative to the study file's directory).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ModelContext {
+    /// The directory of the study file (empty: the current directory).
+    pub study_dir: std::path::PathBuf,
+}
+
+/// The subdirectory of a study file's directory where a copy of each model input is looked up
+/// when the input is not found at its own path (a results directory holds its study file's copy
+/// and, in `inputs/`, its inputs' copies).
+pub const INPUTS_DIR: &str = "inputs";
+
+impl ModelContext {
+    /// The context of the study file at `path`.
+    pub fn for_study(path: &std::path::Path) -> Self {
+        ModelContext { study_dir: path.parent().map(|p| p.to_path_buf()).unwrap_or_default() }
+    }
+
+    /// The file a study names `given`: absolute as is, relative to the study file's directory;
+    /// when that does not exist, the copy `inputs/<file name>` beside the study file, if any.
+    pub fn resolve(&self, given: &str) -> std::path::PathBuf {
+        let p = std::path::Path::new(given);
+        let direct = if p.is_absolute() { p.to_path_buf() } else { self.study_dir.join(p) };
+        if !direct.exists() {
+            if let Some(name) = p.file_name() {
+                let copy = self.study_dir.join(INPUTS_DIR).join(name);
+                if copy.is_file() {
+                    return copy;
+                }
+            }
+        }
+        direct
+    }
+}
+
+/// Where a model runs: handed to [`ModelSetup::build`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BuildContext {
+    /// The study's results directory, if the model is built for a run (a model that needs
+    /// scratch space works under it).
+    pub results_dir: Option<std::path::PathBuf>,
 }
 
 /// One entry of the model registry.
@@ -171,7 +264,7 @@ pub trait ModelKind: Sync {
     /// The `[model] kind` string.
     fn name(&self) -> &'static str;
     /// Parse the `[model]` table of a study file's text (use [`model_table`]).
-    fn parse(&self, study_text: &str) -> Result<Box<dyn ModelSetup>, ModelConfigError>;
+    fn parse(&self, study_text: &str, ctx: &ModelContext) -> Result<Box<dyn ModelSetup>, ModelConfigError>;
 }
 
 /// The model kinds a study file can name.

@@ -16,7 +16,10 @@ use serde::Deserialize;
 use crate::mechanism::file::{Design, Mechanism};
 use crate::mechanism::params::TABLE3;
 
-use super::{EvalError, KnownParameters, Model, ModelConfigError, ModelKind, ModelSetup, ParameterInfo, Reference};
+use super::{
+    BuildContext, EvalError, KnownParameters, Model, ModelConfigError, ModelContext, ModelInput, ModelKind, ModelSetup,
+    ParameterInfo, Reference,
+};
 
 /// A pose of the moving platform (z in m; alpha, beta, gamma in rad): the kinematics' own type.
 pub use crate::kinematics::Pose;
@@ -163,9 +166,12 @@ struct RawPaquadModel {
     poses: Option<Vec<Vec<f64>>>,
     /// Frequencies `["f1", "f2", ..]` (default `["f1"]`).
     responses: Option<toml::Value>,
+    /// The mechanism file, relative to the study file (default: the embedded one).
+    mechanism: Option<String>,
 }
 
-/// A validated PaQuad `[model]` table: the poses and frequencies, on the embedded mechanism file.
+/// A validated PaQuad `[model]` table: the poses and frequencies, on a mechanism file (the
+/// embedded one by default).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PaquadSetup {
     /// The poses.
@@ -174,6 +180,8 @@ pub struct PaquadSetup {
     pub frequencies: Vec<usize>,
     /// The mechanism file the design parameters apply to.
     pub mechanism: Mechanism,
+    /// The mechanism file read, if the study names one (None: the embedded file).
+    pub mechanism_file: Option<ModelInput>,
 }
 
 fn parse_poses(raw: Option<Vec<Vec<f64>>>) -> Result<Vec<Pose>, ModelConfigError> {
@@ -247,11 +255,23 @@ impl ModelKind for PaquadKind {
         "paquad"
     }
 
-    fn parse(&self, study_text: &str) -> Result<Box<dyn ModelSetup>, ModelConfigError> {
+    fn parse(&self, study_text: &str, ctx: &ModelContext) -> Result<Box<dyn ModelSetup>, ModelConfigError> {
         let raw: RawPaquadModel = super::model_table(study_text)?;
         let poses = parse_poses(raw.poses)?;
         let frequencies = parse_frequencies(raw.responses.as_ref())?;
-        Ok(Box::new(PaquadSetup { poses, frequencies, mechanism: Mechanism::default() }))
+        let (mechanism, mechanism_file) = match &raw.mechanism {
+            None => (Mechanism::default(), None),
+            Some(given) => {
+                if given.trim().is_empty() {
+                    return Err(ModelConfigError::model("mechanism", "must name a mechanism file, got \"\""));
+                }
+                let (text, input) = ModelInput::read(ctx, "mechanism", given)?;
+                let mech = Mechanism::from_toml_str(&text, given)
+                    .map_err(|e| ModelConfigError::model("mechanism", format!("invalid mechanism file: {e}")))?;
+                (mech, Some(input))
+            }
+        };
+        Ok(Box::new(PaquadSetup { poses, frequencies, mechanism, mechanism_file }))
     }
 }
 
@@ -339,7 +359,7 @@ impl ModelSetup for PaquadSetup {
         Ok(())
     }
 
-    fn build(&self, parameters: &[(String, f64)]) -> Result<Box<dyn Model>, ModelConfigError> {
+    fn build(&self, parameters: &[(String, f64)], _ctx: &BuildContext) -> Result<Box<dyn Model>, ModelConfigError> {
         Ok(Box::new(PaquadModel::new(PaquadConfig {
             poses: self.poses.clone(),
             frequencies: self.frequencies.clone(),
@@ -351,6 +371,26 @@ impl ModelSetup for PaquadSetup {
 
     fn reference(&self, _parameters: &[String]) -> Option<Reference> {
         Some(PAPER_REFERENCE)
+    }
+
+    fn inputs(&self) -> Vec<ModelInput> {
+        self.mechanism_file.iter().cloned().collect()
+    }
+
+    fn describe(&self) -> Vec<(String, String)> {
+        let poses: Vec<String> =
+            self.poses.iter().map(|p| format!("[{}, {}, {}, {}]", p.z, p.alpha, p.beta, p.gamma)).collect();
+        vec![
+            (
+                "mechanism".into(),
+                match &self.mechanism_file {
+                    Some(f) => format!("{} (sha256 {})", f.resolved, &f.sha256[..12]),
+                    None => "mechanisms/paquad.toml (embedded)".into(),
+                },
+            ),
+            ("poses (z m, alpha beta gamma rad)".into(), poses.join(", ")),
+            ("responses (Hz)".into(), self.response_names().join(", ")),
+        ]
     }
 }
 

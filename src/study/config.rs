@@ -44,6 +44,7 @@ impl ConfigError {
 /// serde has dropped the spans).
 struct Locator<'a> {
     file: String,
+    path: &'a Path,
     text: &'a str,
 }
 
@@ -440,7 +441,7 @@ impl StudyConfig {
 
     /// Validate a study file's text (`path` names it in errors).
     pub fn parse(path: &Path, text: &str) -> Result<Self, ConfigError> {
-        let loc = Locator { file: path.display().to_string(), text };
+        let loc = Locator { file: path.display().to_string(), path, text };
         let raw: RawStudyFile = toml::from_str(text).map_err(|e| loc.from_toml(&e))?;
         validate(path, text, &loc, raw)
     }
@@ -529,7 +530,7 @@ fn validate_model(loc: &Locator, text: &str, raw: &toml::Table) -> Result<Box<dy
     };
     let kind = models::kind(name)
         .ok_or_else(|| loc.err("model", "kind", format!("must be one of {}, got {name:?}", kinds.join(", "))))?;
-    kind.parse(text).map_err(|e| loc.model_err(e))
+    kind.parse(text, &models::ModelContext::for_study(loc.path)).map_err(|e| loc.model_err(e))
 }
 
 /// `[parameters]`: the varied parameters, their units, nominal values and distributions.

@@ -86,6 +86,23 @@ pub enum StudyError {
         /// This study's seed.
         seed: u64,
     },
+    /// A file the model reads (a mechanism file, ...) changed since the directory was made.
+    #[error(
+        "{}: made with another {path} ([model] {field}: sha256 {} in manifest.json, {} now); not resuming",
+        dir.display(), short(found_sha), short(sha)
+    )]
+    ModelInputChanged {
+        /// The results directory.
+        dir: PathBuf,
+        /// The `[model]` field naming the file.
+        field: String,
+        /// The file as the study names it.
+        path: String,
+        /// Its hash in the manifest (empty: not recorded).
+        found_sha: String,
+        /// Its hash now (empty: no longer an input).
+        sha: String,
+    },
     /// A shard's records file already exists (neither resumed nor redone).
     #[error("{}: shard {k}/{n} exists", path.display())]
     ShardExists {

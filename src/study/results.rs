@@ -22,7 +22,7 @@ use sha2::{Digest, Sha256};
 use crate::doe::Criterion;
 use crate::io::progress::Progress;
 use crate::io::tables::{atomic_write_bytes, Table};
-use crate::models::Model;
+use crate::models::{BuildContext, Model, ModelInput, INPUTS_DIR};
 
 use super::analysis::{analyze, Analysis, AnalysisDetail};
 use super::config::StudyConfig;
@@ -107,6 +107,10 @@ pub struct Manifest {
     pub study_file: String,
     /// SHA-256 of the study file's text.
     pub study_sha256: String,
+    /// The files the model reads besides the study file (a mechanism file, ...), with their
+    /// SHA-256; copies are kept in `inputs/`.
+    #[serde(default)]
+    pub model_inputs: Vec<ModelInput>,
     /// Master seed.
     pub seed: u64,
     /// Evaluation threads of the last run.
@@ -146,14 +150,57 @@ pub fn sha256_hex(text: &str) -> String {
 }
 
 /// The model of a study, built by its kind from the varied parameters.
-pub fn build_model(cfg: &StudyConfig) -> Result<Box<dyn Model>, StudyError> {
-    cfg.model.build(&cfg.nominal_parameters()).map_err(|e| StudyError::Model {
+pub fn build_model(cfg: &StudyConfig, ctx: &BuildContext) -> Result<Box<dyn Model>, StudyError> {
+    cfg.model.build(&cfg.nominal_parameters(), ctx).map_err(|e| StudyError::Model {
         study: cfg.path.clone(),
         message: match e {
             crate::models::ModelConfigError::Toml(e) => e.message().to_string(),
             crate::models::ModelConfigError::Field { key, message, .. } => format!("{key}: {message}"),
         },
     })
+}
+
+/// Refuse a directory whose manifest records other model inputs than the study's now.
+fn check_inputs(dir: &Path, found: &[ModelInput], now: &[ModelInput]) -> Result<(), StudyError> {
+    let key = |i: &ModelInput| (i.field.clone(), i.path.clone());
+    for n in now {
+        let f = found.iter().find(|f| key(f) == key(n));
+        if f.map(|f| &f.sha256) != Some(&n.sha256) {
+            return Err(StudyError::ModelInputChanged {
+                dir: dir.to_path_buf(),
+                field: n.field.clone(),
+                path: n.path.clone(),
+                found_sha: f.map(|f| f.sha256.clone()).unwrap_or_default(),
+                sha: n.sha256.clone(),
+            });
+        }
+    }
+    if let Some(f) = found.iter().find(|f| !now.iter().any(|n| key(n) == key(f))) {
+        return Err(StudyError::ModelInputChanged {
+            dir: dir.to_path_buf(),
+            field: f.field.clone(),
+            path: f.path.clone(),
+            found_sha: f.sha256.clone(),
+            sha: String::new(),
+        });
+    }
+    Ok(())
+}
+
+/// Copy the model's input files into `DIR/inputs/` (where a study loaded from `DIR/study.toml`
+/// finds them).
+fn copy_inputs(dir: &Path, inputs: &[ModelInput]) -> Result<(), StudyError> {
+    for i in inputs {
+        let name = Path::new(&i.path).file_name().map(|n| n.to_os_string()).unwrap_or_default();
+        let dest = dir.join(INPUTS_DIR).join(name);
+        if Path::new(&i.resolved) == dest {
+            continue;
+        }
+        let bytes = std::fs::read(&i.resolved).map_err(|e| io_fail(Path::new(&i.resolved), e))?;
+        std::fs::create_dir_all(dir.join(INPUTS_DIR)).map_err(|e| io_fail(&dir.join(INPUTS_DIR), e))?;
+        atomic_write_bytes(&dest, &bytes).map_err(|e| io_err(&dest, e))?;
+    }
+    Ok(())
 }
 
 fn io_fail(path: &Path, e: impl std::fmt::Display) -> StudyError {
@@ -284,6 +331,7 @@ fn manifest_for(
         study: cfg.name.clone(),
         study_file: cfg.path.display().to_string(),
         study_sha256: sha256_hex(&cfg.text),
+        model_inputs: cfg.model.inputs(),
         seed: cfg.seed,
         threads,
         shards,
@@ -375,7 +423,7 @@ fn clear_outputs(dir: &Path) -> Result<(), StudyError> {
             std::fs::remove_file(&p).map_err(|e| io_fail(&p, e))?;
         }
     }
-    for sub in ["records", "plots"] {
+    for sub in ["records", "plots", INPUTS_DIR] {
         let p = dir.join(sub);
         if p.is_dir() {
             std::fs::remove_dir_all(&p).map_err(|e| io_fail(&p, e))?;
@@ -409,7 +457,7 @@ pub fn run(
     let design =
         StudyDesign::build(cfg).map_err(|e| StudyError::Design { study: cfg.path.clone(), message: e.to_string() })?;
     let design_seconds = t.elapsed().as_secs_f64();
-    let model = build_model(cfg)?;
+    let model = build_model(cfg, &BuildContext { results_dir: Some(dir.clone()) })?;
     // One writer per directory: the lock comes before anything in it is read or written, and
     // is held to the end (a second run, a --force, an analyze on the same directory are refused).
     std::fs::create_dir_all(dir).map_err(|e| StudyError::CreateDir { path: dir.clone(), reason: e.to_string() })?;
@@ -428,6 +476,7 @@ pub fn run(
                             seed: cfg.seed,
                         });
                     }
+                    check_inputs(dir, &m.model_inputs, &cfg.model.inputs())?;
                 }
                 Err(_) => return Err(StudyError::NoManifest(dir.clone())),
             }
@@ -453,6 +502,7 @@ pub fn run(
     }
     let study_copy = dir.join("study.toml");
     atomic_write_bytes(&study_copy, cfg.text.as_bytes()).map_err(|e| io_err(&study_copy, e))?;
+    copy_inputs(dir, &cfg.model.inputs())?;
 
     // Evaluate what is missing of this shard (global index i belongs to shard i mod N).
     let resume = ResumePoint { study: cfg.path.clone(), out: dir.clone(), shard: None };
@@ -612,6 +662,7 @@ fn run_shard(
         if m.study_sha256 != sha || m.seed != cfg.seed {
             return Err(inconsistent(dir, "made by another study file or seed; not adding a shard"));
         }
+        check_inputs(dir, &m.model_inputs, &cfg.model.inputs())?;
     }
     for (p, _, pn) in list_records(dir, "manifest-", ".json") {
         let text = std::fs::read_to_string(&p).map_err(|e| io_fail(&p, e))?;
@@ -620,6 +671,7 @@ fn run_shard(
         if m.study_sha256 != sha || m.seed != cfg.seed {
             return Err(inconsistent(&p, "a shard of another study file or seed"));
         }
+        check_inputs(dir, &m.model_inputs, &cfg.model.inputs())?;
         if pn != n {
             return Err(inconsistent(&p, format!("a shard of another sharding (N = {pn}, not {n})")));
         }
@@ -647,8 +699,9 @@ fn run_shard(
     let design =
         StudyDesign::build(cfg).map_err(|e| StudyError::Design { study: cfg.path.clone(), message: e.to_string() })?;
     let mut timings = Timings { design: t.elapsed().as_secs_f64(), ..Default::default() };
-    let model = build_model(cfg)?;
+    let model = build_model(cfg, &BuildContext { results_dir: Some(dir.clone()) })?;
     atomic_write_bytes(&own_study, cfg.text.as_bytes()).map_err(|e| io_err(&own_study, e))?;
+    copy_inputs(dir, &cfg.model.inputs())?;
     let (recs, dropped) = read_records(std::slice::from_ref(&own), &design, cfg.responses.len())?;
     let shard_manifest = |recs: &[Option<Record>], dropped, timings: Timings| {
         let mut m = manifest_for(cfg, &design, recs, opts.threads, n, dropped, timings, false);
