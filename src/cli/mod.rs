@@ -12,8 +12,10 @@ pub mod frame;
 pub mod freq;
 pub mod ik;
 pub mod map;
+pub mod plan;
 pub mod preview;
 pub mod run;
+pub mod summary;
 pub mod table2;
 
 /// What kind of failure, which decides the exit code.
@@ -83,6 +85,8 @@ pub enum Command {
     Table2(table2::Table2Args),
     /// Run a study file: design, evaluation, fits, accuracy, sensitivity, ranking.
     Run(run::RunArgs),
+    /// Validate a study file and print its plan (design, model, estimated time); writes nothing.
+    Plan(plan::PlanArgs),
     /// Fit, score and rank again from the samples of a results directory.
     Analyze(analyze::AnalyzeArgs),
     /// Compare surrogate orders of one or more results directories (the paper's Table 4).
@@ -103,6 +107,7 @@ pub fn dispatch(cli: Cli) -> CliResult {
         Command::Calibrate(a) => calibrate::run(a),
         Command::Table2(a) => table2::run(a),
         Command::Run(a) => run::run(a),
+        Command::Plan(a) => plan::run(a),
         Command::Analyze(a) => analyze::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Export(a) => export::run(a),

@@ -1,5 +1,6 @@
 //! `paquad run STUDY.toml [--out DIR] [--threads N] [--quiet] [--force] [--resume]
-//! [--shard K/N]`: the whole study pipeline into a results directory.
+//! [--shard K/N] [--dry-run]`: the whole study pipeline into a results directory (`--dry-run`:
+//! the plan only, see `plan.rs`).
 
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -30,6 +31,9 @@ pub struct RunArgs {
     /// Evaluate only shard K of N (K from 0), e.g. `--shard 1/4`.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
+    /// Validate everything and print the plan (design, model, estimated time); write nothing.
+    #[arg(long, conflicts_with_all = ["force", "resume"])]
+    pub dry_run: bool,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -93,6 +97,12 @@ pub fn parse_shard(s: &str) -> CliResult<(usize, usize)> {
 
 /// Run the command.
 pub fn run(args: RunArgs) -> CliResult {
+    if args.dry_run {
+        if let Some(s) = &args.shard {
+            parse_shard(s)?;
+        }
+        return super::plan::show(&args.study, args.out.as_deref(), args.threads, 5);
+    }
     let cfg = StudyConfig::load(&args.study).map_err(|e| CliError::input(e.to_string()))?;
     let threads = match args.threads {
         Some(0) => return Err(CliError::input("--threads: must be at least 1, got 0")),
@@ -119,6 +129,10 @@ pub fn run(args: RunArgs) -> CliResult {
                 m.threads,
                 out.display()
             );
+            match paquad::study::results::read_analysis(&out) {
+                Ok(a) => eprint!("{}", super::summary::render(&a, &out)),
+                Err(e) => eprintln!("paquad: no summary: {e}"),
+            }
         } else if shard.1 > 1 {
             eprintln!(
                 "paquad: shard {}/{} of study {} done ({} failed, {} missing); combine the shards with `paquad analyze {}`",

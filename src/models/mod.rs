@@ -11,13 +11,15 @@
 //!   ([`Reference`]), and [`ModelSetup::build`];
 //! * [`Model`]: "parameter vector in, response vector out", evaluated in parallel.
 //!
-//! Two kinds ship:
+//! Three kinds ship:
 //!
 //! * `expression` ([`expression::ExpressionModel`]): closed-form responses given as formulas in
 //!   a study file (parsed once with `exmex`, evaluated many times), plus analytic test functions
 //!   with known answers in [`expression::analytic`].
 //! * `paquad` ([`paquad::PaquadModel`]): the natural frequencies of the PaQuad PM at one or more
 //!   poses as a function of the 20 design parameters of the paper's Table 3.
+//! * `command` ([`command::CommandModel`]): a user's command run once per sample, parameters
+//!   file in, results file out (the fork interface of Dakota's `analysis_driver`).
 //!
 //! A model runs sequentially inside one call; the study evaluates many calls in parallel, so a
 //! model must be `Send + Sync` and must not keep mutable state between calls. CONTRIBUTING.md
@@ -25,6 +27,7 @@
 
 use serde::Deserialize;
 
+pub mod command;
 pub mod expression;
 pub mod paquad;
 
@@ -61,6 +64,11 @@ pub trait Model: Send + Sync {
     /// Evaluate the responses at the parameter vector `x`. NaN or infinite outputs are an
     /// error ([`EvalError::NotFinite`]), never a value; see [`check_finite`].
     fn evaluate(&self, x: &[f64]) -> Result<Vec<f64>, EvalError>;
+    /// Evaluate design point `index` of the study at `x` (a model that works in files names
+    /// them by the index); by default [`Model::evaluate`].
+    fn evaluate_sample(&self, _index: usize, x: &[f64]) -> Result<Vec<f64>, EvalError> {
+        self.evaluate(x)
+    }
 }
 
 /// Turn a response vector containing NaN or infinities into [`EvalError::NotFinite`] (naming the
@@ -269,7 +277,7 @@ pub trait ModelKind: Sync {
 
 /// The model kinds a study file can name.
 pub fn registry() -> &'static [&'static dyn ModelKind] {
-    &[&paquad::PaquadKind, &expression::ExpressionKind]
+    &[&paquad::PaquadKind, &expression::ExpressionKind, &command::CommandKind]
 }
 
 /// The registered kind named `name`.

@@ -384,7 +384,7 @@ impl ModelSetup for PaquadSetup {
             (
                 "mechanism".into(),
                 match &self.mechanism_file {
-                    Some(f) => format!("{} (sha256 {})", f.resolved, &f.sha256[..12]),
+                    Some(f) => f.resolved.clone(),
                     None => "mechanisms/paquad.toml (embedded)".into(),
                 },
             ),

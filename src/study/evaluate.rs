@@ -59,9 +59,9 @@ pub struct EvalSummary {
     pub seconds: f64,
 }
 
-/// Evaluate one point, turning a panic of the model into a failed sample.
-pub fn evaluate_point(model: &dyn Model, x: &[f64]) -> Result<Vec<f64>, EvalError> {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| model.evaluate(x))) {
+/// Evaluate design point `index` at `x`, turning a panic of the model into a failed sample.
+pub fn evaluate_point(model: &dyn Model, index: usize, x: &[f64]) -> Result<Vec<f64>, EvalError> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| model.evaluate_sample(index, x))) {
         Ok(r) => r,
         Err(p) => {
             let msg = p
@@ -98,7 +98,7 @@ pub fn evaluate(
                 return Err(EvaluateError::Interrupted { done: done.load(Ordering::Relaxed) });
             }
             let (set, x) = design.point(i).ok_or(EvaluateError::BadIndex(i))?;
-            let rec = match evaluate_point(model, x) {
+            let rec = match evaluate_point(model, i, x) {
                 Ok(y) => {
                     Record { index: i, set: set.spec.name.clone(), x: x.to_vec(), status: Status::Ok, y, error: None }
                 }

@@ -8,6 +8,7 @@ pub mod design;
 pub mod error;
 pub mod evaluate;
 pub mod lock;
+pub mod plan;
 pub mod records;
 pub mod report;
 pub mod results;

@@ -1,0 +1,2 @@
+#!/bin/sh
+printf '\x01\x02 not json {{{' > results.json

@@ -1,0 +1,2 @@
+#!/bin/sh
+echo '{"other": 1.0}' > results.json

@@ -1,0 +1,2 @@
+#!/bin/sh
+printf 'y nan\n' > results.out
