@@ -160,6 +160,22 @@ fn garbage_missing_response_and_nan_are_failures() {
     }
 }
 
+/// The processes of group `pgid` that are not zombies (from /proc/PID/stat: state, ppid, pgrp).
+fn live_in_group(pgid: i32) -> Vec<(i32, String)> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else { continue };
+        let Ok(stat) = std::fs::read_to_string(e.path().join("stat")) else { continue };
+        // pid (comm) state ppid pgrp ...: comm may hold spaces, so split after the last ')'.
+        let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r.to_string()) else { continue };
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        if f.len() > 2 && f[2].parse::<i32>().ok() == Some(pgid) && f[0] != "Z" {
+            out.push((pid, stat.split(')').next().unwrap_or("").to_string()));
+        }
+    }
+    out
+}
+
 #[test]
 fn hanging_command_times_out_and_its_process_group_is_killed() {
     let t0 = std::time::Instant::now();
@@ -169,11 +185,17 @@ fn hanging_command_times_out_and_its_process_group_is_killed() {
     for i in 0..3 {
         let pgid: i32 =
             std::fs::read_to_string(out.join(format!("work/sample-{i}/pgid.txt"))).unwrap().trim().parse().unwrap();
-        // No process is left in the group (the background sleep included).
-        // SAFETY: kill(2) with signal 0 only checks for existence.
-        let r = unsafe { libc::kill(-pgid, 0) };
-        assert_eq!(r, -1, "process group {pgid} still has processes");
-        assert_eq!(std::io::Error::last_os_error().raw_os_error(), Some(libc::ESRCH));
+        // No live process is left in the group (the background sleep included). A killed
+        // process may be a zombie for a moment, until its new parent reaps it.
+        let t = std::time::Instant::now();
+        loop {
+            let live = live_in_group(pgid);
+            if live.is_empty() {
+                break;
+            }
+            assert!(t.elapsed().as_secs() < 5, "process group {pgid} still has live processes {live:?}");
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
     }
     let _ = std::fs::remove_dir_all(out.parent().unwrap());
 }
