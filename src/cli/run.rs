@@ -80,6 +80,10 @@ pub fn interrupt_flag() -> Arc<AtomicBool> {
         // Registration fails only on invalid signals; without it Ctrl-C kills as usual.
         let _ = signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&flag));
         let _ = signal_hook::flag::register(sig, Arc::clone(&flag));
+        // External commands run in their own process groups (the terminal's Ctrl-C does not
+        // reach them): kill them, so that the run stops at once and leaves no process behind.
+        // SAFETY: the action is one atomic store, async-signal-safe.
+        let _ = unsafe { signal_hook::low_level::register(sig, paquad::models::command::interrupt) };
     }
     flag
 }

@@ -26,6 +26,23 @@ use super::{
     ModelSetup, ParameterInfo,
 };
 
+/// Set by [`interrupt`]: every running command's process group is killed and no new command
+/// starts.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Stop every command of this process: the running ones have their process group killed
+/// (SIGKILL) within a few milliseconds and their samples fail with "interrupted", which the
+/// study does not record when it is being stopped (so that a resume evaluates them again); no
+/// new command starts. One atomic store, safe to call from a signal handler (the binary calls
+/// it on Ctrl-C and SIGTERM, whose own process group the commands do not share).
+pub fn interrupt() {
+    INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+fn interrupted() -> bool {
+    INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
+}
+
 /// The format of the parameters file or of the results file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -316,6 +333,9 @@ impl CommandModel {
 
     fn run(&self, wd: &Path, x: &[f64]) -> Result<Vec<f64>, EvalError> {
         let s = &self.setup;
+        if interrupted() {
+            return Err(EvalError::Model("interrupted before the command started".into()));
+        }
         let here = |e: std::io::Error, what: &str| EvalError::Model(format!("{what} {}: {e}", wd.display()));
         if wd.exists() {
             std::fs::remove_dir_all(wd).map_err(|e| here(e, "cannot clear"))?;
@@ -342,29 +362,31 @@ impl CommandModel {
         let mut child = cmd.spawn().map_err(|e| self.fail(wd, format!("cannot start {:?}: {e}", s.command[0])))?;
         let pgid = child.id() as i32;
         let t0 = Instant::now();
-        let status = match s.timeout {
-            None => child.wait().map_err(|e| self.fail(wd, format!("cannot wait for the command: {e}")))?,
-            Some(limit) => {
-                let mut pause = Duration::from_micros(200);
-                loop {
-                    match child.try_wait() {
-                        Ok(Some(st)) => break st,
-                        Ok(None) => {}
-                        Err(e) => return Err(self.fail(wd, format!("cannot wait for the command: {e}"))),
-                    }
-                    if t0.elapsed().as_secs_f64() >= limit {
-                        // The child is not reaped yet, so its pid (the group id) is still ours.
-                        // SAFETY: kill(2) on our child's process group; no memory is involved.
-                        unsafe {
-                            libc::kill(-pgid, libc::SIGKILL);
-                        }
-                        let _ = child.wait();
-                        return Err(self.fail(wd, format!("timed out after {limit} s (process group {pgid} killed)")));
-                    }
-                    std::thread::sleep(pause);
-                    pause = (pause * 2).min(Duration::from_millis(20));
-                }
+        let limit = s.timeout.unwrap_or(f64::INFINITY);
+        let mut pause = Duration::from_micros(200);
+        let status = loop {
+            match child.try_wait() {
+                Ok(Some(st)) => break st,
+                Ok(None) => {}
+                Err(e) => return Err(self.fail(wd, format!("cannot wait for the command: {e}"))),
             }
+            let (timed_out, stop) = (t0.elapsed().as_secs_f64() >= limit, interrupted());
+            if timed_out || stop {
+                // The child is not reaped yet, so its pid (the group id) is still ours.
+                // SAFETY: kill(2) on our child's process group; no memory is involved.
+                unsafe {
+                    libc::kill(-pgid, libc::SIGKILL);
+                }
+                let _ = child.wait();
+                let why = if stop {
+                    format!("interrupted (process group {pgid} killed)")
+                } else {
+                    format!("timed out after {limit} s (process group {pgid} killed)")
+                };
+                return Err(self.fail(wd, why));
+            }
+            std::thread::sleep(pause);
+            pause = (pause * 2).min(Duration::from_millis(20));
         };
         if !status.success() {
             let how = match (status.code(), std::os::unix::process::ExitStatusExt::signal(&status)) {

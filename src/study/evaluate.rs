@@ -98,7 +98,13 @@ pub fn evaluate(
                 return Err(EvaluateError::Interrupted { done: done.load(Ordering::Relaxed) });
             }
             let (set, x) = design.point(i).ok_or(EvaluateError::BadIndex(i))?;
-            let rec = match evaluate_point(model, i, x) {
+            let result = evaluate_point(model, i, x);
+            if result.is_err() && stop.load(Ordering::Relaxed) {
+                // A sample that fails while the run is being stopped (an external command
+                // killed by the interruption) is not recorded: a resume evaluates it again.
+                return Err(EvaluateError::Interrupted { done: done.load(Ordering::Relaxed) });
+            }
+            let rec = match result {
                 Ok(y) => {
                     Record { index: i, set: set.spec.name.clone(), x: x.to_vec(), status: Status::Ok, y, error: None }
                 }
