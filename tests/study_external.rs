@@ -82,8 +82,7 @@ fn borehole_through_python_matches_the_closed_form() {
         assert!((fa - exact).abs() <= 1e-9 * exact.abs(), "command {fa} vs closed form {exact}");
     }
     // Successful samples leave no working directory.
-    let work = out.join("work");
-    assert!(!work.exists() || std::fs::read_dir(&work).unwrap().next().is_none(), "work directories left");
+    assert!(!out.join("work").exists(), "work directories left");
     let _ = std::fs::remove_dir_all(&base);
 }
 

@@ -302,15 +302,15 @@ pub struct CommandModel {
     setup: CommandSetup,
     parameters: Vec<String>,
     root: PathBuf,
-    /// The root is a temporary directory (a plan): removed when the model is dropped, if empty.
+    /// The root is a temporary directory (a plan).
     temporary: bool,
 }
 
 impl Drop for CommandModel {
+    /// The working directories' root goes when nothing is left in it (every sample succeeded
+    /// and none was kept).
     fn drop(&mut self) {
-        if self.temporary {
-            let _ = std::fs::remove_dir(&self.root);
-        }
+        let _ = std::fs::remove_dir(&self.root);
     }
 }
 
