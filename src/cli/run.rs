@@ -1,5 +1,6 @@
 //! `paquad run STUDY.toml [--out DIR] [--threads N] [--quiet] [--force] [--resume]
-//! [--shard K/N]`: the whole study pipeline into a results directory.
+//! [--shard K/N] [--dry-run]`: the whole study pipeline into a results directory (`--dry-run`:
+//! the plan only, see `plan.rs`).
 
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -30,6 +31,9 @@ pub struct RunArgs {
     /// Evaluate only shard K of N (K from 0), e.g. `--shard 1/4`.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
+    /// Validate everything and print the plan (design, model, estimated time); write nothing.
+    #[arg(long, conflicts_with_all = ["force", "resume"])]
+    pub dry_run: bool,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -50,6 +54,7 @@ pub fn cli_error(e: StudyError) -> CliError {
             ));
         }
         StudyError::DirectoryNotEmpty(_) => " (use --force to overwrite, --resume to continue)",
+        StudyError::ModelInputChanged { .. } => " (use --force to start over)",
         StudyError::ForeignDirectory(_) => "; refusing to clear it even with --force",
         StudyError::ShardExists { .. } => " (use --resume to continue it, --force to redo it)",
         StudyError::Incomplete { .. } => "; finish the run with --resume",
@@ -75,6 +80,10 @@ pub fn interrupt_flag() -> Arc<AtomicBool> {
         // Registration fails only on invalid signals; without it Ctrl-C kills as usual.
         let _ = signal_hook::flag::register_conditional_shutdown(sig, 130, Arc::clone(&flag));
         let _ = signal_hook::flag::register(sig, Arc::clone(&flag));
+        // External commands run in their own process groups (the terminal's Ctrl-C does not
+        // reach them): kill them, so that the run stops at once and leaves no process behind.
+        // SAFETY: the action is one atomic store, async-signal-safe.
+        let _ = unsafe { signal_hook::low_level::register(sig, paquad::models::command::interrupt) };
     }
     flag
 }
@@ -92,6 +101,12 @@ pub fn parse_shard(s: &str) -> CliResult<(usize, usize)> {
 
 /// Run the command.
 pub fn run(args: RunArgs) -> CliResult {
+    if args.dry_run {
+        if let Some(s) = &args.shard {
+            parse_shard(s)?;
+        }
+        return super::plan::show(&args.study, args.out.as_deref(), args.threads, 5);
+    }
     let cfg = StudyConfig::load(&args.study).map_err(|e| CliError::input(e.to_string()))?;
     let threads = match args.threads {
         Some(0) => return Err(CliError::input("--threads: must be at least 1, got 0")),
@@ -118,6 +133,10 @@ pub fn run(args: RunArgs) -> CliResult {
                 m.threads,
                 out.display()
             );
+            match paquad::study::results::read_analysis(&out) {
+                Ok(a) => eprint!("{}", super::summary::render(&a, &out)),
+                Err(e) => eprintln!("paquad: no summary: {e}"),
+            }
         } else if shard.1 > 1 {
             eprintln!(
                 "paquad: shard {}/{} of study {} done ({} failed, {} missing); combine the shards with `paquad analyze {}`",

@@ -221,7 +221,7 @@ fn a_full_disk_is_a_clear_error_and_resume_after_freeing_space_completes() {
             .success()
     };
     let grown = remount("64m");
-    let result = (|| {
+    let result = || {
         assert_eq!(o.status.code(), Some(1), "a full disk is a failure (exit 1): {err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");
         assert!(err.contains("No space left on device"), "{err}");
@@ -229,7 +229,7 @@ fn a_full_disk_is_a_clear_error_and_resume_after_freeing_space_completes() {
         let o = run(&dir, &["--resume", "--threads", "2"]);
         assert!(o.status.success(), "resume after freeing space: {}", String::from_utf8_lossy(&o.stderr));
         assert_eq!(tables(&dir), clean);
-    });
+    };
     let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(result));
     let _ = Command::new("umount").arg(&mnt).status();
     if let Err(e) = r {

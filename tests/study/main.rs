@@ -6,5 +6,9 @@ mod common;
 
 mod cli;
 mod config;
+mod external;
+mod external_interrupt;
+mod mechanism_file;
+mod plan;
 mod records;
 mod report;
