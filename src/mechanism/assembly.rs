@@ -136,6 +136,27 @@ pub fn evaluate_with(
     pose: Pose,
     opts: EvalOptions,
 ) -> Result<Evaluation, MechanismError> {
+    evaluate_with_start(mech, design, pose, opts, None)
+}
+
+/// The per-study start of the shift-invert Lanczos ([`modal::WarmStart`]): from the modes of
+/// `mech` (the nominal design of a study) at `pose`, for evaluations that want `n_modes`.
+/// Compute it once per study and pose, never from a previous sample.
+pub fn warm_start(mech: &Mechanism, pose: Pose, n_modes: usize) -> Result<modal::WarmStart, MechanismError> {
+    let sys = reduced_system(mech, pose)?;
+    Ok(modal::WarmStart::from_nominal(&sys.k, &sys.m, n_modes.min(sys.n()), n_modes)?)
+}
+
+/// [`evaluate_with`] with the eigen-solve started from a per-study [`modal::WarmStart`] (see
+/// [`warm_start`]). The frequencies agree with [`evaluate_with`]'s to the solver's tolerance
+/// (tested to 1e-10 relative); they depend on the design, the pose and the start only.
+pub fn evaluate_with_start(
+    mech: &Mechanism,
+    design: &[(&str, f64)],
+    pose: Pose,
+    opts: EvalOptions,
+    warm: Option<&modal::WarmStart>,
+) -> Result<Evaluation, MechanismError> {
     let owned;
     let m = if design.is_empty() {
         mech
@@ -149,7 +170,7 @@ pub fn evaluate_with(
     // asked to allow them and the mechanism-mode check is made here instead, on the
     // frequencies: a zero-stiffness mode of this model shows up below 1e-3 Hz, its lowest
     // elastic mode is above 10 Hz in every variant.
-    let res = modal::solve(
+    let res = modal::solve_from(
         &built.model,
         &ModalOptions {
             n_modes: opts.n_modes,
@@ -157,6 +178,7 @@ pub fn evaluate_with(
             method: opts.method,
             max_rigid_modes: opts.n_modes,
         },
+        warm,
     )?;
     let zero = res.frequencies_hz.iter().filter(|f| **f < ZERO_MODE_HZ).count();
     if zero > 0 {

@@ -16,6 +16,7 @@ pub mod translation;
 
 pub use crate::kinematics::Pose;
 pub use assembly::{
-    build, evaluate, evaluate_with, reduced_system, BuiltMechanism, EvalOptions, Evaluation, MechanismError,
+    build, evaluate, evaluate_with, evaluate_with_start, reduced_system, warm_start, BuiltMechanism, EvalOptions,
+    Evaluation, MechanismError,
 };
 pub use file::{ColumnTop, Design, FileError, HJointMode, Mechanism};

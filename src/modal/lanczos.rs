@@ -241,6 +241,7 @@ pub struct ShiftInvert {
     main: Ldl,
     aux: Ldl,
     ordering: OrderingCache,
+    m_nz: CompactSym,
     /// Lanczos steps taken by the last call.
     pub last_steps: usize,
     /// Nonzeros below the diagonal of the last factor of `K - sigma M`.
@@ -262,7 +263,26 @@ impl ShiftInvert {
         want_vectors: bool,
         max_rigid_modes: usize,
     ) -> Result<Eigen, ModalError> {
+        self.eigen_from(k, m, nev, want_vectors, max_rigid_modes, None)
+    }
+
+    /// [`ShiftInvert::eigen`] with the Lanczos started from a [`WarmStart`] (a vector fixed per
+    /// study, built from the nominal design's modes) when its size matches; from the
+    /// deterministic pseudo-random vector otherwise. The start vector only changes how fast
+    /// the iteration converges: the convergence test, the Sturm check and the deflation are the
+    /// same, so no eigenvalue can be missed either way, and the result depends only on the
+    /// matrices and the start (never on what was solved before or on the thread).
+    pub fn eigen_from(
+        &mut self,
+        k: &SparseColMat<usize, f64>,
+        m: &SparseColMat<usize, f64>,
+        nev: usize,
+        want_vectors: bool,
+        max_rigid_modes: usize,
+        warm: Option<&WarmStart>,
+    ) -> Result<Eigen, ModalError> {
         let n = k.ncols();
+        let start = warm.filter(|w| w.vector.len() == n).map(|w| w.vector.as_slice());
         let nev = nev.min(n);
         if nev == 0 {
             return Ok(Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(n, 0)) });
@@ -289,13 +309,15 @@ impl ShiftInvert {
             return Err(ModalError::NonFinite);
         };
         self.last_nnz_l = self.main.nnz_l();
-        // M without stored zeros for the products of the Lanczos steps
-        let m_nz = drop_zeros(m);
+        // M without stored zeros for the products of the Lanczos steps (reused buffers)
+        let mut m_buf = std::mem::take(&mut self.m_nz);
+        m_buf.set(m);
+        let m_nz = &m_buf;
         // the Sturm check below makes the lowest `nev` complete, so the zero modes among them
         // are all the zero modes unless every one found is zero (counted separately below)
         let want = nev.min(n);
         let mut none = Basis::new(n);
-        let (values, vectors, mut total_steps) = lanczos(&self.main, &m_nz, n, want, want_vectors, &mut none, 1)?;
+        let (values, vectors, mut total_steps) = lanczos(&self.main, m_nz, n, want, want_vectors, &mut none, 1, start)?;
         let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
         // Sturm check: no eigenvalue below the highest one found may be missing (a
         // single-vector Lanczos finds the copies of a multiple eigenvalue only through
@@ -307,7 +329,7 @@ impl ShiftInvert {
         } else {
             // deflation: lock the pairs found (the same run again, with vectors) and look for
             // the missing ones M-orthogonal to them, with another start vector
-            let (v0, x0, s0) = lanczos(&self.main, &m_nz, n, want, true, &mut none, 1)?;
+            let (v0, x0, s0) = lanczos(&self.main, m_nz, n, want, true, &mut none, 1, start)?;
             total_steps += s0;
             let mut locked = Basis::new(n);
             let mut pairs: Vec<(f64, Vec<f64>)> = Vec::new();
@@ -315,7 +337,7 @@ impl ShiftInvert {
                 let mut mx = vec![0.0; n];
                 for (c, &l) in vals.iter().enumerate() {
                     let col: Vec<f64> = (0..n).map(|r| x[(r, c)]).collect();
-                    matvec(&m_nz, &col, &mut mx);
+                    m_nz.matvec(&col, &mut mx);
                     locked.push(&col, &mx, 1.0);
                     pairs.push((l + sigma, col));
                 }
@@ -332,7 +354,7 @@ impl ShiftInvert {
                         steps: total_steps,
                     });
                 }
-                let (v, x, st) = lanczos(&self.main, &m_nz, n, missing, true, &mut locked, 1 + rounds)?;
+                let (v, x, st) = lanczos(&self.main, m_nz, n, missing, true, &mut locked, 1 + rounds, None)?;
                 total_steps += st;
                 lock(&v, x.as_ref().expect("asked for"), &mut locked, &mut pairs);
                 pairs.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
@@ -347,6 +369,7 @@ impl ShiftInvert {
             let vectors = want_vectors.then(|| Mat::from_fn(n, pairs.len(), |r, c| pairs[c].1[r]));
             (values, vectors)
         };
+        self.m_nz = m_buf;
         self.last_steps = total_steps;
         check_zero_modes(&values, scale, max_rigid_modes)?;
         let threshold = ZERO_TOL * scale;
@@ -404,6 +427,75 @@ impl ShiftInvert {
 /// Relative margin above the highest eigenvalue found at which the Sturm check counts
 /// (copies of a multiple eigenvalue agree to rounding, ~1e-13).
 pub const STURM_MARGIN: f64 = 1e-7;
+
+/// A start vector for the shift-invert Lanczos, fixed per study: the sum of the lowest
+/// M-orthonormal modes of the nominal design (the study's samples are perturbations of it, so
+/// their lowest modes are close to the span of the nominal ones and the Krylov space reaches
+/// them in fewer steps than from a random vector). Built once, at model construction, never
+/// from a previous sample, so results do not depend on evaluation order or thread count.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WarmStart {
+    /// The start vector (reduced DoFs of the nominal design).
+    pub vector: Vec<f64>,
+}
+
+impl WarmStart {
+    /// Modes summed beyond the wanted ones (guards for the pairs just above them).
+    pub const GUARD: usize = 2;
+
+    /// The start vector of a study whose samples want `nev` modes, from the nominal design's
+    /// reduced matrices: the sum of its `nev + GUARD` lowest modes (M-orthonormal).
+    pub fn from_nominal(
+        k: &SparseColMat<usize, f64>,
+        m: &SparseColMat<usize, f64>,
+        nev: usize,
+        max_rigid_modes: usize,
+    ) -> Result<Self, ModalError> {
+        let n = k.ncols();
+        let p = (nev + Self::GUARD).min(n);
+        let e = ShiftInvert::new().eigen(k, m, p, true, max_rigid_modes.max(p))?;
+        let x = e.vectors.expect("asked for");
+        let vector = (0..n).map(|r| (0..x.ncols()).map(|c| x[(r, c)]).sum()).collect();
+        Ok(WarmStart { vector })
+    }
+}
+
+/// A symmetric sparse matrix (both triangles) without its stored zeros, in reusable buffers
+/// (CSC = CSR by symmetry), for the products with M in the Lanczos steps.
+#[derive(Debug, Default, Clone)]
+struct CompactSym {
+    cp: Vec<usize>,
+    ri: Vec<usize>,
+    v: Vec<f64>,
+}
+
+impl CompactSym {
+    fn set(&mut self, a: &SparseColMat<usize, f64>) {
+        let (cp, ri, v) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+        self.cp.clear();
+        self.ri.clear();
+        self.v.clear();
+        self.cp.push(0);
+        for j in 0..a.ncols() {
+            for p in cp[j]..cp[j + 1] {
+                if v[p] != 0.0 {
+                    self.ri.push(ri[p]);
+                    self.v.push(v[p]);
+                }
+            }
+            self.cp.push(self.ri.len());
+        }
+    }
+
+    /// `y = A x` by rows, as [`matvec_symmetric`] (the same sums in the same order).
+    fn matvec(&self, x: &[f64], y: &mut [f64]) {
+        let (cp, ri, v) = (&self.cp, &self.ri, &self.v);
+        for (j, yj) in y.iter_mut().enumerate() {
+            let (p0, p1) = (cp[j], cp[j + 1]);
+            *yj = ri[p0..p1].iter().zip(&v[p0..p1]).map(|(&i, &a)| a * x[i]).sum();
+        }
+    }
+}
 
 /// Dot product with eight independent partial sums (vectorizable; a fixed summation order,
 /// so the result does not depend on the thread or the call site).
@@ -598,12 +690,13 @@ fn ritz(alpha: &[f64], beta: &[f64], full: bool) -> Result<(Vec<f64>, Vec<f64>),
 /// costs O(m^2) with the last-row QL of [`tridiagonal_eigen`], about two Lanczos steps here).
 fn lanczos(
     llt: &Ldl,
-    m: &SparseColMat<usize, f64>,
+    m: &CompactSym,
     n: usize,
     want: usize,
     want_vectors: bool,
     locked: &mut Basis,
     seed: u64,
+    start: Option<&[f64]>,
 ) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
     let max_steps = n - locked.len();
     let tol = if want_vectors { TOL } else { VALUE_TOL };
@@ -618,9 +711,12 @@ fn lanczos(
     let mut next_check = (2 * want + 6).min(max_steps);
     let mut last_check: Option<(usize, f64)> = None;
     // first vector
-    let mut w0 = start_vector(n, seed);
+    let mut w0 = match start {
+        Some(v) => v.to_vec(),
+        None => start_vector(n, seed),
+    };
     locked.m_orthogonalize(&mut w0);
-    matvec_symmetric(m, &w0, &mut mw);
+    m.matvec(&w0, &mut mw);
     let nrm = dot(&w0, &mw).sqrt();
     if !(nrm > 0.0 && nrm.is_finite()) {
         return Err(ModalError::NonFinite);
@@ -636,7 +732,7 @@ fn lanczos(
         // beta_{j-1} q_{j-1} as well)
         locked.m_orthogonalize(&mut w);
         basis.m_orthogonalize(&mut w);
-        matvec_symmetric(m, &w, &mut mw);
+        m.matvec(&w, &mut mw);
         let b = dot(&w, &mw).max(0.0).sqrt();
         if !b.is_finite() || !alpha[j].is_finite() {
             return Err(ModalError::NonFinite);
@@ -703,7 +799,7 @@ fn lanczos(
             let mut w1 = start_vector(n, seed + 1000 * restarts);
             locked.m_orthogonalize(&mut w1);
             basis.m_orthogonalize(&mut w1);
-            matvec_symmetric(m, &w1, &mut mw);
+            m.matvec(&w1, &mut mw);
             let nb = dot(&w1, &mw).max(0.0).sqrt();
             beta.push(0.0);
             basis.push(&w1, &mw, nb);

@@ -32,6 +32,7 @@ pub mod reduce;
 use faer::sparse::SparseColMat;
 
 use crate::fe::{DofMap, FeError, FrameModel, Reduction};
+pub use lanczos::WarmStart;
 
 /// Reduced systems up to this many DoFs take the dense route under [`Method::Auto`].
 pub const AUTO_DENSE_MAX: usize = 60;
@@ -202,6 +203,20 @@ pub fn eigen_reduced(
     method: Method,
     max_rigid_modes: usize,
 ) -> Result<Eigen, ModalError> {
+    eigen_reduced_from(k, m, nev, want_vectors, method, max_rigid_modes, None)
+}
+
+/// [`eigen_reduced`] with the shift-invert Lanczos started from a per-study [`WarmStart`]
+/// (ignored by the dense route and when its size does not match).
+pub fn eigen_reduced_from(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    nev: usize,
+    want_vectors: bool,
+    method: Method,
+    max_rigid_modes: usize,
+    warm: Option<&WarmStart>,
+) -> Result<Eigen, ModalError> {
     let n = k.ncols();
     let dense = match method {
         Method::Dense => true,
@@ -211,21 +226,39 @@ pub fn eigen_reduced(
     if dense {
         dense::eigen(k, m, nev, want_vectors, max_rigid_modes)
     } else {
-        SHIFT_INVERT.with(|si| si.borrow_mut().eigen(k, m, nev, want_vectors, max_rigid_modes))
+        SHIFT_INVERT.with(|si| si.borrow_mut().eigen_from(k, m, nev, want_vectors, max_rigid_modes, warm))
     }
 }
 
 /// Lowest `opts.n_modes` natural frequencies (and shapes) of a frame model.
 pub fn solve(model: &FrameModel, opts: &ModalOptions) -> Result<ModalResult, ModalError> {
+    solve_from(model, opts, None)
+}
+
+/// [`solve`] with a per-study [`WarmStart`] for the shift-invert route.
+pub fn solve_from(
+    model: &FrameModel,
+    opts: &ModalOptions,
+    warm: Option<&WarmStart>,
+) -> Result<ModalResult, ModalError> {
     let sys = ReducedSystem::new(model)?;
-    solve_system(&sys, opts)
+    solve_system_from(&sys, opts, warm)
 }
 
 /// [`solve`] on an already reduced system.
 pub fn solve_system(sys: &ReducedSystem, opts: &ModalOptions) -> Result<ModalResult, ModalError> {
+    solve_system_from(sys, opts, None)
+}
+
+/// [`solve_system`] with a per-study [`WarmStart`] for the shift-invert route.
+pub fn solve_system_from(
+    sys: &ReducedSystem,
+    opts: &ModalOptions,
+    warm: Option<&WarmStart>,
+) -> Result<ModalResult, ModalError> {
     let n = sys.n();
     let nev = opts.n_modes.min(n);
-    let eig = eigen_reduced(&sys.k, &sys.m, nev, opts.want_shapes, opts.method, opts.max_rigid_modes)?;
+    let eig = eigen_reduced_from(&sys.k, &sys.m, nev, opts.want_shapes, opts.method, opts.max_rigid_modes, warm)?;
     let frequencies_hz = eig.values.iter().map(|&l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect();
     let shapes = eig.vectors.map(|v| {
         (0..v.ncols())

@@ -62,12 +62,21 @@ impl PaquadConfig {
 #[derive(Debug, Clone)]
 pub struct PaquadModel {
     config: PaquadConfig,
+    /// Per pose, the eigen-solver's start built from the nominal design (`base`) at model
+    /// construction ([`crate::mechanism::warm_start`]); `None` if the nominal design cannot be
+    /// evaluated there (the samples then start from the solver's default vector).
+    warm: Vec<Option<crate::modal::WarmStart>>,
 }
 
 impl PaquadModel {
-    /// A model for this configuration.
+    /// A model for this configuration; computes the per-study start of the eigen-solver at
+    /// every pose from the nominal design (one eigen-solve per pose).
     pub fn new(config: PaquadConfig) -> Self {
-        PaquadModel { config }
+        let mut nominal = config.mechanism.clone();
+        nominal.design = Design::from_array(config.base);
+        let n_modes = config.frequencies.iter().copied().max().unwrap_or(1);
+        let warm = config.poses.iter().map(|&p| crate::mechanism::warm_start(&nominal, p, n_modes).ok()).collect();
+        PaquadModel { config, warm }
     }
 
     /// The configuration.
@@ -102,9 +111,11 @@ impl Model for PaquadModel {
         mech.design = Design::from_array(full);
         let n_modes = self.config.frequencies.iter().copied().max().unwrap_or(1);
         let mut out = Vec::with_capacity(self.config.poses.len() * self.config.frequencies.len());
-        for pose in &self.config.poses {
-            let ev =
-                crate::mechanism::evaluate(&mech, &[], *pose, n_modes).map_err(|e| EvalError::Model(e.to_string()))?;
+        let opts =
+            crate::mechanism::EvalOptions { n_modes, want_shapes: false, method: crate::modal::Method::ShiftInvert };
+        for (pose, warm) in self.config.poses.iter().zip(&self.warm) {
+            let ev = crate::mechanism::evaluate_with_start(&mech, &[], *pose, opts, warm.as_ref())
+                .map_err(|e| EvalError::Model(e.to_string()))?;
             for &f in &self.config.frequencies {
                 out.push(ev.frequencies_hz[f - 1]);
             }

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use crate::io::progress::Progress;
 use crate::mechanism::params::TABLE3;
-use crate::mechanism::{evaluate_with, EvalOptions, Mechanism, Pose};
+use crate::mechanism::{evaluate_with_start, warm_start, EvalOptions, Mechanism, Pose};
 use crate::modal::Method;
 
 /// Why the benchmark could not run.
@@ -106,6 +106,8 @@ pub fn run_bench(mech: &Mechanism, spec: &BenchSpec, progress: &dyn Progress) ->
         .build()
         .map_err(|e| BenchError::Threads { threads: spec.threads, message: e.to_string() })?;
     let opts = EvalOptions { n_modes: spec.n_modes, want_shapes: spec.want_shapes, method: Method::Auto };
+    let warm = warm_start(mech, spec.pose, spec.n_modes).ok(); // per study, as the study engine
+
     progress.start("bench", spec.evaluations as u64, 0);
     let t0 = Instant::now();
     let results: Vec<(f64, Option<(f64, usize)>)> = pool.install(|| {
@@ -115,7 +117,7 @@ pub fn run_bench(mech: &Mechanism, spec: &BenchSpec, progress: &dyn Progress) ->
             .map(|d| {
                 let overrides: Vec<(&str, f64)> = TABLE3.iter().zip(d).map(|(p, &v)| (p.name, v)).collect();
                 let t = Instant::now();
-                let r = evaluate_with(mech, &overrides, spec.pose, opts);
+                let r = evaluate_with_start(mech, &overrides, spec.pose, opts, warm.as_ref());
                 let dt = t.elapsed().as_secs_f64();
                 progress.advance(1);
                 (dt, r.ok().map(|ev| (ev.frequencies_hz[0], ev.n_free_dofs)))
