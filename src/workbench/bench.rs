@@ -88,7 +88,7 @@ pub struct BenchReport {
 
 /// The `n` random design sets (Table 3 order) for `seed`: parameter `j` of set `i` is
 /// `p_j (1 + spread u)`, `u ~ U(-1, 1)`, drawn in a fixed order from one seeded RNG.
-pub(crate) fn random_designs(mech: &Mechanism, n: usize, seed: u64, spread: f64) -> Vec<[f64; 20]> {
+pub fn random_designs(mech: &Mechanism, n: usize, seed: u64, spread: f64) -> Vec<[f64; 20]> {
     let nominal = mech.design.to_array();
     let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(seed);
     (0..n).map(|_| std::array::from_fn(|j| nominal[j] * (1.0 + spread * rng.random_range(-1.0..1.0)))).collect()

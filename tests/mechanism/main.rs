@@ -13,4 +13,5 @@ mod ik;
 mod model;
 mod modes;
 mod speed;
+mod warmstart;
 mod workspace;

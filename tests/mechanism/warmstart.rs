@@ -20,7 +20,7 @@ fn warm_start_agrees_with_the_cold_start_and_misses_nothing() {
     for pose in poses() {
         let warm = warm_start(&mech, pose, 6).unwrap();
         let mut si = ShiftInvert::new();
-        for d in paquad::study::bench::random_designs(&mech, 40, 7, 0.1) {
+        for d in paquad::workbench::bench::random_designs(&mech, 40, 7, 0.1) {
             let names: Vec<(&str, f64)> =
                 paquad::mechanism::params::TABLE3.iter().zip(&d).map(|(p, &v)| (p.name, v)).collect();
             let cold = evaluate_with(&mech, &names, pose, opts).unwrap().frequencies_hz;
@@ -55,11 +55,11 @@ fn study_model_results_are_bit_identical_across_threads_and_order() {
         poses: poses().to_vec(),
         frequencies: vec![1, 2, 3, 4, 5, 6],
         varied: (0..20).collect(),
-        base: PaquadConfig::table3_means(),
+        base: std::array::from_fn(|i| paquad::mechanism::params::TABLE3[i].mean),
         mechanism: Mechanism::default(),
     };
     let model = PaquadModel::new(cfg);
-    let designs = paquad::study::bench::random_designs(&Mechanism::default(), 12, 3, 0.1);
+    let designs = paquad::workbench::bench::random_designs(&Mechanism::default(), 12, 3, 0.1);
     let bits = |order: Vec<usize>| -> Vec<(usize, Vec<u64>)> {
         let mut out: Vec<(usize, Vec<u64>)> = order
             .into_iter()
