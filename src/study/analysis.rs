@@ -287,11 +287,8 @@ pub fn analyze(
         let k = order.and_then(|o| fits.iter().position(|f| f.response == rel.response && f.order == o));
         match k.and_then(|k| surfaces[k].as_ref()) {
             None => notes.push(format!("no surrogate of {} could be fitted: no sensitivity analysis", rel.response)),
-            Some(surface) => match sensitivity_of(cfg, space, surface, rel) {
-                Ok(mut summary) => {
-                    summary.order = order.unwrap_or(0);
-                    sensitivity = Some(summary);
-                }
+            Some(surface) => match sensitivity_of(cfg, space, surface, rel, order.unwrap_or(0)) {
+                Ok(summary) => sensitivity = Some(summary),
                 Err(e) => notes.push(format!("reliability of {}: {e}", rel.response)),
             },
         }
@@ -379,12 +376,13 @@ fn choose_order(cfg: &StudyConfig, response: &str, fits: &[FitSummary], notes: &
 }
 
 /// Reliability, sensitivities, ranking and the Monte Carlo check of `surface` (the selected
-/// surface of the reliability response; the caller sets the summary's order).
+/// surface, of order `order`, of the reliability response).
 fn sensitivity_of(
     cfg: &StudyConfig,
     space: &DesignSpace,
     surface: &ResponseSurface,
     rel: &super::config::ReliabilitySpec,
+    order: u8,
 ) -> Result<SensitivitySummary, crate::doe::DoeError> {
     let dim = space.dim();
     let moments = input_moments(cfg, space);
@@ -428,7 +426,7 @@ fn sensitivity_of(
         .collect();
     Ok(SensitivitySummary {
         response: rel.response.clone(),
-        order: 0,
+        order,
         allowable: rel.allowable,
         method: rel.method.name().into(),
         ranking: cfg.export.ranking.name().into(),

@@ -170,14 +170,7 @@ fn in_use(dir: &Path, parts: Vec<((usize, usize), String)>, who: String) -> Stud
 /// The parts of `dir` whose shard lock is held now, with their holders.
 pub fn parts_in_use(dir: &Path) -> Vec<((usize, usize), String)> {
     let mut out = Vec::new();
-    let Ok(rd) = std::fs::read_dir(dir.join("records")) else { return out };
-    let mut names: Vec<String> = rd.flatten().map(|e| e.file_name().to_string_lossy().to_string()).collect();
-    names.sort();
-    for name in names {
-        let Some(kn) = name.strip_prefix(".part-").and_then(|r| r.strip_suffix(".lock")) else { continue };
-        let Some((k, n)) = kn.split_once("-of-") else { continue };
-        let (Ok(k), Ok(n)) = (k.parse::<usize>(), n.parse::<usize>()) else { continue };
-        let path = part_lock_path(dir, k, n);
+    for (path, k, n) in super::results::list_records(dir, ".part-", ".lock") {
         if let Ok(f) = File::open(&path) {
             if let Err(TryLockError::WouldBlock) = f.try_lock_shared() {
                 out.push(((k, n), holder(&path)));
