@@ -37,6 +37,9 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
             m.n_failed,
             args.dir.display()
         );
+        if let Ok(a) = paquad::study::results::read_analysis(&args.dir) {
+            eprint!("{}", super::summary::warnings(&a));
+        }
     }
     Ok(())
 }

@@ -67,11 +67,14 @@ pub fn run(args: CompareArgs) -> CliResult {
             }
         }
     }
-    let metrics: [(&str, fn(&paquad::doe::Accuracy) -> f64); 4] = [
-        ("RS (> 0.9)", |a| a.rs),
-        ("RAAE (< 0.2)", |a| a.raae),
-        ("RMAE (< 0.3)", |a| a.rmae),
-        ("RMSE (< 0.2)", |a| a.rmse),
+    // (name, metric, row of the paper's Table 4): the RMSE threshold applies to NRMSE.
+    type Metric = (&'static str, fn(&paquad::doe::Accuracy) -> f64, Option<usize>);
+    let metrics: [Metric; 5] = [
+        ("RS (> 0.9)", |a| a.rs, Some(0)),
+        ("RAAE (< 0.2)", |a| a.raae, Some(1)),
+        ("RMAE (< 0.3)", |a| a.rmae, Some(2)),
+        ("NRMSE (< 0.2)", |a| a.nrmse, None),
+        ("RMSE", |a| a.rmse, Some(3)),
     ];
     for resp in &responses {
         // The columns: (run, fit) for every run that has the response.
@@ -97,15 +100,15 @@ pub fn run(args: CompareArgs) -> CliResult {
         }
         text.push_str(&head);
         text.push('\n');
-        for (k, (name, get)) in metrics.iter().enumerate() {
+        for (name, get, k) in metrics.iter() {
             let mut line = format!("  {name:<14}");
             for (_, f) in &cols {
                 line.push_str(&format!(" {:>12}", fmt(f.accuracy.as_ref().map(get))));
             }
-            if let Some(p) = &paper {
+            if let (Some(p), Some(k)) = (&paper, k) {
                 line.push_str(&" ".repeat(22));
                 for o in 0..4 {
-                    line.push_str(&format!(" {:>8}", p.accuracy[k][o]));
+                    line.push_str(&format!(" {:>8}", p.accuracy[*k][o]));
                 }
             }
             text.push_str(&line);

@@ -61,6 +61,15 @@ pub fn run(args: ExportArgs) -> CliResult {
             args.dir.display()
         ))
     })?;
+    // Sensitivities that are zero to double precision rank nothing: refuse rather than export
+    // an order of zeros.
+    if let Some(w) = a.warnings.iter().find(|w| matches!(w, paquad::study::warnings::Warning::AllowableFar { .. })) {
+        return Err(CliError::input(format!(
+            "{}: no design variables to export: {w} (then rerun `paquad analyze {} --study FILE`)",
+            args.dir.display(),
+            args.dir.display()
+        )));
+    }
     if args.top == Some(0) {
         return Err(CliError::input("--top: must be at least 1, got 0"));
     }

@@ -19,8 +19,8 @@ pub fn render(a: &Analysis, dir: &Path) -> String {
             (Some(o), Some((f, acc))) => {
                 let _ = writeln!(
                     s,
-                    "  {response}: order {o} selected ({} terms, {} training, {} validation points): RS {:.5}, RAAE {:.5}, RMAE {:.5}, RMSE {:.4e}",
-                    f.n_terms, f.n_train, f.n_validation, acc.rs, acc.raae, acc.rmae, acc.rmse
+                    "  {response}: order {o} selected ({} terms, {} training, {} validation points): RS {:.5}, RAAE {:.5}, RMAE {:.5}, NRMSE {:.5}, RMSE {:.4e}",
+                    f.n_terms, f.n_train, f.n_validation, acc.rs, acc.raae, acc.rmae, acc.nrmse, acc.rmse
                 );
             }
             (Some(o), None) => {
@@ -44,7 +44,10 @@ pub fn render(a: &Analysis, dir: &Path) -> String {
             r.rp,
             sens.monte_carlo.as_ref().map(|m| format!(" (Monte Carlo {:.6}, n = {})", m.rp, m.n)).unwrap_or_default()
         );
-        let top: Vec<String> = if sens.exported.is_empty() {
+        let far = a.warnings.iter().any(|w| matches!(w, paquad::study::warnings::Warning::AllowableFar { .. }));
+        let top: Vec<String> = if far {
+            vec!["none (the sensitivities are zero: see the warning)".to_string()]
+        } else if sens.exported.is_empty() {
             sens.ranked.iter().take(TOP).map(|v| format!("{} ({:.4})", v.name, v.index)).collect()
         } else {
             sens.exported
@@ -60,6 +63,12 @@ pub fn render(a: &Analysis, dir: &Path) -> String {
     for n in &a.notes {
         let _ = writeln!(s, "  note: {n}");
     }
+    s.push_str(&warnings(a));
     let _ = writeln!(s, "  report: {}", dir.join("report.md").display());
     s
+}
+
+/// The analysis' warnings, one `paquad: warning: ...` line each (empty when none).
+pub fn warnings(a: &Analysis) -> String {
+    a.warnings.iter().map(|w| format!("paquad: warning: {w}\n")).collect()
 }

@@ -52,7 +52,16 @@ pub fn rmse_as_printed(y: &[f64]) -> f64 {
     (y.iter().map(|a| (a - yb) * (a - yb)).sum::<f64>() / y.len() as f64).sqrt()
 }
 
-/// The four accuracy metrics of Table 4 (RMSE conventional).
+/// Normalized RMSE: [`rmse`] / [`rmse_as_printed`], the conventional RMSE divided by the
+/// (population) standard deviation of the actual responses, which is eq. (42) as printed. It is
+/// unit-free and shift-invariant, and NRMSE^2 = 1 - RS exactly (the same validation set), so
+/// Table 4's NRMSE < 0.2 is RS > 0.96. NaN for constant responses.
+pub fn nrmse(y: &[f64], yhat: &[f64]) -> f64 {
+    rmse(y, yhat) / rmse_as_printed(y)
+}
+
+/// The accuracy metrics of Table 4: RS, RAAE, RMAE, the conventional RMSE (response unit) and
+/// the normalized RMSE the Table 4 threshold applies to.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Accuracy {
     /// R square, eq. (40).
@@ -63,14 +72,18 @@ pub struct Accuracy {
     pub rmae: f64,
     /// Conventional root mean square error (response unit), see [`rmse`].
     pub rmse: f64,
+    /// Normalized RMSE (unit-free), see [`nrmse`]; Table 4's RMSE threshold applies to it.
+    pub nrmse: f64,
 }
 
 /// Computes [`Accuracy`] for actual `y` and predicted `yhat` (same length, m >= 2).
 pub fn accuracy(y: &[f64], yhat: &[f64]) -> Accuracy {
-    Accuracy { rs: rs(y, yhat), raae: raae(y, yhat), rmae: rmae(y, yhat), rmse: rmse(y, yhat) }
+    Accuracy { rs: rs(y, yhat), raae: raae(y, yhat), rmae: rmae(y, yhat), rmse: rmse(y, yhat), nrmse: nrmse(y, yhat) }
 }
 
-/// Acceptance levels of Table 4: RS > 0.9, RAAE < 0.2, RMAE < 0.3, RMSE < 0.2.
+/// Acceptance levels of Table 4: RS > 0.9, RAAE < 0.2, RMAE < 0.3, RMSE < 0.2 (applied to the
+/// normalized RMSE, [`nrmse`]: the paper's threshold is unit-free, and an RMSE in Hz or in
+/// m^3/yr is not).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Thresholds {
     /// RS must exceed this (0.9).
@@ -79,7 +92,7 @@ pub struct Thresholds {
     pub raae_max: f64,
     /// RMAE must stay below this (0.3).
     pub rmae_max: f64,
-    /// RMSE must stay below this (0.2, in the response unit for the conventional RMSE).
+    /// The normalized RMSE ([`nrmse`]) must stay below this (0.2).
     pub rmse_max: f64,
 }
 
@@ -99,7 +112,7 @@ pub struct AccuracyFlags {
     pub raae: bool,
     /// RMAE < rmae_max.
     pub rmae: bool,
-    /// RMSE < rmse_max.
+    /// NRMSE < rmse_max.
     pub rmse: bool,
 }
 
@@ -117,7 +130,7 @@ impl Accuracy {
             rs: self.rs > t.rs_min,
             raae: self.raae < t.raae_max,
             rmae: self.rmae < t.rmae_max,
-            rmse: self.rmse < t.rmse_max,
+            rmse: self.nrmse < t.rmse_max,
         }
     }
 }

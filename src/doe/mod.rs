@@ -10,6 +10,9 @@
 //! * [`surrogate`]: the polynomial bases of eqs. (36)-(39) and their least-squares fit;
 //! * [`metrics`]: RS, RAAE, RMAE, RMSE, Table 4 thresholds, order selection;
 //! * [`reliability`]: R_p, beta and their derivatives (FOSM and exact polynomial moments), Monte Carlo check;
+//! * [`scaled`]: unit-free sensitivities (kappa and sigma scaled by each parameter's standard
+//!   deviation or mean);
+//! * [`sobol`]: first-order and total Sobol' indices of a surface in closed form;
 //! * [`rank`]: sensitivity ranking and selection of design variables.
 
 pub mod error;
@@ -17,6 +20,8 @@ pub mod metrics;
 pub mod rank;
 pub mod reliability;
 pub mod sampling;
+pub mod scaled;
+pub mod sobol;
 pub mod space;
 pub mod surrogate;
 
@@ -27,5 +32,7 @@ pub use metrics::{
 pub use rank::{rank, select, RankBy, RankedVariable, Selection};
 pub use reliability::{monte_carlo, reliability, InputMoments, MomentMethod, MonteCarlo, Reliability};
 pub use sampling::{sample, stream_seed, Criterion, Design, Sampler, SamplerKind};
+pub use scaled::{scaled_sensitivities, Scaled, ScaledSensitivities};
+pub use sobol::{sobol_indices, SobolIndices};
 pub use space::{DesignSpace, Distribution, Parameter};
 pub use surrogate::{fit, PolynomialBasis, ResponseSurface};

@@ -5,9 +5,12 @@ use serde::{Deserialize, Serialize};
 use super::reliability::Reliability;
 use super::space::DesignSpace;
 
-/// Which index orders the parameters.
+/// Which index orders the parameters. The first three are the paper's (per unit of each
+/// parameter); the `*_scaled_sd` and `*_scaled_mean` ones are the same indices computed from
+/// kappa and sigma scaled by each parameter's standard deviation or mean ([`super::scaled`]),
+/// which are unit-free.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum RankBy {
     /// Eq. (46) as printed: sqrt((kappa/max|kappa|)^2 + (sigma/max|sigma|)^2).
     Global,
@@ -15,15 +18,67 @@ pub enum RankBy {
     Mean,
     /// Variance-only |sigma| / max|sigma|.
     Variance,
+    /// Eq. (46) of kappa_j sd_j and sigma_j sd_j^2.
+    GlobalScaledSd,
+    /// |kappa_j sd_j| / max (change of R_p per one-standard-deviation shift of the mean).
+    MeanScaledSd,
+    /// |sigma_j sd_j^2| / max (change of R_p per relative change of the variance).
+    VarianceScaledSd,
+    /// Eq. (46) of kappa_j |mu_j| and sigma_j mu_j^2.
+    GlobalScaledMean,
+    /// |kappa_j mu_j| / max (change of R_p per relative change of the mean).
+    MeanScaledMean,
+    /// |sigma_j mu_j^2| / max.
+    VarianceScaledMean,
 }
 
 impl RankBy {
+    /// Every ranking, in the order the tables list them.
+    pub const ALL: [RankBy; 9] = [
+        RankBy::Mean,
+        RankBy::Variance,
+        RankBy::Global,
+        RankBy::MeanScaledSd,
+        RankBy::VarianceScaledSd,
+        RankBy::GlobalScaledSd,
+        RankBy::MeanScaledMean,
+        RankBy::VarianceScaledMean,
+        RankBy::GlobalScaledMean,
+    ];
+
     /// The name a study file and the result tables use.
     pub fn name(self) -> &'static str {
         match self {
             RankBy::Global => "global",
             RankBy::Mean => "mean",
             RankBy::Variance => "variance",
+            RankBy::GlobalScaledSd => "global_scaled_sd",
+            RankBy::MeanScaledSd => "mean_scaled_sd",
+            RankBy::VarianceScaledSd => "variance_scaled_sd",
+            RankBy::GlobalScaledMean => "global_scaled_mean",
+            RankBy::MeanScaledMean => "mean_scaled_mean",
+            RankBy::VarianceScaledMean => "variance_scaled_mean",
+        }
+    }
+
+    /// The ranking of this name.
+    pub fn from_name(name: &str) -> Option<RankBy> {
+        RankBy::ALL.into_iter().find(|r| r.name() == name)
+    }
+
+    /// This index of every parameter, in parameter order.
+    pub fn values(self, rel: &Reliability) -> &[f64] {
+        let (sd, mean) = (&rel.scaled.by_sd, &rel.scaled.by_mean);
+        match self {
+            RankBy::Global => &rel.epsilon,
+            RankBy::Mean => &rel.epsilon_mean,
+            RankBy::Variance => &rel.epsilon_variance,
+            RankBy::GlobalScaledSd => &sd.global,
+            RankBy::MeanScaledSd => &sd.mean,
+            RankBy::VarianceScaledSd => &sd.variance,
+            RankBy::GlobalScaledMean => &mean.global,
+            RankBy::MeanScaledMean => &mean.mean,
+            RankBy::VarianceScaledMean => &mean.variance,
         }
     }
 }
@@ -45,6 +100,18 @@ pub struct RankedVariable {
     pub sigma: f64,
     /// Eq. (46) global index as printed.
     pub epsilon: f64,
+    /// kappa_j sd_j (unit-free, [`super::scaled`]).
+    #[serde(default)]
+    pub kappa_scaled_sd: f64,
+    /// sigma_j sd_j^2 (unit-free).
+    #[serde(default)]
+    pub sigma_scaled_sd: f64,
+    /// kappa_j |mu_j| (unit-free).
+    #[serde(default)]
+    pub kappa_scaled_mean: f64,
+    /// sigma_j mu_j^2 (unit-free).
+    #[serde(default)]
+    pub sigma_scaled_mean: f64,
     /// The index used for the ranking (per `RankBy`).
     pub index: f64,
     /// Rank, 1 = most sensitive.
@@ -53,11 +120,8 @@ pub struct RankedVariable {
 
 /// Orders the parameters by decreasing index (`by`); ties keep the parameter order.
 pub fn rank(space: &DesignSpace, rel: &Reliability, by: RankBy) -> Vec<RankedVariable> {
-    let idx = match by {
-        RankBy::Global => &rel.epsilon,
-        RankBy::Mean => &rel.epsilon_mean,
-        RankBy::Variance => &rel.epsilon_variance,
-    };
+    let idx = by.values(rel);
+    let at = |v: &[f64], j: usize| v.get(j).copied().unwrap_or(f64::NAN);
     let mut v: Vec<RankedVariable> = space
         .parameters
         .iter()
@@ -72,6 +136,10 @@ pub fn rank(space: &DesignSpace, rel: &Reliability, by: RankBy) -> Vec<RankedVar
                 kappa: rel.kappa.get(j).copied().unwrap_or(f64::NAN),
                 sigma: rel.sigma.get(j).copied().unwrap_or(f64::NAN),
                 epsilon: rel.epsilon.get(j).copied().unwrap_or(f64::NAN),
+                kappa_scaled_sd: at(&rel.scaled.by_sd.kappa, j),
+                sigma_scaled_sd: at(&rel.scaled.by_sd.sigma, j),
+                kappa_scaled_mean: at(&rel.scaled.by_mean.kappa, j),
+                sigma_scaled_mean: at(&rel.scaled.by_mean.sigma, j),
                 index: idx.get(j).copied().unwrap_or(f64::NAN),
                 rank: 0,
             }

@@ -90,6 +90,10 @@ pub struct Reliability {
     pub epsilon_variance: Vec<f64>,
     /// Which moment method produced these numbers.
     pub method: MomentMethod,
+    /// The unit-free sensitivities: kappa and sigma scaled by each parameter's standard
+    /// deviation and by its mean ([`super::scaled`]).
+    #[serde(default)]
+    pub scaled: super::scaled::ScaledSensitivities,
 }
 
 fn check(surface: &ResponseSurface, space: &DesignSpace, moments: &InputMoments) -> Result<(), DoeError> {
@@ -304,7 +308,7 @@ pub fn reliability(
     // phi(beta), which cancels in every normalized index; computing the indices from the beta
     // derivatives keeps the ranking meaningful when phi(beta) underflows (large beta, R_p = 1).
     let (epsilon, epsilon_mean, epsilon_variance) = indices(&dbeta_dmu, &dbeta_dvar);
-    Ok(Reliability {
+    let mut r = Reliability {
         mu_g,
         sigma_g,
         beta,
@@ -318,7 +322,10 @@ pub fn reliability(
         epsilon_mean,
         epsilon_variance,
         method,
-    })
+        scaled: Default::default(),
+    };
+    r.scaled = super::scaled::scaled_sensitivities(&r, moments);
+    Ok(r)
 }
 
 /// Eq. (46) as printed and the mean-only / variance-only indices. A zero maximum gives zero terms.

@@ -10,6 +10,7 @@ use crate::doe::{
     InputMoments, MomentMethod, MonteCarlo, OrderSelection, PolynomialBasis, RankedVariable, Reliability,
     ResponseSurface, Selection, SelectionRule, Thresholds,
 };
+use crate::doe::{sobol_indices, SobolIndices};
 
 use super::config::{MomentsSource, StudyConfig};
 use super::design::StudyDesign;
@@ -101,6 +102,36 @@ pub struct SensitivityRow {
     pub input_mean: f64,
     /// Input variance used.
     pub input_variance: f64,
+    /// kappa_j sd_j, chosen method (unit-free; `doe::scaled`).
+    #[serde(default)]
+    pub kappa_scaled_sd: f64,
+    /// sigma_j sd_j^2, chosen method (unit-free).
+    #[serde(default)]
+    pub sigma_scaled_sd: f64,
+    /// |kappa sd| / max, the `mean_scaled_sd` index.
+    #[serde(default)]
+    pub epsilon_mean_scaled_sd: f64,
+    /// |sigma sd^2| / max, the `variance_scaled_sd` index.
+    #[serde(default)]
+    pub epsilon_variance_scaled_sd: f64,
+    /// Eq. (46) of the sd-scaled values, the `global_scaled_sd` index.
+    #[serde(default)]
+    pub epsilon_global_scaled_sd: f64,
+    /// kappa_j |mu_j|, chosen method (unit-free).
+    #[serde(default)]
+    pub kappa_scaled_mean: f64,
+    /// sigma_j mu_j^2, chosen method (unit-free).
+    #[serde(default)]
+    pub sigma_scaled_mean: f64,
+    /// The `mean_scaled_mean` index.
+    #[serde(default)]
+    pub epsilon_mean_scaled_mean: f64,
+    /// The `variance_scaled_mean` index.
+    #[serde(default)]
+    pub epsilon_variance_scaled_mean: f64,
+    /// The `global_scaled_mean` index.
+    #[serde(default)]
+    pub epsilon_global_scaled_mean: f64,
 }
 
 /// The reliability and sensitivity analysis.
@@ -132,6 +163,35 @@ pub struct SensitivitySummary {
     pub exported: Vec<String>,
 }
 
+/// The Sobol' indices of one (response, order) surface ([`crate::doe::sobol`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SobolSummary {
+    /// Response.
+    pub response: String,
+    /// Order.
+    pub order: u8,
+    /// The indices, per parameter in design order.
+    pub indices: SobolIndices,
+}
+
+/// The Sobol' indices of every fitted surface (`fits` and `surfaces` parallel).
+pub(crate) fn sobol_of_fits(
+    space: &DesignSpace,
+    fits: &[FitSummary],
+    surfaces: &[Option<ResponseSurface>],
+) -> Vec<SobolSummary> {
+    fits.iter()
+        .zip(surfaces)
+        .filter_map(|(f, s)| {
+            s.as_ref().map(|s| SobolSummary {
+                response: f.response.clone(),
+                order: f.order,
+                indices: sobol_indices(s, space),
+            })
+        })
+        .collect()
+}
+
 /// Everything the analysis found (also written as `analysis.json`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Analysis {
@@ -149,6 +209,13 @@ pub struct Analysis {
     pub notes: Vec<String>,
     /// Reliability and sensitivity.
     pub sensitivity: Option<SensitivitySummary>,
+    /// Sobol' indices of every fitted surface (by response then order), under the design's
+    /// input distribution.
+    #[serde(default)]
+    pub sobol: Vec<SobolSummary>,
+    /// What the analysis found questionable (also in report.md and on the terminal).
+    #[serde(default)]
+    pub warnings: Vec<super::warnings::Warning>,
     /// Where the `[surrogate]`, `[reliability]` and `[export]` settings came from when not from
     /// the study file as run (`paquad analyze --study FILE`): the file as given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -282,18 +349,23 @@ pub fn analyze(
     let fit_seconds = t0.elapsed().as_secs_f64();
     let t1 = std::time::Instant::now();
     let mut sensitivity = None;
+    let mut warnings = Vec::new();
     if let Some(rel) = &cfg.reliability {
         let order = selected[rel.response_index].1;
         let k = order.and_then(|o| fits.iter().position(|f| f.response == rel.response && f.order == o));
         match k.and_then(|k| surfaces[k].as_ref()) {
             None => notes.push(format!("no surrogate of {} could be fitted: no sensitivity analysis", rel.response)),
             Some(surface) => match sensitivity_of(cfg, space, surface, rel, order.unwrap_or(0)) {
-                Ok(summary) => sensitivity = Some(summary),
+                Ok(summary) => {
+                    warnings.extend(super::warnings::of_sensitivity(&summary));
+                    sensitivity = Some(summary)
+                }
                 Err(e) => notes.push(format!("reliability of {}: {e}", rel.response)),
             },
         }
     }
 
+    let sobol = sobol_of_fits(space, &fits, &surfaces);
     Ok((
         Analysis {
             study: cfg.name.clone(),
@@ -303,6 +375,8 @@ pub fn analyze(
             selected,
             notes,
             sensitivity,
+            sobol,
+            warnings,
             settings_from: None,
         },
         AnalysisDetail { surfaces, validation, fit_seconds, sensitivity_seconds: t1.elapsed().as_secs_f64() },
@@ -322,6 +396,8 @@ mod accuracy_nan {
         raae: Option<f64>,
         rmae: Option<f64>,
         rmse: Option<f64>,
+        #[serde(default)]
+        nrmse: Option<f64>,
     }
 
     fn some(v: f64) -> Option<f64> {
@@ -329,7 +405,14 @@ mod accuracy_nan {
     }
 
     pub fn serialize<S: Serializer>(a: &Option<Accuracy>, s: S) -> Result<S::Ok, S::Error> {
-        a.map(|a| Raw { rs: some(a.rs), raae: some(a.raae), rmae: some(a.rmae), rmse: some(a.rmse) }).serialize(s)
+        a.map(|a| Raw {
+            rs: some(a.rs),
+            raae: some(a.raae),
+            rmae: some(a.rmae),
+            rmse: some(a.rmse),
+            nrmse: some(a.nrmse),
+        })
+        .serialize(s)
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Accuracy>, D::Error> {
@@ -339,6 +422,7 @@ mod accuracy_nan {
             raae: nan(r.raae),
             rmae: nan(r.rmae),
             rmse: nan(r.rmse),
+            nrmse: nan(r.nrmse),
         }))
     }
 }
@@ -394,14 +478,20 @@ fn sensitivity_of(
     };
     let by = cfg.export.ranking;
     let ranked = rank(space, chosen, by);
-    let exported: Vec<String> = match (cfg.export.top, cfg.export.min_index) {
-        (Some(n), _) => select(&ranked, Selection::Top(n)),
-        (None, Some(x)) => select(&ranked, Selection::MinIndex(x)),
-        (None, None) => ranked.clone(),
-    }
-    .into_iter()
-    .map(|r| r.name)
-    .collect();
+    // A ranking of sensitivities that are zero to double precision (f_allow far from the
+    // response) is not exported (the warning says why).
+    let exported: Vec<String> = if super::warnings::allowable_far(chosen.beta, chosen.rp) {
+        Vec::new()
+    } else {
+        match (cfg.export.top, cfg.export.min_index) {
+            (Some(n), _) => select(&ranked, Selection::Top(n)),
+            (None, Some(x)) => select(&ranked, Selection::MinIndex(x)),
+            (None, None) => ranked.clone(),
+        }
+        .into_iter()
+        .map(|r| r.name)
+        .collect()
+    };
     let mc = (rel.monte_carlo > 0).then(|| {
         monte_carlo(surface, space, rel.allowable, &moments, rel.monte_carlo, stream_seed(cfg.seed, MONTE_CARLO_STREAM))
     });
@@ -422,6 +512,16 @@ fn sensitivity_of(
             epsilon_exact: exact.epsilon[j],
             input_mean: moments.mean[j],
             input_variance: moments.variance[j],
+            kappa_scaled_sd: chosen.scaled.by_sd.kappa[j],
+            sigma_scaled_sd: chosen.scaled.by_sd.sigma[j],
+            epsilon_mean_scaled_sd: chosen.scaled.by_sd.mean[j],
+            epsilon_variance_scaled_sd: chosen.scaled.by_sd.variance[j],
+            epsilon_global_scaled_sd: chosen.scaled.by_sd.global[j],
+            kappa_scaled_mean: chosen.scaled.by_mean.kappa[j],
+            sigma_scaled_mean: chosen.scaled.by_mean.sigma[j],
+            epsilon_mean_scaled_mean: chosen.scaled.by_mean.mean[j],
+            epsilon_variance_scaled_mean: chosen.scaled.by_mean.variance[j],
+            epsilon_global_scaled_mean: chosen.scaled.by_mean.global[j],
         })
         .collect();
     Ok(SensitivitySummary {

@@ -15,7 +15,7 @@ pub fn compare_rows(label: &str, a: &Analysis) -> Vec<(String, String, FitSummar
 }
 
 /// Write `compare.csv` of these rows (study, dir, response, order, sizes, RS, RAAE, RMAE,
-/// RMSE, Q2, whether Table 4's thresholds are met, selected).
+/// RMSE, NRMSE, Q2, whether Table 4's thresholds are met, selected).
 pub fn write_compare_csv(rows: &[(String, String, FitSummary)], csv: &Path) -> Result<(), TableError> {
     let acc =
         |g: fn(&crate::doe::Accuracy) -> f64| rows.iter().map(|r| r.2.accuracy.as_ref().map(g)).collect::<Vec<_>>();
@@ -32,6 +32,7 @@ pub fn write_compare_csv(rows: &[(String, String, FitSummary)], csv: &Path) -> R
         .opt_f64("RAAE", acc(|a| a.raae))
         .opt_f64("RMAE", acc(|a| a.rmae))
         .opt_f64("RMSE", acc(|a| a.rmse))
+        .opt_f64("NRMSE", acc(|a| a.nrmse))
         .opt_f64("Q2", rows.iter().map(|r| r.2.q2).collect())
         .bool(
             "thresholds_met",

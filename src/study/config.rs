@@ -268,7 +268,9 @@ pub struct RawExport {
     pub top: Option<usize>,
     /// Export the parameters whose index is at least this.
     pub min_index: Option<f64>,
-    /// `"global"` (eq. (46) as printed), `"mean"` (default, the paper's Table 5) or `"variance"`.
+    /// `"global"` (eq. (46) as printed), `"mean"` (default, the paper's Table 5), `"variance"`, or
+    /// their unit-free forms `"mean_scaled_sd"`, `"variance_scaled_sd"`, `"global_scaled_sd"`,
+    /// `"mean_scaled_mean"`, `"variance_scaled_mean"`, `"global_scaled_mean"` (`doe::scaled`).
     pub ranking: Option<RankBy>,
 }
 
@@ -793,6 +795,24 @@ fn validate_design(
     };
     let ntrain = sizes("train_size", &rd.train_size, tf)?;
     let nval = sizes("validation_size", &rd.validation_size, vf)?;
+    // A training set smaller than its order's number of terms cannot be fitted: refuse it before
+    // anything is evaluated (failed samples can still leave an order with too few points: that
+    // order is then skipped, with a note).
+    for (k, &o) in orders.iter().enumerate() {
+        let p = n_terms(o, dim);
+        if ntrain[k] < p {
+            let key = if rd.train_size.is_some() { "train_size" } else { "train_factor" };
+            return Err(loc.err(
+                "design",
+                key,
+                format!(
+                    "order {o} of [surrogate] orders has {p} terms in {dim} parameters, so its training set needs at \
+                     least {p} points, got {}; raise [design] {key} or remove order {o} from [surrogate] orders",
+                    ntrain[k]
+                ),
+            ));
+        }
+    }
     let mut sets = Vec::new();
     for (k, &o) in orders.iter().enumerate() {
         sets.push(SetSpec { name: format!("train_{o}"), order: o, training: true, size: ntrain[k] });

@@ -82,11 +82,14 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         let _ = writeln!(s);
     }
 
+    s.push_str(&super::warnings::markdown(&a.warnings));
+
     let reference = reference_for(cfg);
     let _ = writeln!(
         s,
-        "## Accuracy of the response surfaces (Table 4)\n\nOn the validation sets. RMSE is the conventional sqrt(mean squared error); \
-         eq. (42) as printed is the spread of the responses, not an error.{}\n",
+        "## Accuracy of the response surfaces (Table 4)\n\nOn the validation sets. RMSE is the conventional sqrt(mean squared error), \
+         in the response's unit; eq. (42) as printed is the spread of the responses sd, not an error. Table 4's RMSE < 0.2 is \
+         applied to the unit-free NRMSE = RMSE / sd (sd: the validation responses' standard deviation, eq. (42) as printed).{}\n",
         reference.map(|r| format!(" {}", r.source)).unwrap_or_default()
     );
     for (resp, sel) in &a.selected {
@@ -109,18 +112,27 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
             }
         }
         let _ = writeln!(s, "{head}\n{sep}");
-        let rows: [(&str, fn(&crate::doe::Accuracy) -> f64); 4] = [
-            ("RS (> 0.9)", |a| a.rs),
-            ("RAAE (< 0.2)", |a| a.raae),
-            ("RMAE (< 0.3)", |a| a.rmae),
-            ("RMSE (< 0.2)", |a| a.rmse),
+        // (label, metric, row of the paper's Table 4): the Table 4 RMSE threshold applies to the
+        // normalized RMSE; the paper's RMSE column sits beside the conventional RMSE.
+        type Row = (&'static str, fn(&crate::doe::Accuracy) -> f64, Option<usize>);
+        let rows: [Row; 5] = [
+            ("RS (> 0.9)", |a| a.rs, Some(0)),
+            ("RAAE (< 0.2)", |a| a.raae, Some(1)),
+            ("RMAE (< 0.3)", |a| a.rmae, Some(2)),
+            ("NRMSE = RMSE / sd (< 0.2)", |a| a.nrmse, None),
+            ("RMSE (response unit)", |a| a.rmse, Some(3)),
         ];
-        for (k, (label, get)) in rows.iter().enumerate() {
+        for (label, get, k) in rows.iter() {
             let mut line = format!("| {label} |");
             for f in &fits {
                 let _ = write!(line, " {} |", g(f.accuracy.as_ref().map(get)));
                 if let Some(p) = &paper {
-                    let _ = write!(line, " {} |", p.accuracy[k][(f.order - 1) as usize]);
+                    match k {
+                        Some(k) => {
+                            let _ = write!(line, " {} |", p.accuracy[*k][(f.order - 1) as usize]);
+                        }
+                        None => line.push_str(" - |"),
+                    }
                 }
             }
             let _ = writeln!(s, "{line}");
@@ -197,7 +209,103 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
             );
         }
         let _ = writeln!(s, "\nExported design variables ({}): {}\n", sen.ranking, sen.exported.join(", "));
+        s.push_str(&rankings_side_by_side(sen, reference.filter(|p| p.response == sen.response).as_ref()));
     }
+    s.push_str(&sobol_section(a));
+    s
+}
+
+/// The paper's ranking (its Table 5 epsilon column, when the study is the paper's), ours by the
+/// same index (`mean`) and the unit-free rankings (`mean_scaled_sd`, `global_scaled_sd`,
+/// `mean_scaled_mean`), side by side.
+fn rankings_side_by_side(sen: &super::analysis::SensitivitySummary, paper: Option<&Reference>) -> String {
+    let mut s = String::new();
+    type Col = (&'static str, fn(&super::analysis::SensitivityRow) -> f64);
+    let cols: [Col; 4] = [
+        ("mean (paper's index)", |r| r.epsilon_mean),
+        ("mean_scaled_sd", |r| r.epsilon_mean_scaled_sd),
+        ("global_scaled_sd", |r| r.epsilon_global_scaled_sd),
+        ("mean_scaled_mean", |r| r.epsilon_mean_scaled_mean),
+    ];
+    let order = |key: &dyn Fn(&super::analysis::SensitivityRow) -> f64| {
+        let mut v: Vec<(String, f64)> = sen.rows.iter().map(|r| (r.parameter.clone(), key(r))).collect();
+        v.sort_by(|a, b| b.1.total_cmp(&a.1));
+        v
+    };
+    let mut lists: Vec<(String, Vec<(String, f64)>)> = Vec::new();
+    if let Some(p) = paper {
+        let mut v: Vec<(String, f64)> = p.sensitivity.iter().map(|q| (q.0.to_string(), q.3)).collect();
+        v.sort_by(|a, b| b.1.total_cmp(&a.1));
+        lists.push(("paper (Table 5 epsilon)".into(), v));
+    }
+    for (name, get) in cols {
+        lists.push((name.to_string(), order(&get)));
+    }
+    let _ = writeln!(
+        s,
+        "### Rankings side by side\n\nThe paper's indices are per unit of each parameter (kappa in 1/m, sigma in 1/m^2 here); the scaled \
+         ones multiply kappa_j by the parameter's input standard deviation sd_j (sigma_j by sd_j^2), or by its mean, which makes \
+         them unit-free: `mean_scaled_sd` ranks by the change of R_p when a parameter's mean moves by one standard deviation, \
+         which is what decides which dimensions an optimization should vary (docs/study-file.md, `[export] ranking`).\n"
+    );
+    let mut head = "| rank |".to_string();
+    let mut sep = "|---|".to_string();
+    for (name, _) in &lists {
+        let _ = write!(head, " {name} |");
+        sep.push_str("---|");
+    }
+    let _ = writeln!(s, "{head}\n{sep}");
+    for k in 0..sen.rows.len() {
+        let mut line = format!("| {} |", k + 1);
+        for (_, v) in &lists {
+            match v.get(k) {
+                Some((n, x)) => {
+                    let _ = write!(line, " {n} ({x:.4}) |");
+                }
+                None => line.push_str(" |"),
+            }
+        }
+        let _ = writeln!(s, "{line}");
+    }
+    s.push('\n');
+    s
+}
+
+/// The Sobol' indices of the reliability response's selected surface (else of the first
+/// response's).
+fn sobol_section(a: &Analysis) -> String {
+    let mut s = String::new();
+    let response = a.sensitivity.as_ref().map(|x| x.response.clone()).or_else(|| a.responses.first().cloned());
+    let Some(response) = response else { return s };
+    let Some(order) = a.selected.iter().find(|x| x.0 == response).and_then(|x| x.1) else { return s };
+    let Some(sob) = a.sobol.iter().find(|x| x.response == response && x.order == order) else { return s };
+    let _ = writeln!(
+        s,
+        "## Sobol' indices\n\n{response}, order {order} surface, under the design's input distribution (each parameter's \
+         `[parameters]` distribution), in closed form from the surface's orthonormal-polynomial expansion; variance of the \
+         surface {} (mean {}). Every response and order: `sobol.csv`.\n",
+        g(Some(sob.indices.variance)),
+        g(Some(sob.indices.mean))
+    );
+    let _ = writeln!(s, "| parameter | first order S_i | total ST_i |\n|---|---|---|");
+    let mut rows: Vec<(usize, f64)> =
+        (0..a.parameters.len()).map(|j| (j, sob.indices.total.get(j).copied().flatten().unwrap_or(0.0))).collect();
+    rows.sort_by(|x, y| y.1.total_cmp(&x.1));
+    for (j, _) in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} |",
+            a.parameters[j],
+            g(sob.indices.first_order.get(j).copied().flatten()),
+            g(sob.indices.total.get(j).copied().flatten())
+        );
+    }
+    let sum: f64 = sob.indices.first_order.iter().flatten().sum();
+    let _ = writeln!(
+        s,
+        "\nSum of the first-order indices: {} (1 minus it is the share of the interactions).\n",
+        g(Some(sum))
+    );
     s
 }
 

@@ -107,6 +107,10 @@ pub struct Manifest {
     pub study_file: String,
     /// SHA-256 of the study file's text.
     pub study_sha256: String,
+    /// SHA-256 of the study file's parsed content ([`canonical_study`]: comments, blank lines,
+    /// key order and formatting do not count); what `--resume` compares.
+    #[serde(default)]
+    pub study_canonical_sha256: String,
     /// The files the model reads besides the study file (a mechanism file, ...), with their
     /// SHA-256; copies are kept in `inputs/`.
     #[serde(default)]
@@ -147,6 +151,53 @@ pub struct Manifest {
 /// SHA-256 (hex) of a text.
 pub fn sha256_hex(text: &str) -> String {
     Sha256::digest(text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The parsed content of a study file's text in a canonical form: the TOML value tree with every
+/// table's keys sorted, one `path = value` line per leaf (strings and floats printed so that
+/// they read back the same), so that two texts that differ only in comments, blank lines,
+/// key order, quoting or layout give the same string. A text that does not parse gives itself.
+pub fn canonical_study(text: &str) -> String {
+    fn walk(prefix: &str, v: &toml::Value, out: &mut String) {
+        match v {
+            toml::Value::Table(t) => {
+                let mut entries: Vec<(&String, &toml::Value)> = t.iter().collect();
+                entries.sort_by(|a, b| a.0.cmp(b.0));
+                for (k, x) in entries {
+                    walk(&format!("{prefix}.{k:?}"), x, out);
+                }
+                if t.is_empty() {
+                    out.push_str(&format!("{prefix} = {{}}\n"));
+                }
+            }
+            toml::Value::Array(a) => {
+                out.push_str(&format!("{prefix} = array of {}\n", a.len()));
+                for (i, x) in a.iter().enumerate() {
+                    walk(&format!("{prefix}[{i}]"), x, out);
+                }
+            }
+            toml::Value::String(x) => out.push_str(&format!("{prefix} = string {x:?}\n")),
+            toml::Value::Integer(x) => out.push_str(&format!("{prefix} = integer {x}\n")),
+            toml::Value::Float(x) => out.push_str(&format!("{prefix} = float {x:?}\n")),
+            toml::Value::Boolean(x) => out.push_str(&format!("{prefix} = boolean {x}\n")),
+            toml::Value::Datetime(x) => out.push_str(&format!("{prefix} = datetime {x}\n")),
+        }
+    }
+    match text.parse::<toml::Table>() {
+        Ok(t) => {
+            let mut out = String::new();
+            walk("", &toml::Value::Table(t), &mut out);
+            out
+        }
+        Err(_) => text.to_string(),
+    }
+}
+
+/// True when a manifest was made from this study text, or from one whose parsed content is the
+/// same (a comment or layout change): what `--resume` and shards accept.
+fn same_study(m: &Manifest, text: &str) -> bool {
+    m.study_sha256 == sha256_hex(text)
+        || (!m.study_canonical_sha256.is_empty() && m.study_canonical_sha256 == sha256_hex(&canonical_study(text)))
 }
 
 /// The model of a study, built by its kind from the varied parameters.
@@ -331,6 +382,7 @@ fn manifest_for(
         study: cfg.name.clone(),
         study_file: cfg.path.display().to_string(),
         study_sha256: sha256_hex(&cfg.text),
+        study_canonical_sha256: sha256_hex(&canonical_study(&cfg.text)),
         model_inputs: cfg.model.inputs(),
         seed: cfg.seed,
         threads,
@@ -360,6 +412,7 @@ const OUTPUTS: &[&str] = &[
     "accuracy.csv",
     "sensitivity.csv",
     "design_variables.csv",
+    "sobol.csv",
     "analysis.json",
     "report.md",
     "compare.csv",
@@ -468,11 +521,15 @@ pub fn run(
     std::fs::create_dir_all(dir).map_err(|e| StudyError::CreateDir { path: dir.clone(), reason: e.to_string() })?;
     let mut lock = lock_dir(dir)?;
     let exists_nonempty = !is_empty_dir(dir);
+    // On --resume with a study file edited in comments or layout only: the manifest is
+    // rewritten with the new text's hash at once (study.toml is replaced below).
+    let mut edited = false;
     if exists_nonempty {
         if opts.resume {
             match read_manifest(dir) {
                 Ok(m) => {
-                    if m.study_sha256 != sha256_hex(&cfg.text) || m.seed != cfg.seed {
+                    edited = m.study_sha256 != sha256_hex(&cfg.text);
+                    if !same_study(&m, &cfg.text) || m.seed != cfg.seed {
                         return Err(StudyError::OtherStudy {
                             dir: dir.clone(),
                             found_sha: m.study_sha256,
@@ -502,7 +559,7 @@ pub fn run(
     // once can be resumed (and refused for another study).
     // The manifest comes first: a directory holding anything holds a manifest.
     let (recs, dropped) = collect_records(dir, &design, cfg.responses.len())?;
-    if !dir.join("manifest.json").exists() {
+    if edited || !dir.join("manifest.json").exists() {
         write_manifest(dir, &manifest_for(cfg, &design, &recs, opts.threads, n, dropped, timings.clone(), false))?;
     }
     let study_copy = dir.join("study.toml");
@@ -864,6 +921,7 @@ pub(crate) fn write_outputs(
         .opt_f64("RAAE", acc(|a| a.raae))
         .opt_f64("RMAE", acc(|a| a.rmae))
         .opt_f64("RMSE", acc(|a| a.rmse))
+        .opt_f64("NRMSE", acc(|a| a.nrmse))
         .opt_f64("condition_number", fits.iter().map(|f| f.condition_number).collect())
         .opt_f64("PRESS", fits.iter().map(|f| f.press).collect())
         .opt_f64("Q2", fits.iter().map(|f| f.q2).collect())
@@ -871,7 +929,7 @@ pub(crate) fn write_outputs(
         .opt_str("RS_flag", flag(|a| a.rs))
         .opt_str("RAAE_flag", flag(|a| a.raae))
         .opt_str("RMAE_flag", flag(|a| a.rmae))
-        .opt_str("RMSE_flag", flag(|a| a.rmse))
+        .opt_str("NRMSE_flag", flag(|a| a.rmse))
         .u64("failed_train", fits.iter().map(|f| f.failed_train as u64).collect())
         .u64("failed_validation", fits.iter().map(|f| f.failed_validation as u64).collect())
         .bool("selected", fits.iter().map(|f| f.selected).collect())
@@ -880,6 +938,7 @@ pub(crate) fn write_outputs(
         .map_err(tw)?;
 
     write_sensitivity(cfg, analysis, dir)?;
+    write_sobol(analysis, dir)?;
 
     // analysis.json, report, plots
     let mut json = serde_json::to_string_pretty(analysis).map_err(|e| StudyError::Output(e.to_string()))?;
@@ -892,6 +951,32 @@ pub(crate) fn write_outputs(
     super::compare::write_compare_csv(&super::compare::compare_rows(".", analysis), &dir.join("compare.csv"))
         .map_err(tw)?;
     Ok(())
+}
+
+/// `sobol.csv`: the Sobol' indices of every fitted surface, one row per (response, order,
+/// parameter); an undefined index (a constant surface) is empty.
+fn write_sobol(analysis: &Analysis, dir: &Path) -> Result<(), StudyError> {
+    let (mut resp, mut order, mut param, mut first, mut total, mut var) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for s in &analysis.sobol {
+        for (j, p) in analysis.parameters.iter().enumerate() {
+            resp.push(s.response.clone());
+            order.push(s.order as u64);
+            param.push(p.clone());
+            first.push(s.indices.first_order.get(j).copied().flatten());
+            total.push(s.indices.total.get(j).copied().flatten());
+            var.push(s.indices.variance.is_finite().then_some(s.indices.variance));
+        }
+    }
+    Table::new("sobol")
+        .str("response", resp)
+        .u64("order", order)
+        .str("parameter", param)
+        .opt_f64("first_order", first)
+        .opt_f64("total", total)
+        .opt_f64("variance", var)
+        .write_csv(&dir.join("sobol.csv"))
+        .map_err(tw)
 }
 
 /// `sensitivity.csv` and `design_variables.csv` (removed when the study has no sensitivity).
@@ -933,6 +1018,16 @@ fn write_sensitivity(cfg: &StudyConfig, analysis: &Analysis, dir: &Path) -> Resu
                 .opt_f64("Rp_mc_low", vec![mc.map(|m| m.ci_low); n])
                 .opt_f64("Rp_mc_high", vec![mc.map(|m| m.ci_high); n])
                 .opt_u64("mc_n", vec![mc.map(|m| m.n as u64); n])
+                .f64("kappa_scaled_sd", col(|r| r.kappa_scaled_sd))
+                .f64("sigma_scaled_sd", col(|r| r.sigma_scaled_sd))
+                .f64("mean_scaled_sd", col(|r| r.epsilon_mean_scaled_sd))
+                .f64("variance_scaled_sd", col(|r| r.epsilon_variance_scaled_sd))
+                .f64("global_scaled_sd", col(|r| r.epsilon_global_scaled_sd))
+                .f64("kappa_scaled_mean", col(|r| r.kappa_scaled_mean))
+                .f64("sigma_scaled_mean", col(|r| r.sigma_scaled_mean))
+                .f64("mean_scaled_mean", col(|r| r.epsilon_mean_scaled_mean))
+                .f64("variance_scaled_mean", col(|r| r.epsilon_variance_scaled_mean))
+                .f64("global_scaled_mean", col(|r| r.epsilon_global_scaled_mean))
                 .write_csv(&sens_path)
                 .map_err(tw)?;
             let r = &s.ranked;
@@ -951,6 +1046,10 @@ fn write_sensitivity(cfg: &StudyConfig, analysis: &Analysis, dir: &Path) -> Resu
                 .f64("epsilon", r.iter().map(|v| v.epsilon).collect())
                 .str("ranking", vec![s.ranking.clone(); r.len()])
                 .bool("exported", r.iter().map(|v| s.exported.contains(&v.name)).collect())
+                .f64("kappa_scaled_sd", r.iter().map(|v| v.kappa_scaled_sd).collect())
+                .f64("sigma_scaled_sd", r.iter().map(|v| v.sigma_scaled_sd).collect())
+                .f64("kappa_scaled_mean", r.iter().map(|v| v.kappa_scaled_mean).collect())
+                .f64("sigma_scaled_mean", r.iter().map(|v| v.sigma_scaled_mean).collect())
                 .write_csv(&dv_path)
                 .map_err(tw)?;
         }

@@ -7,5 +7,7 @@ mod common;
 mod metrics;
 mod reliability;
 mod sampling;
+mod scaled;
+mod sobol;
 mod space;
 mod surrogate;

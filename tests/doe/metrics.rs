@@ -1,6 +1,6 @@
 //! Accuracy metrics (eqs. (40)-(42)), Table 4 thresholds and the order selection rule.
 
-use paquad::doe::metrics::{raae, rmae, rmse, rmse_as_printed, rs};
+use paquad::doe::metrics::{nrmse, raae, rmae, rmse, rmse_as_printed, rs};
 use paquad::doe::{accuracy, select_order, Accuracy, SelectionRule, Thresholds};
 
 const Y: [f64; 4] = [1.0, 2.0, 3.0, 4.0];
@@ -16,7 +16,18 @@ fn hand_computed_case() {
     // Eq. (42) as printed is the spread of y: sqrt(5 / 4), whatever the predictions.
     assert!((rmse_as_printed(&Y) - 1.25f64.sqrt()).abs() < 1e-14);
     let a = accuracy(&Y, &YHAT);
-    assert_eq!(a, Accuracy { rs: rs(&Y, &YHAT), raae: raae(&Y, &YHAT), rmae: rmae(&Y, &YHAT), rmse: rmse(&Y, &YHAT) });
+    // Normalized RMSE: RMSE / sd = sqrt(0.1 / 4) / sqrt(5 / 4) = sqrt(0.02) = sqrt(1 - RS).
+    assert!((nrmse(&Y, &YHAT) - 0.02f64.sqrt()).abs() < 1e-14);
+    assert_eq!(
+        a,
+        Accuracy {
+            rs: rs(&Y, &YHAT),
+            raae: raae(&Y, &YHAT),
+            rmae: rmae(&Y, &YHAT),
+            rmse: rmse(&Y, &YHAT),
+            nrmse: nrmse(&Y, &YHAT)
+        }
+    );
     let f = a.flags(&Thresholds::default());
     assert!(f.all(), "{f:?}");
     let strict = Thresholds { rmae_max: 0.15, rs_min: 0.99, ..Thresholds::default() };
@@ -31,8 +42,28 @@ fn perfect_prediction() {
     assert!(a.flags(&Thresholds::default()).all());
 }
 
+/// Metrics of one validation set: NRMSE^2 = 1 - RS holds for any set, so NRMSE follows from RS.
 fn acc(rs: f64, raae: f64, rmae: f64, rmse: f64) -> Accuracy {
-    Accuracy { rs, raae, rmae, rmse }
+    Accuracy { rs, raae, rmae, rmse, nrmse: (1.0 - rs).sqrt() }
+}
+
+#[test]
+fn the_rmse_threshold_is_unit_free() {
+    // The same fit in another unit (x 1000, e.g. mm instead of m) and shifted (g = f - f_allow):
+    // RS, RAAE, RMAE and NRMSE do not move, the conventional RMSE scales, and the Table 4 flags
+    // (RMSE < 0.2 applied to NRMSE) do not change.
+    let big: Vec<f64> = Y.iter().map(|y| 1000.0 * y + 72.0).collect();
+    let big_hat: Vec<f64> = YHAT.iter().map(|y| 1000.0 * y + 72.0).collect();
+    let (a, b) = (accuracy(&Y, &YHAT), accuracy(&big, &big_hat));
+    assert!((b.rmse / a.rmse - 1000.0).abs() < 1e-9);
+    assert!((b.nrmse - a.nrmse).abs() < 1e-12 && (b.rs - a.rs).abs() < 1e-12);
+    assert!(b.rmse > 0.2, "the conventional RMSE alone would fail: {}", b.rmse);
+    assert_eq!(a.flags(&Thresholds::default()), b.flags(&Thresholds::default()));
+    assert!(b.flags(&Thresholds::default()).all());
+    // NRMSE^2 = 1 - RS on any set.
+    let y: Vec<f64> = (0..50).map(|i| ((i * 37) % 11) as f64 + 0.3 * i as f64).collect();
+    let yh: Vec<f64> = y.iter().enumerate().map(|(i, v)| v + 0.2 * (i as f64).sin()).collect();
+    assert!((nrmse(&y, &yh).powi(2) - (1.0 - rs(&y, &yh))).abs() < 1e-12);
 }
 
 #[test]

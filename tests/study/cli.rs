@@ -24,6 +24,7 @@ const TABLES: &[&str] = &[
     "accuracy.csv",
     "sensitivity.csv",
     "design_variables.csv",
+    "sobol.csv",
     "analysis.json",
     "report.md",
     "plots/accuracy_y.svg",
