@@ -88,8 +88,8 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
     let _ = writeln!(
         s,
         "## Accuracy of the response surfaces (Table 4)\n\nOn the validation sets. RMSE is the conventional sqrt(mean squared error), \
-         in the response's unit; eq. (42) as printed is the spread of the responses sd, not an error. Table 4's RMSE < 0.2 is \
-         applied to the unit-free NRMSE = RMSE / sd (sd: the validation responses' standard deviation, eq. (42) as printed).{}\n",
+         in the response's unit; eq. (42) as printed is the standard deviation sd of the responses, not an error. Table 4's RMSE < 0.2 \
+         is applied to the unit-free NRMSE = RMSE / sd (NRMSE^2 = 1 - RS); the paper's RMSE column is set beside our RMSE.{}\n",
         reference.map(|r| format!(" {}", r.source)).unwrap_or_default()
     );
     for (resp, sel) in &a.selected {
