@@ -728,10 +728,9 @@ fn run_shard(
     // Shards of one study run side by side; the same shard twice, or a whole-directory writer
     // beside them, is refused.
     let _lock = lock_part(dir, k, n)?;
-    let sha = sha256_hex(&cfg.text);
     // Everything already in the directory must come from this study, seed and sharding.
     if let Ok(m) = read_manifest(dir) {
-        if m.study_sha256 != sha || m.seed != cfg.seed {
+        if !same_study(&m, &cfg.text) || m.seed != cfg.seed {
             return Err(inconsistent(dir, "made by another study file or seed; not adding a shard"));
         }
         check_inputs(dir, &m.model_inputs, &cfg.model.inputs())?;
@@ -740,7 +739,7 @@ fn run_shard(
         let text = std::fs::read_to_string(&p).map_err(|e| io_fail(&p, e))?;
         let m: Manifest = serde_json::from_str(&text)
             .map_err(|e| StudyError::Unreadable { path: p.clone(), reason: format!("invalid shard manifest: {e}") })?;
-        if m.study_sha256 != sha || m.seed != cfg.seed {
+        if !same_study(&m, &cfg.text) || m.seed != cfg.seed {
             return Err(inconsistent(&p, "a shard of another study file or seed"));
         }
         check_inputs(dir, &m.model_inputs, &cfg.model.inputs())?;
@@ -813,15 +812,19 @@ fn combine_shards(dir: &Path) -> Result<Option<usize>, StudyError> {
     if !extra.is_empty() {
         return Err(inconsistent(dir, format!("parts outside 0..{n}: {}", extra.join(", "))));
     }
-    let mut first: Option<(String, u64)> = None;
+    let mut first: Option<Manifest> = None;
     for (p, k, _) in &manifests {
         let text = std::fs::read_to_string(p).map_err(|e| io_fail(p, e))?;
         let m: Manifest = serde_json::from_str(&text)
             .map_err(|e| StudyError::Unreadable { path: p.clone(), reason: format!("invalid shard manifest: {e}") })?;
         match &first {
-            None => first = Some((m.study_sha256.clone(), m.seed)),
-            Some((sha, seed)) => {
-                if &m.study_sha256 != sha || m.seed != *seed {
+            None => first = Some(m.clone()),
+            Some(f) => {
+                // The same study: the same text, or the same parsed content (a shard resumed
+                // after a comment was edited).
+                let same = f.study_sha256 == m.study_sha256
+                    || (!m.study_canonical_sha256.is_empty() && f.study_canonical_sha256 == m.study_canonical_sha256);
+                if !same || m.seed != f.seed {
                     return Err(inconsistent(p, format!("part {k} of another study file or seed")));
                 }
             }

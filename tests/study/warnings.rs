@@ -214,3 +214,30 @@ fn resume_accepts_a_comment_but_not_a_change_of_design_or_model() {
         assert_eq!(file_hashes(&out), snap, "{what} changed the directory");
     }
 }
+
+#[test]
+fn shards_of_comment_edited_copies_of_one_study_combine() {
+    let base = std::fs::read_to_string(root().join("studies/analytic/quadratic.toml")).unwrap();
+    let dir = fresh("shards");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (a, b, c) = (dir.join("a.toml"), dir.join("b.toml"), dir.join("c.toml"));
+    std::fs::write(&a, &base).unwrap();
+    std::fs::write(&b, format!("# the same study, commented\n{base}")).unwrap();
+    std::fs::write(&c, base.replace("iterations = 200", "iterations = 201")).unwrap();
+    let out = dir.join("out");
+    ok(&run(&a, &out, &["--shard", "0/2", "--quiet"]));
+    // Another design is refused as the second part; the commented copy is accepted.
+    let o = run(&c, &out, &["--shard", "1/2", "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    ok(&run(&b, &out, &["--shard", "1/2", "--quiet"]));
+    ok(&paquad(&["analyze", out.to_str().unwrap(), "--quiet"]));
+    // The same tables as an unsharded run of the study.
+    let whole = dir.join("whole");
+    ok(&run(&a, &whole, &["--quiet"]));
+    let tables = |d: &Path| {
+        let mut h = file_hashes(d);
+        h.retain(|k, _| k.ends_with(".csv"));
+        h
+    };
+    assert_eq!(tables(&out), tables(&whole));
+}
