@@ -10,6 +10,7 @@ mod external;
 mod external_interrupt;
 mod mechanism_file;
 mod plan;
+mod rankings;
 mod records;
 mod report;
 mod warnings;
