@@ -104,9 +104,9 @@ impl fmt::Display for Warning {
                 write!(
                     f,
                     "f_allow = {allowable} is far {way} {response} (mean {mean:.6}, standard deviation {std_dev:.4e} \
-                     on its surface): beta = {beta:.4}, R_p = {rp} ({method} moments) is {rp_is} to double precision and \
-                     the sensitivities kappa, sigma are zero for any use; no design variable is exported. Choose f_allow \
-                     within a few standard deviations of the mean"
+                     on its surface): beta = {beta:.4}, so R_p ({method} moments, {rp:e}) is {rp_is} to double precision \
+                     and the sensitivities kappa, sigma are zero for any use; no design variable is exported. Choose \
+                     f_allow within a few standard deviations of the mean"
                 )
             }
             Warning::MonteCarloDisagrees { response, method, rp, rp_mc, standard_error, n } => write!(
