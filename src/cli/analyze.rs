@@ -1,6 +1,7 @@
-//! `paquad analyze DIR [--study FILE] [--quiet]`: fit, score and rank again from the records of
-//! a results directory, without evaluating the model. `--study` overrides the `[surrogate]`,
-//! `[reliability]` and `[export]` settings (not the design). Combines all shards' records.
+//! `paquad analyze DIR [--study FILE] [--out OUT] [--quiet]`: fit, score and rank again from the
+//! records of a results directory, without evaluating the model. `--study` overrides the
+//! `[surrogate]`, `[reliability]` and `[export]` settings (not the design). Combines all shards'
+//! records. `--out` writes the analysis to OUT and leaves DIR as it was.
 
 use std::path::PathBuf;
 
@@ -17,6 +18,10 @@ pub struct AnalyzeArgs {
     /// A study file whose [surrogate], [reliability] and [export] settings replace the run's.
     #[arg(long)]
     pub study: Option<PathBuf>,
+    /// Write the analysis (tables, report, plots, study.toml, manifest) to this directory
+    /// instead of DIR, which is only read.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -28,14 +33,14 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
         Some(p) => Some(StudyConfig::load(p).map_err(|e| CliError::input(e.to_string()))?),
         None => None,
     };
-    let m = reanalyze(&args.dir, over.as_ref()).map_err(cli_error)?;
+    let m = reanalyze(&args.dir, over.as_ref(), args.out.as_deref()).map_err(cli_error)?;
     if !args.quiet {
         eprintln!(
             "paquad: analyzed {} samples of study {} ({} failed); results in {}",
             m.n_points,
             m.study,
             m.n_failed,
-            args.dir.display()
+            args.out.as_ref().unwrap_or(&args.dir).display()
         );
     }
     Ok(())

@@ -60,6 +60,6 @@ pub fn render(a: &Analysis, dir: &Path) -> String {
     for n in &a.notes {
         let _ = writeln!(s, "  note: {n}");
     }
-    let _ = writeln!(s, "  report: {}", dir.join("report.md").display());
+    let _ = writeln!(s, "  report: {} (open in a browser; text: report.md)", dir.join("report.html").display());
     s
 }

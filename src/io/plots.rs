@@ -1,10 +1,12 @@
-//! SVG plots of a study (plotters): accuracy by order, predicted versus actual on the
-//! validation set, and sensitivity bars like the paper's Fig. 9. Each file is drawn into a
+//! SVG plots of a study (plotters), all in one [`style`]: accuracy by order, predicted against
+//! actual, sensitivity bars like the paper's Fig. 9, the reliability picture, and heat maps of
+//! a response over the workspace (the paper's Fig. 6). Plain data in; each file is drawn into a
 //! string and written atomically.
 
 use std::path::Path;
 
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::io::tables::atomic_write_bytes;
 
@@ -60,138 +62,581 @@ fn measuring_font() -> &'static [u8] {
     Box::leak(b.into_boxed_slice())
 }
 
-/// Accuracy metrics (RS, RAAE, RMAE, RMSE) of each order of one response.
-pub fn accuracy_by_order(path: &Path, response: &str, rows: &[(u8, [f64; 4])]) -> Result<(), String> {
-    register_fonts();
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
-        let ymax = rows.iter().flat_map(|r| r.1).filter(|v| v.is_finite()).fold(1.0f64, f64::max) * 1.05;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(format!("Accuracy by order: {response}"), ("sans-serif", 20))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.5f64..4.5f64, 0.0f64..ymax)
-            .map_err(err)?;
-        chart.configure_mesh().x_desc("order").y_desc("metric").x_labels(4).draw().map_err(err)?;
-        let names = ["RS", "RAAE", "RMAE", "RMSE"];
-        let colors = [BLUE, RED, GREEN, MAGENTA];
-        for k in 0..4 {
-            let pts: Vec<(f64, f64)> =
-                rows.iter().filter(|r| r.1[k].is_finite()).map(|r| (r.0 as f64, r.1[k])).collect();
-            let c = colors[k];
-            chart
-                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
-                .map_err(err)?
-                .label(names[k])
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(err)?;
-        }
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(err)?;
-        root.present().map_err(err)?;
-    }
-    save(path, svg)
+/// One look for every study figure: the font family and sizes, and the Okabe-Ito palette
+/// (colour-blind safe; Okabe and Ito 2008). The workspace heat maps keep viridis for their
+/// values and use the same font and sizes.
+pub mod style {
+    use plotters::style::RGBColor;
+
+    /// Font family (measured with DejaVu Sans, rendered by the viewer's sans-serif).
+    pub const FONT: &str = "sans-serif";
+    /// Figure and panel titles, px.
+    pub const TITLE: u32 = 20;
+    /// Panel titles of multi-panel figures, px.
+    pub const PANEL_TITLE: u32 = 16;
+    /// Axis descriptions, px.
+    pub const AXIS: u32 = 15;
+    /// Tick labels, px.
+    pub const TICK: u32 = 14;
+    /// Legends and notes written on a plot, px.
+    pub const LEGEND: u32 = 14;
+
+    /// Okabe-Ito orange.
+    pub const ORANGE: RGBColor = RGBColor(230, 159, 0);
+    /// Okabe-Ito sky blue.
+    pub const SKY_BLUE: RGBColor = RGBColor(86, 180, 233);
+    /// Okabe-Ito bluish green.
+    pub const GREEN: RGBColor = RGBColor(0, 158, 115);
+    /// Okabe-Ito yellow.
+    pub const YELLOW: RGBColor = RGBColor(240, 228, 66);
+    /// Okabe-Ito blue.
+    pub const BLUE: RGBColor = RGBColor(0, 114, 178);
+    /// Okabe-Ito vermillion.
+    pub const VERMILLION: RGBColor = RGBColor(213, 94, 0);
+    /// Okabe-Ito reddish purple.
+    pub const PURPLE: RGBColor = RGBColor(204, 121, 167);
+    /// Okabe-Ito black.
+    pub const BLACK: RGBColor = RGBColor(0, 0, 0);
+
+    /// This study's values.
+    pub const OURS: RGBColor = BLUE;
+    /// The paper's values.
+    pub const PAPER: RGBColor = ORANGE;
+    /// Training points.
+    pub const TRAINING: RGBColor = SKY_BLUE;
+    /// Validation points.
+    pub const VALIDATION: RGBColor = VERMILLION;
+    /// Accepted levels and limits (thresholds, f_allow).
+    pub const LIMIT: RGBColor = VERMILLION;
 }
 
-/// Predicted versus actual values on the validation set, with the diagonal.
-pub fn predicted_vs_actual(path: &Path, title: &str, pairs: &[(f64, f64)]) -> Result<(), String> {
-    register_fonts();
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (520, 520)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for &(a, p) in pairs {
-            for v in [a, p] {
-                if v.is_finite() {
-                    lo = lo.min(v);
-                    hi = hi.max(v);
+use style::{AXIS, FONT, LEGEND, PANEL_TITLE, TICK, TITLE};
+
+/// How a legend entry is drawn.
+#[derive(Debug, Clone, Copy)]
+enum Mark {
+    /// A solid line with a filled circle.
+    LineDot(RGBColor),
+    /// A dashed line.
+    Dashed(RGBColor),
+    /// A solid line.
+    Line(RGBColor),
+    /// A filled box.
+    Box(RGBColor),
+    /// A circle outline.
+    Circle(RGBColor),
+    /// A filled triangle.
+    Triangle(RGBColor),
+    /// No mark (a line of text).
+    Text,
+}
+
+/// A legend drawn in its own strip of the figure (below the panels), so that it never covers
+/// data: entries flow left to right and wrap.
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[(Mark, String)],
+) -> Result<(), String> {
+    let font = TextStyle::from((FONT, LEGEND).into_font());
+    let (w, _) = area.dim_in_pixel();
+    let (mut x, mut y) = (12i32, 6i32);
+    for (mark, text) in entries {
+        let (tw, _) = area.estimate_text_size(text, &font).map_err(err)?;
+        let item = 30 + tw as i32 + 24;
+        if x > 12 && x + item > w as i32 {
+            x = 12;
+            y += 22;
+        }
+        let cy = y + 8;
+        match *mark {
+            Mark::LineDot(c) => {
+                area.draw(&PathElement::new(vec![(x, cy), (x + 24, cy)], c.stroke_width(2))).map_err(err)?;
+                area.draw(&Circle::new((x + 12, cy), 4, c.filled())).map_err(err)?;
+            }
+            Mark::Dashed(c) => {
+                for k in 0..3 {
+                    let x0 = x + k * 9;
+                    area.draw(&PathElement::new(vec![(x0, cy), (x0 + 5, cy)], c.stroke_width(2))).map_err(err)?;
                 }
             }
+            Mark::Line(c) => {
+                area.draw(&PathElement::new(vec![(x, cy), (x + 24, cy)], c.stroke_width(2))).map_err(err)?;
+            }
+            Mark::Box(c) => area.draw(&Rectangle::new([(x + 4, cy - 6), (x + 20, cy + 6)], c.filled())).map_err(err)?,
+            Mark::Circle(c) => area.draw(&Circle::new((x + 12, cy), 4, c.stroke_width(2))).map_err(err)?,
+            Mark::Triangle(c) => area.draw(&TriangleMarker::new((x + 12, cy), 6, c.filled())).map_err(err)?,
+            Mark::Text => {}
         }
-        if !lo.is_finite() {
-            lo = 0.0;
-            hi = 1.0;
+        area.draw(&Text::new(text.clone(), (x + 30, cy), font.pos(Pos::new(HPos::Left, VPos::Center)))).map_err(err)?;
+        x += item;
+    }
+    Ok(())
+}
+
+/// Height of a legend strip for these entries at this width (rows of 22 px).
+fn legend_height(width: u32, entries: &[(Mark, String)]) -> u32 {
+    // Widths estimated at 0.6 em per character (DejaVu Sans averages about 0.55 em).
+    let (mut x, mut rows) = (12u32, 1u32);
+    for (_, t) in entries {
+        let item = 30 + (t.chars().count() as u32 * LEGEND * 6 / 10) + 24;
+        if x > 12 && x + item > width {
+            x = 12;
+            rows += 1;
         }
-        let pad = ((hi - lo) * 0.05).max(1e-12 * hi.abs().max(1.0));
-        let (lo, hi) = (lo - pad, hi + pad);
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(60)
-            .build_cartesian_2d(lo..hi, lo..hi)
-            .map_err(err)?;
-        chart.configure_mesh().x_desc("actual").y_desc("predicted").draw().map_err(err)?;
-        chart.draw_series(LineSeries::new(vec![(lo, lo), (hi, hi)], BLACK.stroke_width(1))).map_err(err)?;
-        chart
-            .draw_series(
-                pairs
-                    .iter()
-                    .filter(|p| p.0.is_finite() && p.1.is_finite())
-                    .map(|&(a, p)| Circle::new((a, p), 3, BLUE.filled())),
-            )
-            .map_err(err)?;
+        x += item;
+    }
+    14 + 22 * rows
+}
+
+/// The accepted side of a threshold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Accept {
+    /// The metric must exceed the threshold (RS > 0.9).
+    Above,
+    /// The metric must stay below it (RAAE < 0.2).
+    Below,
+}
+
+/// One panel of [`accuracy_by_order`]: a metric, its accepted level (Table 4), and its value
+/// for each order (parallel to the orders; None where undefined or not fitted).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MetricPanel {
+    /// Metric name (`RS`).
+    pub name: String,
+    /// Accepted level and side, drawn as a dashed line.
+    pub threshold: Option<(f64, Accept)>,
+    /// Value per order.
+    pub values: Vec<Option<f64>>,
+}
+
+/// Accuracy by order of one response: one panel per metric (as many as given, in a grid), the
+/// orders that were run on the x axis, each panel's accepted level as a dashed line, a log
+/// axis where a panel's values span more than a decade. The legend sits below the panels.
+pub fn accuracy_by_order(path: &Path, response: &str, orders: &[u8], panels: &[MetricPanel]) -> Result<(), String> {
+    register_fonts();
+    let cols = (panels.len() as f64).sqrt().ceil().max(1.0) as usize;
+    let rows = panels.len().div_ceil(cols).max(1);
+    let (pw, ph) = (380u32, 300u32);
+    let width = pw * cols as u32;
+    let legend = vec![
+        (Mark::LineDot(style::OURS), "on the validation set".to_string()),
+        (Mark::Dashed(style::LIMIT), "accepted level (paper's Table 4)".to_string()),
+    ];
+    let lh = legend_height(width, &legend);
+    let height = 40 + ph * rows as u32 + lh;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root.titled(&format!("Accuracy by order: {response}"), (FONT, TITLE)).map_err(err)?;
+        let (grid, strip) = root.split_vertically(ph * rows as u32);
+        for (panel, area) in panels.iter().zip(grid.split_evenly((rows, cols))) {
+            accuracy_panel(&area, orders, panel)?;
+        }
+        draw_legend(&strip, &legend)?;
         root.present().map_err(err)?;
     }
     save(path, svg)
 }
 
-/// Sensitivity bars like the paper's Fig. 9: eq. (46) epsilon, |kappa|/max and |sigma|/max per
-/// parameter.
-pub fn sensitivity_bars(path: &Path, title: &str, names: &[String], series: &[(&str, Vec<f64>)]) -> Result<(), String> {
+fn accuracy_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    orders: &[u8],
+    panel: &MetricPanel,
+) -> Result<(), String> {
+    let k = orders.len().max(1) as i32;
+    let mut vals: Vec<f64> = panel.values.iter().flatten().copied().filter(|v| v.is_finite()).collect();
+    if let Some((t, _)) = panel.threshold {
+        vals.push(t);
+    }
+    let (lo, hi) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let log = lo > 0.0 && hi / lo > 10.0;
+    let title = match panel.threshold {
+        Some((t, Accept::Above)) => format!("{} (accepted > {t})", panel.name),
+        Some((t, Accept::Below)) => format!("{} (accepted < {t})", panel.name),
+        None => panel.name.clone(),
+    };
+    let pts: Vec<(SegmentValue<i32>, f64)> = panel
+        .values
+        .iter()
+        .enumerate()
+        .filter_map(|(i, v)| {
+            v.filter(|v| v.is_finite() && (!log || *v > 0.0)).map(|v| (SegmentValue::CenterOf(i as i32), v))
+        })
+        .collect();
+    let labels: Vec<String> = orders.iter().map(|o| o.to_string()).collect();
+    let xfmt = move |v: &SegmentValue<i32>| match v {
+        SegmentValue::CenterOf(i) => labels.get(*i as usize).cloned().unwrap_or_default(),
+        _ => String::new(),
+    };
+    let mut builder = ChartBuilder::on(area);
+    builder.caption(title, (FONT, PANEL_TITLE)).margin(8).margin_right(16).x_label_area_size(38).y_label_area_size(62);
+    macro_rules! draw {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .x_desc("order")
+                .y_desc(panel.name.as_str())
+                .x_label_formatter(&xfmt)
+                .y_label_formatter(&|v: &f64| log_label(*v, log))
+                .light_line_style(TRANSPARENT)
+                .label_style((FONT, TICK))
+                .axis_desc_style((FONT, AXIS))
+                .draw()
+                .map_err(err)?;
+            if let Some((t, _)) = panel.threshold {
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        vec![(SegmentValue::Exact(0), t), (SegmentValue::Last, t)],
+                        6,
+                        4,
+                        style::LIMIT.stroke_width(2),
+                    ))
+                    .map_err(err)?;
+            }
+            chart.draw_series(LineSeries::new(pts.clone(), style::OURS.stroke_width(2))).map_err(err)?;
+            chart.draw_series(pts.iter().map(|p| Circle::new(p.clone(), 4, style::OURS.filled()))).map_err(err)?;
+        }};
+    }
+    if log {
+        let range = (lo / 2.0)..(hi * 2.0);
+        draw!(builder.build_cartesian_2d((0..k - 1).into_segmented(), range.log_scale()).map_err(err)?);
+    } else {
+        let pad = ((hi - lo) * 0.12).max(1e-3 * hi.abs().max(1e-12));
+        draw!(builder.build_cartesian_2d((0..k - 1).into_segmented(), (lo - pad)..(hi + pad)).map_err(err)?);
+    }
+    Ok(())
+}
+
+/// Predicted against actual values of one response: the training points (sky-blue circles)
+/// and the validation points (vermillion triangles) of one surface, the line y = x, and a note
+/// (the order and its accuracy) in the upper left. `label` names the response with its unit
+/// (`f1 (Hz)`).
+pub fn predicted_vs_actual(
+    path: &Path,
+    title: &str,
+    label: &str,
+    note: &str,
+    training: &[(f64, f64)],
+    validation: &[(f64, f64)],
+) -> Result<(), String> {
     register_fonts();
+    let finite = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &(a, p) in training.iter().chain(validation).filter(finite) {
+        lo = lo.min(a.min(p));
+        hi = hi.max(a.max(p));
+    }
+    if !lo.is_finite() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.06).max(1e-9 * hi.abs().max(1.0));
+    let (lo, hi) = (lo - pad, hi + pad);
+    let legend = vec![
+        (Mark::Circle(style::TRAINING), format!("training points ({})", training.iter().filter(finite).count())),
+        (
+            Mark::Triangle(style::VALIDATION),
+            format!("validation points ({})", validation.iter().filter(finite).count()),
+        ),
+        (Mark::Line(style::BLACK), "y = x".to_string()),
+    ];
+    let (w, ph) = (600u32, 560u32);
+    let lh = legend_height(w, &legend);
     let mut svg = String::new();
     {
-        let w = (140 + 40 * names.len()).max(600) as u32;
-        let root = SVGBackend::with_string(&mut svg, (w, 440)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (w, ph + lh)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
-        let ymax =
-            series.iter().flat_map(|s| s.1.iter()).copied().filter(|v| v.is_finite()).fold(1.0f64, f64::max) * 1.1;
-        let n = names.len();
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 18))
+        let (top, strip) = root.split_vertically(ph);
+        let mut chart = ChartBuilder::on(&top)
+            .caption(title, (FONT, TITLE))
             .margin(10)
-            .x_label_area_size(50)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0f64..n as f64, 0f64..ymax)
+            .margin_right(20)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(lo..hi, lo..hi)
             .map_err(err)?;
-        let labels = names.to_vec();
         chart
             .configure_mesh()
-            .disable_x_mesh()
-            .x_labels(n.max(1) * 2 + 1)
-            .x_label_formatter(&move |x| {
-                let i = x.floor() as usize;
-                if (x - i as f64 - 0.5).abs() < 0.26 && i < labels.len() {
-                    labels[i].clone()
-                } else {
-                    String::new()
-                }
-            })
-            .y_desc("normalized index")
+            .light_line_style(TRANSPARENT)
+            .x_desc(format!("actual {label}"))
+            .y_desc(format!("predicted {label}"))
+            .label_style((FONT, TICK))
+            .axis_desc_style((FONT, AXIS))
             .draw()
             .map_err(err)?;
-        let colors = [BLUE, RED, GREEN];
-        let m = series.len().max(1) as f64;
-        for (k, (label, vals)) in series.iter().enumerate() {
-            let c = colors[k % 3];
-            let width = 0.8 / m;
-            chart
-                .draw_series(vals.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(i, &v)| {
-                    let x0 = i as f64 + 0.1 + k as f64 * width;
-                    Rectangle::new([(x0, 0.0), (x0 + width, v)], c.filled())
-                }))
-                .map_err(err)?
-                .label(*label)
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
+        chart.draw_series(LineSeries::new(vec![(lo, lo), (hi, hi)], style::BLACK.stroke_width(1))).map_err(err)?;
+        chart
+            .draw_series(training.iter().filter(finite).map(|&p| Circle::new(p, 3, style::TRAINING.stroke_width(1))))
+            .map_err(err)?;
+        chart
+            .draw_series(
+                validation.iter().filter(finite).map(|&p| TriangleMarker::new(p, 5, style::VALIDATION.filled())),
+            )
+            .map_err(err)?;
+        let (x0, y0) = chart.backend_coord(&(lo, hi));
+        for (i, line) in note.lines().enumerate() {
+            root.draw(&Text::new(line.to_string(), (x0 + 10, y0 + 10 + 20 * i as i32), (FONT, LEGEND).into_font()))
+                .map_err(err)?;
         }
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(err)?;
+        draw_legend(&strip, &legend)?;
         root.present().map_err(err)?;
     }
     save(path, svg)
+}
+
+/// One panel of [`sensitivity_panels`]: a title, the index axis label (what the index is and
+/// how it is normalized), and per parameter (name, this study's index, the paper's if known).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensitivityPanel {
+    /// Panel title.
+    pub title: String,
+    /// Index axis label.
+    pub axis: String,
+    /// (parameter, ours, paper).
+    pub bars: Vec<(String, f64, Option<f64>)>,
+}
+
+/// Sensitivity bars like the paper's Fig. 9, one panel per index, side by side: horizontal
+/// bars in rank order (largest at the top, by this study's index), the paper's bar beside ours
+/// where given, on a log axis (so that small indices stay readable when one parameter
+/// dominates; an index below 1e-4 of the panel's largest is drawn at that floor).
+pub fn sensitivity_panels(
+    path: &Path,
+    title: &str,
+    ours: &str,
+    paper: &str,
+    panels: &[SensitivityPanel],
+) -> Result<(), String> {
+    register_fonts();
+    let n = panels.iter().map(|p| p.bars.len()).max().unwrap_or(0).max(1);
+    let with_paper = panels.iter().any(|p| p.bars.iter().any(|b| b.2.is_some()));
+    let name_w = panels.iter().flat_map(|p| p.bars.iter()).map(|b| b.0.chars().count()).max().unwrap_or(4) as u32;
+    let pw = 300 + name_w * 9;
+    let width = pw * panels.len().max(1) as u32;
+    let mut legend = vec![(Mark::Box(style::OURS), ours.to_string())];
+    if with_paper {
+        legend.push((Mark::Box(style::PAPER), paper.to_string()));
+    }
+    let lh = legend_height(width, &legend);
+    let ph = 120 + n as u32 * if with_paper { 24 } else { 18 };
+    let mut svg = String::new();
+    {
+        let full = SVGBackend::with_string(&mut svg, (width, 40 + ph + lh)).into_drawing_area();
+        full.fill(&WHITE).map_err(err)?;
+        let root = full.titled(title, (FONT, TITLE)).map_err(err)?;
+        let (row, strip) = root.split_vertically(ph);
+        let areas = row.split_evenly((1, panels.len().max(1)));
+        for (panel, area) in panels.iter().zip(&areas) {
+            // Names are drawn at backend coordinates: on the whole (unshifted) area.
+            sensitivity_panel(&full, area, panel, name_w)?;
+        }
+        draw_legend(&strip, &legend)?;
+        root.present().map_err(err)?;
+    }
+    save(path, svg)
+}
+
+fn sensitivity_panel<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    panel: &SensitivityPanel,
+    name_w: u32,
+) -> Result<(), String> {
+    let mut bars: Vec<&(String, f64, Option<f64>)> = panel.bars.iter().collect();
+    // Rank order: largest of ours first (ties keep the given order).
+    bars.sort_by(|a, b| b.1.abs().partial_cmp(&a.1.abs()).unwrap_or(std::cmp::Ordering::Equal));
+    let max =
+        bars.iter().flat_map(|b| [b.1.abs(), b.2.unwrap_or(0.0).abs()]).filter(|v| v.is_finite()).fold(0.0, f64::max);
+    let max = if max > 0.0 { max } else { 1.0 };
+    let floor = max * 1e-4;
+    let min_pos = bars
+        .iter()
+        .flat_map(|b| [b.1.abs(), b.2.unwrap_or(0.0).abs()])
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .fold(max, f64::min)
+        .max(floor);
+    let lo = min_pos / 2.0;
+    let n = bars.len().max(1) as f64;
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, (FONT, PANEL_TITLE))
+        .margin(8)
+        .margin_right(18)
+        .x_label_area_size(48)
+        .y_label_area_size(16 + name_w * 9)
+        .build_cartesian_2d((lo..max * 1.6).log_scale(), 0f64..n)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_y_mesh()
+        .y_labels(0)
+        .light_line_style(TRANSPARENT)
+        .x_desc(panel.axis.as_str())
+        .x_label_formatter(&|v| log_label(*v, true))
+        .label_style((FONT, TICK))
+        .axis_desc_style((FONT, AXIS))
+        .draw()
+        .map_err(err)?;
+    let two = bars.iter().any(|b| b.2.is_some());
+    let clip = |v: f64| v.abs().max(lo);
+    for (i, b) in bars.iter().enumerate() {
+        // Row i from the top.
+        let top = n - i as f64 - 0.1;
+        let (ours_y, paper_y) =
+            if two { ((top - 0.4, top), Some((top - 0.8, top - 0.4))) } else { ((top - 0.8, top), None) };
+        if b.1.is_finite() {
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(lo, ours_y.0), (clip(b.1), ours_y.1)],
+                    style::OURS.filled(),
+                )))
+                .map_err(err)?;
+        }
+        if let (Some(p), Some(py)) = (b.2, paper_y) {
+            if p.is_finite() {
+                chart
+                    .draw_series(std::iter::once(Rectangle::new([(lo, py.0), (clip(p), py.1)], style::PAPER.filled())))
+                    .map_err(err)?;
+            }
+        }
+        let (x, y) = chart.backend_coord(&(lo, n - i as f64 - 0.5));
+        root.draw(&Text::new(
+            b.0.clone(),
+            (x - 6, y),
+            TextStyle::from((FONT, TICK).into_font()).pos(Pos::new(HPos::Right, VPos::Center)),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// The reliability picture: a histogram (as a density) of `samples` (the response on the
+/// surrogate under the input distribution), the normal density with the moment method's mean and
+/// standard deviation (`normal`, if given), and the allowable value as a vertical dashed line;
+/// `legend` adds the labels (R_p by each method). `label` names the response with its unit.
+pub fn reliability_histogram(
+    path: &Path,
+    title: &str,
+    label: &str,
+    samples: &[f64],
+    allowable: f64,
+    normal: Option<(f64, f64)>,
+    legend: &[String],
+) -> Result<(), String> {
+    register_fonts();
+    let xs: Vec<f64> = samples.iter().copied().filter(|v| v.is_finite()).collect();
+    let (mut lo, mut hi) = xs.iter().fold((allowable, allowable), |(a, b), &v| (a.min(v), b.max(v)));
+    if let Some((m, s)) = normal {
+        lo = lo.min(m - 4.0 * s);
+        hi = hi.max(m + 4.0 * s);
+    }
+    if hi - lo <= 1e-12 * hi.abs().max(1.0) {
+        (lo, hi) = (lo - 0.5, hi + 0.5);
+    }
+    let bins = 60usize;
+    let width = (hi - lo) / bins as f64;
+    let mut counts = vec![0usize; bins];
+    for &v in &xs {
+        counts[(((v - lo) / width) as usize).min(bins - 1)] += 1;
+    }
+    let total = xs.len().max(1) as f64;
+    let density: Vec<f64> = counts.iter().map(|&c| c as f64 / (total * width)).collect();
+    let pdf = |x: f64, m: f64, s: f64| (-0.5 * ((x - m) / s).powi(2)).exp() / (s * (2.0 * std::f64::consts::PI).sqrt());
+    let mut ymax = density.iter().copied().fold(0.0, f64::max);
+    if let Some((m, s)) = normal.filter(|n| n.1 > 0.0) {
+        ymax = ymax.max(pdf(m, m, s));
+    }
+    let ymax = if ymax > 0.0 { ymax * 1.1 } else { 1.0 };
+    let mut entries = vec![(Mark::Box(style::SKY_BLUE), legend.first().cloned().unwrap_or_default())];
+    if normal.is_some() {
+        entries.push((Mark::Line(style::BLUE), legend.get(1).cloned().unwrap_or_default()));
+    }
+    entries.push((Mark::Dashed(style::LIMIT), legend.get(2).cloned().unwrap_or_default()));
+    for extra in legend.iter().skip(3) {
+        entries.push((Mark::Text, extra.clone()));
+    }
+    let (w, ph) = (720u32, 440u32);
+    let lh = legend_height(w, &entries);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, ph + lh)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let (top, strip) = root.split_vertically(ph);
+        let mut chart = ChartBuilder::on(&top)
+            .caption(title, (FONT, TITLE))
+            .margin(10)
+            .margin_right(20)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(lo..hi, 0.0..ymax)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .light_line_style(TRANSPARENT)
+            .x_desc(label)
+            .y_desc(format!("probability density (1/{})", unit_of(label)))
+            .label_style((FONT, TICK))
+            .axis_desc_style((FONT, AXIS))
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(density.iter().enumerate().map(|(i, &d)| {
+                let x0 = lo + i as f64 * width;
+                Rectangle::new([(x0, 0.0), (x0 + width, d)], style::SKY_BLUE.filled())
+            }))
+            .map_err(err)?;
+        if let Some((m, s)) = normal.filter(|n| n.1 > 0.0) {
+            let curve: Vec<(f64, f64)> =
+                (0..=200).map(|i| lo + (hi - lo) * i as f64 / 200.0).map(|x| (x, pdf(x, m, s))).collect();
+            chart.draw_series(LineSeries::new(curve, style::BLUE.stroke_width(2))).map_err(err)?;
+        }
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(allowable, 0.0), (allowable, ymax)],
+                8,
+                5,
+                style::LIMIT.stroke_width(2),
+            ))
+            .map_err(err)?;
+        draw_legend(&strip, &entries)?;
+        root.present().map_err(err)?;
+    }
+    save(path, svg)
+}
+
+/// A tick label: on a log axis only 1, 2 and 5 times a power of ten are labelled (as `0.05`,
+/// `1`, `2e-5`); on a linear axis, the value with at most 6 significant digits.
+fn log_label(v: f64, log: bool) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let exp = v.abs().log10().floor();
+    let mantissa = v.abs() / 10f64.powf(exp);
+    let round = |m: f64| (m - m.round()).abs() < 1e-6 * m.max(1.0);
+    if log && !(round(mantissa) && [1.0, 2.0, 5.0].contains(&mantissa.round())) {
+        return String::new();
+    }
+    if (1e-3..1e4).contains(&v.abs()) {
+        let digits = (if log { 0.0 } else { 5.0 } - exp).max(0.0) as usize;
+        let t = format!("{v:.digits$}");
+        if t.contains('.') {
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            t
+        }
+    } else {
+        format!("{v:.0e}")
+    }
+}
+
+/// The unit in a label `name (unit)`, or `unit of name`.
+fn unit_of(label: &str) -> String {
+    match label.rsplit_once('(') {
+        Some((_, u)) if u.ends_with(')') => u.trim_end_matches(')').to_string(),
+        _ => format!("unit of {label}"),
+    }
 }
 
 /// A heat map of values on a regular grid (e.g. a natural frequency over the workspace, the
@@ -199,6 +644,7 @@ pub fn sensitivity_bars(path: &Path, title: &str, names: &[String], series: &[(&
 /// values, in the viridis colour map with a colour bar labelled `unit`. A missing value (`None`,
 /// e.g. an unreachable pose) is drawn as a light grey cell. `x` and `y` must be non-empty and
 /// increasing; `values` has `x.len()` rows of `y.len()` entries.
+#[allow(clippy::too_many_arguments)]
 pub fn heat_map(
     path: &Path,
     title: &str,
@@ -208,6 +654,23 @@ pub fn heat_map(
     x: &[f64],
     y: &[f64],
     values: &[Vec<Option<f64>>],
+) -> Result<(), String> {
+    marked_heat_map(path, title, x_desc, y_desc, unit, x, y, values, &[])
+}
+
+/// [`heat_map`] with points marked on it (`(x, y, label)`: a white-edged black cross and its
+/// label), e.g. a study's pose on its workspace map.
+#[allow(clippy::too_many_arguments)]
+pub fn marked_heat_map(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    unit: &str,
+    x: &[f64],
+    y: &[f64],
+    values: &[Vec<Option<f64>>],
+    marks: &[(f64, f64, String)],
 ) -> Result<(), String> {
     if x.is_empty() || y.is_empty() || values.len() != x.len() || values.iter().any(|r| r.len() != y.len()) {
         return Err("plot: heat map grid and values do not match".into());
@@ -224,7 +687,7 @@ pub fn heat_map(
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (640, 540)).into_drawing_area();
-        draw_heat_map(&root, title, x_desc, y_desc, unit, x, y, values, (vmin, vmax))?;
+        draw_heat_map(&root, title, x_desc, y_desc, unit, x, y, values, (vmin, vmax), marks)?;
     }
     save(path, svg)
 }
@@ -242,6 +705,7 @@ pub(crate) fn draw_heat_map<DB: DrawingBackend>(
     y: &[f64],
     values: &[Vec<Option<f64>>],
     range: (f64, f64),
+    marks: &[(f64, f64, String)],
 ) -> Result<(), String> {
     register_fonts();
     let (vmin, vmax) = range;
@@ -252,6 +716,8 @@ pub(crate) fn draw_heat_map<DB: DrawingBackend>(
     let (x0, x1) = (half(x, 0).0, half(x, x.len() - 1).1);
     let (y0, y1) = (half(y, 0).0, half(y, y.len() - 1).1);
     let color = |v: f64| ViridisRGB.get_color_normalized(v, vmin, vmax);
+    // Mark labels are drawn at backend coordinates: on the whole (unshifted) area.
+    let full = root;
     {
         root.fill(&WHITE).map_err(err)?;
         let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
@@ -286,6 +752,24 @@ pub(crate) fn draw_heat_map<DB: DrawingBackend>(
             }
         }
         chart.draw_series(cells).map_err(err)?;
+        for (mx, my, label) in marks {
+            for (c, w) in [(WHITE, 5), (BLACK, 2)] {
+                chart.draw_series(std::iter::once(Cross::new((*mx, *my), 9, c.stroke_width(w)))).map_err(err)?;
+            }
+            let (px, py) = chart.backend_coord(&(*mx, *my));
+            let text = |c: RGBColor, dx: i32, dy: i32| {
+                Text::new(
+                    label.clone(),
+                    (px + 12 + dx, py - 20 + dy),
+                    (style::FONT, style::LEGEND).into_font().color(&c),
+                )
+            };
+            // A white halo keeps the label readable on any colour of the map.
+            for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+                full.draw(&text(WHITE, dx, dy)).map_err(err)?;
+            }
+            full.draw(&text(BLACK, 0, 0)).map_err(err)?;
+        }
         let mut cbar = ChartBuilder::on(&bar)
             .margin_top(10)
             .margin_bottom(50)

@@ -188,6 +188,41 @@ pub trait ModelSetup: std::fmt::Debug + Send + Sync {
     fn describe(&self) -> Vec<(String, String)> {
         Vec::new()
     }
+    /// The unit of response `name` (`Hz`), if the model knows it: written on the axes of the
+    /// report's figures.
+    fn response_unit(&self, _name: &str) -> Option<String> {
+        None
+    }
+    /// A map of the model's lowest response over its workspace for the study's nominal design
+    /// (these parameters, names and nominal values), with the study's operating point marked,
+    /// if the model has a workspace ([`WorkspacePicture`]); `n` grid values per axis. Computed
+    /// for the report, so kept small.
+    fn workspace_map(&self, _parameters: &[(String, f64)], _n: usize) -> Option<WorkspacePicture> {
+        None
+    }
+}
+
+/// A map of one response over a two-dimensional workspace grid, as plain data for a heat map:
+/// `values[i][j]` at `(x[i], y[j])` (None: not computed there, e.g. unreachable), with the
+/// study's operating points marked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorkspacePicture {
+    /// Title (what is mapped, at which fixed coordinates).
+    pub title: String,
+    /// x axis label with its unit (`alpha (deg)`).
+    pub x_label: String,
+    /// y axis label with its unit.
+    pub y_label: String,
+    /// The unit of the values (`Hz`).
+    pub unit: String,
+    /// x grid values (increasing).
+    pub x: Vec<f64>,
+    /// y grid values (increasing).
+    pub y: Vec<f64>,
+    /// `x.len()` rows of `y.len()` values.
+    pub values: Vec<Vec<Option<f64>>>,
+    /// The study's operating points in the map's coordinates, with a label.
+    pub marks: Vec<(f64, f64, String)>,
 }
 
 /// A file a model reads besides the study file.

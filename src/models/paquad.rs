@@ -18,7 +18,7 @@ use crate::mechanism::params::TABLE3;
 
 use super::{
     BuildContext, EvalError, KnownParameters, Model, ModelConfigError, ModelContext, ModelInput, ModelKind, ModelSetup,
-    ParameterInfo, Reference,
+    ParameterInfo, Reference, WorkspacePicture,
 };
 
 /// A pose of the moving platform (z in m; alpha, beta, gamma in rad): the kinematics' own type.
@@ -395,6 +395,58 @@ impl ModelSetup for PaquadSetup {
 
     fn inputs(&self) -> Vec<ModelInput> {
         self.mechanism_file.iter().cloned().collect()
+    }
+
+    fn response_unit(&self, _name: &str) -> Option<String> {
+        Some("Hz".into())
+    }
+
+    /// f1 over an alpha x beta grid (-40 to 40 deg, as `paquad map` draws it) at the first
+    /// pose's z and gamma, for the nominal design, with the poses at that z and gamma marked.
+    fn workspace_map(&self, parameters: &[(String, f64)], n: usize) -> Option<WorkspacePicture> {
+        use rayon::prelude::*;
+        let first = *self.poses.first()?;
+        let n = n.max(2);
+        let mut mech = self.mechanism.clone();
+        mech.design = Design::from_array(self.design_with(parameters));
+        let grid: Vec<f64> = (0..n).map(|i| -40.0 + 80.0 * i as f64 / (n - 1) as f64).collect();
+        let values: Vec<Vec<Option<f64>>> = grid
+            .par_iter()
+            .map(|&a| {
+                grid.iter()
+                    .map(|&b| {
+                        let pose = Pose { z: first.z, alpha: a.to_radians(), beta: b.to_radians(), gamma: first.gamma };
+                        crate::mechanism::evaluate(&mech, &[], pose, 1)
+                            .ok()
+                            .and_then(|ev| ev.frequencies_hz.first().copied())
+                    })
+                    .collect()
+            })
+            .collect();
+        let marks = self
+            .poses
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.z == first.z && p.gamma == first.gamma)
+            .map(|(i, p)| {
+                let label = if self.poses.len() == 1 { "study pose".to_string() } else { format!("pose {}", i + 1) };
+                (p.alpha.to_degrees(), p.beta.to_degrees(), label)
+            })
+            .collect();
+        Some(WorkspacePicture {
+            title: format!(
+                "f1 (Hz) over the workspace, z = {} m, gamma = {} deg, nominal design",
+                first.z,
+                first.gamma.to_degrees()
+            ),
+            x_label: "alpha (deg)".into(),
+            y_label: "beta (deg)".into(),
+            unit: "Hz".into(),
+            x: grid.clone(),
+            y: grid,
+            values,
+            marks,
+        })
     }
 
     fn describe(&self) -> Vec<(String, String)> {

@@ -192,6 +192,16 @@ pub fn lock_dir(dir: &Path) -> Result<DirLock, StudyError> {
     }
 }
 
+/// Take the directory lock shared (a reader, e.g. an analysis written elsewhere): writers of
+/// the directory are refused meanwhile, other readers and shards are not.
+pub fn lock_dir_shared(dir: &Path) -> Result<DirLock, StudyError> {
+    let path = dir.join(DIR_LOCK);
+    match acquire(&path, false)? {
+        Some(h) => Ok(DirLock { held: vec![h] }),
+        None => Err(in_use(dir, Vec::new(), holder(&path))),
+    }
+}
+
 /// Take the locks of shard K of N: the directory lock shared, the part lock exclusively.
 /// `dir/records` must exist.
 pub fn lock_part(dir: &Path, k: usize, n: usize) -> Result<DirLock, StudyError> {

@@ -5,11 +5,15 @@ use std::fmt::Write;
 
 use std::path::Path;
 
-use crate::io::plots::{accuracy_by_order, file_name, predicted_vs_actual, sensitivity_bars};
+use crate::doe::{stream_seed, Accuracy, Thresholds};
+use crate::io::plots::{
+    accuracy_by_order, file_name, marked_heat_map, predicted_vs_actual, reliability_histogram, sensitivity_panels,
+    Accept, MetricPanel, SensitivityPanel,
+};
 
 use crate::models::Reference;
 
-use super::analysis::{Analysis, AnalysisDetail};
+use super::analysis::{input_moments, Analysis, AnalysisDetail, FitSummary, MONTE_CARLO_STREAM};
 use super::config::StudyConfig;
 use super::design::StudyDesign;
 use super::records::{Record, Status};
@@ -201,40 +205,321 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
     s
 }
 
+/// The grid values per axis of the report's workspace map (13 x 13 model evaluations).
+pub const WORKSPACE_GRID: usize = 13;
+
+/// `name (unit)` when the model knows the response's unit, else `name`.
+fn with_unit(cfg: &StudyConfig, name: &str) -> String {
+    match cfg.model.response_unit(name) {
+        Some(u) if !u.is_empty() => format!("{name} ({u})"),
+        _ => name.to_string(),
+    }
+}
+
+/// The metrics drawn by order, with Table 4's accepted levels: one panel each.
+pub fn accuracy_panels(fits: &[&FitSummary]) -> Vec<MetricPanel> {
+    let th = Thresholds::default();
+    let metrics: [(&str, Option<(f64, Accept)>, fn(&Accuracy) -> f64); 4] = [
+        ("RS", Some((th.rs_min, Accept::Above)), |a| a.rs),
+        ("RAAE", Some((th.raae_max, Accept::Below)), |a| a.raae),
+        ("RMAE", Some((th.rmae_max, Accept::Below)), |a| a.rmae),
+        ("RMSE", Some((th.rmse_max, Accept::Below)), |a| a.rmse),
+    ];
+    metrics
+        .iter()
+        .map(|(name, threshold, get)| MetricPanel {
+            name: name.to_string(),
+            threshold: *threshold,
+            values: fits.iter().map(|f| f.accuracy.as_ref().map(get)).collect(),
+        })
+        .collect()
+}
+
+/// (actual, predicted) of the training points of `fit` on `surface`.
+fn training_pairs(
+    cfg: &StudyConfig,
+    design: &StudyDesign,
+    recs: &[Record],
+    fit: &FitSummary,
+    surface: &crate::doe::ResponseSurface,
+) -> Vec<(f64, f64)> {
+    let ri = cfg.responses.iter().position(|r| r == &fit.response).unwrap_or(0);
+    let Some(set) = design.set(&format!("train_{}", fit.order)) else { return Vec::new() };
+    (set.first_index..set.first_index + set.spec.size)
+        .filter(|&i| recs[i].status == Status::Ok)
+        .filter_map(|i| design.point(i).map(|(_, x)| (recs[i].y[ri], surface.predict(&design.space.code(x)))))
+        .collect()
+}
+
 /// All plots of an analysis into `dir` (created): `accuracy_<response>.svg`,
-/// `predicted_<response>.svg` (selected order), `sensitivity_<response>.svg`.
-pub fn write_plots(dir: &Path, a: &Analysis, d: &AnalysisDetail) -> Result<(), String> {
+/// `predicted_<response>.svg` (selected order), and for the reliability response
+/// `sensitivity_<response>.svg` and `reliability_<response>.svg`; `workspace.svg` when the model
+/// has a workspace map ([`crate::models::ModelSetup::workspace_map`]).
+pub fn write_plots(
+    dir: &Path,
+    cfg: &StudyConfig,
+    design: &StudyDesign,
+    recs: &[Record],
+    a: &Analysis,
+    d: &AnalysisDetail,
+) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     for (resp, sel) in &a.selected {
-        let rows: Vec<(u8, [f64; 4])> = a
-            .fits
-            .iter()
-            .filter(|f| &f.response == resp)
-            .filter_map(|f| f.accuracy.map(|x| (f.order, [x.rs, x.raae, x.rmae, x.rmse])))
-            .collect();
-        accuracy_by_order(&dir.join(format!("accuracy_{}.svg", file_name(resp))), resp, &rows)?;
-        if let Some(o) = sel {
-            if let Some(k) = a.fits.iter().position(|f| &f.response == resp && f.order == *o) {
-                predicted_vs_actual(
-                    &dir.join(format!("predicted_{}.svg", file_name(resp))),
-                    &format!("{resp}, order {o}: validation set"),
-                    &d.validation[k],
-                )?;
-            }
-        }
+        let fits: Vec<&FitSummary> = a.fits.iter().filter(|f| &f.response == resp).collect();
+        let orders: Vec<u8> = fits.iter().map(|f| f.order).collect();
+        let name = file_name(resp);
+        accuracy_by_order(&dir.join(format!("accuracy_{name}.svg")), resp, &orders, &accuracy_panels(&fits))?;
+        let Some(o) = sel else { continue };
+        let Some(k) = a.fits.iter().position(|f| &f.response == resp && f.order == *o) else { continue };
+        let f = &a.fits[k];
+        let training = d.surfaces[k].as_ref().map(|s| training_pairs(cfg, design, recs, f, s)).unwrap_or_default();
+        let note = match &f.accuracy {
+            Some(x) => format!("order {o}: RS = {}, RAAE = {} (validation set)", g(Some(x.rs)), g(Some(x.raae))),
+            None => format!("order {o} (no validation points)"),
+        };
+        predicted_vs_actual(
+            &dir.join(format!("predicted_{name}.svg")),
+            &format!("{resp}: order-{o} surface against the model"),
+            &with_unit(cfg, resp),
+            &note,
+            &training,
+            &d.validation[k],
+        )?;
     }
     if let Some(s) = &a.sensitivity {
-        let names: Vec<String> = s.rows.iter().map(|r| r.parameter.clone()).collect();
-        sensitivity_bars(
-            &dir.join(format!("sensitivity_{}.svg", file_name(&s.response))),
-            &format!("Sensitivity of {} ({} moments)", s.response, s.method),
-            &names,
-            &[
-                ("epsilon, eq. (46)", s.rows.iter().map(|r| r.epsilon).collect()),
-                ("|kappa| / max", s.rows.iter().map(|r| r.epsilon_mean).collect()),
-                ("|sigma| / max", s.rows.iter().map(|r| r.epsilon_variance).collect()),
-            ],
+        write_sensitivity_plots(dir, cfg, design, a, d, s)?;
+    }
+    if let Some(map) = cfg.model.workspace_map(&cfg.nominal_parameters(), WORKSPACE_GRID) {
+        marked_heat_map(
+            &dir.join("workspace.svg"),
+            &map.title,
+            &map.x_label,
+            &map.y_label,
+            &map.unit,
+            &map.x,
+            &map.y,
+            &map.values,
+            &map.marks,
         )?;
     }
     Ok(())
+}
+
+/// The sensitivity bars (Fig. 9; the paper's beside ours for the paper's study) and the
+/// reliability picture of the reliability response.
+fn write_sensitivity_plots(
+    dir: &Path,
+    cfg: &StudyConfig,
+    design: &StudyDesign,
+    a: &Analysis,
+    d: &AnalysisDetail,
+    s: &super::analysis::SensitivitySummary,
+) -> Result<(), String> {
+    let name = file_name(&s.response);
+    let paper = reference_for(cfg).filter(|r| r.response == s.response);
+    let paper_of = |p: &str| paper.and_then(|r| r.sensitivity.iter().find(|x| x.0 == p).copied());
+    let paper_sigma_max = paper.map(|r| r.sensitivity.iter().fold(0.0f64, |m, x| m.max(x.2.abs()))).unwrap_or(0.0);
+    let bars = |ours: fn(&super::analysis::SensitivityRow) -> f64, theirs: &dyn Fn(&str) -> Option<f64>| {
+        s.rows.iter().map(|r| (r.parameter.clone(), ours(r), theirs(&r.parameter))).collect::<Vec<_>>()
+    };
+    let panels = vec![
+        SensitivityPanel {
+            title: "to the means (ranks Table 5)".into(),
+            axis: "|kappa_j| / max |kappa|, kappa = dR_p/dmu_j".into(),
+            bars: bars(|r| r.epsilon_mean, &|p| paper_of(p).map(|x| x.3)),
+        },
+        SensitivityPanel {
+            title: "to the variances".into(),
+            axis: "|sigma_j| / max |sigma|, sigma = dR_p/d(sigma_j^2)".into(),
+            bars: bars(|r| r.epsilon_variance, &|p| {
+                paper_of(p).filter(|_| paper_sigma_max > 0.0).map(|x| x.2.abs() / paper_sigma_max)
+            }),
+        },
+        SensitivityPanel {
+            title: "eq. (46) as printed".into(),
+            axis: "sqrt(mean^2 + variance^2), at most sqrt 2".into(),
+            bars: bars(|r| r.epsilon, &|_| None),
+        },
+    ];
+    sensitivity_panels(
+        &dir.join(format!("sensitivity_{name}.svg")),
+        &format!(
+            "Sensitivity of R_p = P({} > {}{}) (Fig. 9), log axes",
+            s.response,
+            s.allowable,
+            cfg.model.response_unit(&s.response).map(|u| format!(" {u}")).unwrap_or_default()
+        ),
+        &format!("this study ({} moments, order-{} surface)", s.method, s.order),
+        "paper (Table 5; variance bars from its sigma column)",
+        &panels,
+    )?;
+    // The reliability picture on the same seeded sample as the Monte Carlo check.
+    let Some(rel) = &cfg.reliability else { return Ok(()) };
+    let Some(k) = a.fits.iter().position(|f| f.response == s.response && f.order == s.order) else { return Ok(()) };
+    let Some(surface) = d.surfaces[k].as_ref() else { return Ok(()) };
+    let n = if rel.monte_carlo > 0 { rel.monte_carlo } else { 20_000 };
+    let mut samples = Vec::with_capacity(n);
+    let moments = input_moments(cfg, &design.space);
+    crate::doe::reliability::sample_responses(
+        surface,
+        &design.space,
+        &moments,
+        n,
+        stream_seed(cfg.seed, MONTE_CARLO_STREAM),
+        |f| samples.push(f),
+    );
+    let chosen = if s.method == "fosm" { &s.fosm } else { &s.exact };
+    let unit = cfg.model.response_unit(&s.response).map(|u| format!(" {u}")).unwrap_or_default();
+    let mc = match s.monte_carlo {
+        Some(m) => format!(", {} Monte Carlo (95 % {} to {})", g(Some(m.rp)), g(Some(m.ci_low)), g(Some(m.ci_high))),
+        None => String::new(),
+    };
+    let legend = vec![
+        format!(
+            "{} on the order-{} surface, {n} seeded draws of the inputs (input moments: {})",
+            s.response, s.order, s.moments
+        ),
+        format!(
+            "normal with the {} moments (mean {}{unit}, sd {}{unit})",
+            s.method,
+            g(Some(chosen.mu_g + s.allowable)),
+            g(Some(chosen.sigma_g))
+        ),
+        format!("f_allow = {}{unit}", s.allowable),
+        format!("R_p = P({} > f_allow): {} exact, {} FOSM{mc}", s.response, g(Some(s.exact.rp)), g(Some(s.fosm.rp))),
+    ];
+    reliability_histogram(
+        &dir.join(format!("reliability_{name}.svg")),
+        &format!("Reliability of {}: R_p = {} ({} moments)", s.response, g(Some(chosen.rp)), s.method),
+        &with_unit(cfg, &s.response),
+        &samples,
+        s.allowable,
+        Some((chosen.mu_g + s.allowable, chosen.sigma_g)),
+        &legend,
+    )
+}
+
+/// What a figure of `plots/` shows, from its file name.
+fn caption(file: &str) -> String {
+    let stem = file.trim_end_matches(".svg");
+    let of = |p: &str| stem.strip_prefix(p);
+    if let Some(r) = of("accuracy_") {
+        format!("accuracy of the response surfaces of {r} by order, on the validation set (Table 4's levels dashed)")
+    } else if let Some(r) = of("predicted_") {
+        format!("{r}: the selected surface against the model, training and validation points")
+    } else if let Some(r) = of("sensitivity_") {
+        format!("sensitivity of the reliability of {r} to each parameter's mean and variance (Fig. 9)")
+    } else if let Some(r) = of("reliability_") {
+        format!("distribution of {r} on its surface under the input distribution, f_allow and R_p")
+    } else if stem == "workspace" {
+        "the lowest frequency over the workspace for the nominal design, the study's pose marked".into()
+    } else {
+        stem.to_string()
+    }
+}
+
+/// The figures of `dir/plots/`, in the order of the report (accuracy, predicted, sensitivity,
+/// reliability, workspace, then any other by name).
+fn figures(dir: &Path) -> Result<Vec<crate::io::html::Figure>, String> {
+    let mut names: Vec<String> = match std::fs::read_dir(dir.join("plots")) {
+        Ok(rd) => rd
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().to_string())
+            .filter(|n| n.ends_with(".svg") && !n.starts_with('.'))
+            .collect(),
+        Err(_) => Vec::new(),
+    };
+    let rank = |n: &str| {
+        ["accuracy_", "predicted_", "sensitivity_", "reliability_", "workspace"]
+            .iter()
+            .position(|p| n.starts_with(p))
+            .unwrap_or(5)
+    };
+    names.sort_by(|a, b| (rank(a), a).cmp(&(rank(b), b)));
+    names
+        .into_iter()
+        .map(|n| {
+            let p = dir.join("plots").join(&n);
+            let svg = std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+            Ok(crate::io::html::Figure { name: format!("plots/{n}"), caption: caption(&n), svg })
+        })
+        .collect()
+}
+
+/// The manifest's provenance as markdown tables: versions, hashes, seed, counts, sets, timings.
+pub fn provenance(m: &super::results::Manifest) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "| | |\n|---|---|");
+    for (k, v) in [
+        ("paquad version", m.paquad_version.clone()),
+        ("study", m.study.clone()),
+        ("study file (as given)", m.study_file.clone()),
+        ("study file SHA-256", format!("`{}`", m.study_sha256)),
+        ("seed", m.seed.to_string()),
+        ("threads of the last run, shards", format!("{}, {}", m.threads, m.shards)),
+        ("points", format!("{} ({} ok, {} failed, {} missing)", m.n_points, m.n_ok, m.n_failed, m.n_missing)),
+        ("record lines dropped (torn or corrupt)", m.dropped_records.to_string()),
+        ("analysis complete", m.complete.to_string()),
+    ] {
+        let _ = writeln!(s, "| {k} | {} |", v.replace('|', "\\|"));
+    }
+    if !m.model_inputs.is_empty() {
+        let _ = writeln!(s, "\nModel input files:\n\n| field | path | SHA-256 |\n|---|---|---|");
+        for i in &m.model_inputs {
+            let _ = writeln!(s, "| {} | {} | `{}` |", i.field, i.path.replace('|', "\\|"), i.sha256);
+        }
+    }
+    let _ = writeln!(s, "\nDesign sets:\n\n| set | order | points | seed | ok | failed | sampler criterion (initial, final) |\n|---|---|---|---|---|---|---|");
+    for set in &m.sets {
+        let c = set.criterion.as_ref().map(|c| format!("{}: {}, {}", c.name, g(Some(c.initial)), g(Some(c.value))));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            set.name,
+            set.order,
+            set.size,
+            set.seed,
+            set.ok,
+            set.failed,
+            c.unwrap_or_else(|| "-".into())
+        );
+    }
+    let t = &m.timings;
+    let _ = writeln!(s, "\nTimings of the last invocation (s):\n\n| design | evaluation | fitting | sensitivity | writing | total |\n|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+        t.design, t.evaluation, t.fitting, t.sensitivity, t.writing, t.total
+    );
+    s
+}
+
+/// `dir/report.html`: report.md rendered, every figure of `plots/` inlined, the study file (and
+/// the analysis settings file, if any), and the manifest's provenance; one file that opens
+/// offline.
+pub fn write_html(dir: &Path, m: &super::results::Manifest) -> Result<(), String> {
+    let read =
+        |name: &str| std::fs::read_to_string(dir.join(name)).map_err(|e| format!("{}: {e}", dir.join(name).display()));
+    let report_md = read("report.md")?;
+    let mut files = vec![("Study file (study.toml)".to_string(), read("study.toml")?)];
+    if dir.join(super::results::SETTINGS_FILE).exists() {
+        files.push((
+            format!("Analysis settings ({})", super::results::SETTINGS_FILE),
+            read(super::results::SETTINGS_FILE)?,
+        ));
+    }
+    let figures = figures(dir)?;
+    let manifest = read("manifest.json")?;
+    let prov = provenance(m);
+    let title = format!("paquad study {}: report", m.study);
+    let page = crate::io::html::Page {
+        title: &title,
+        report_md: &report_md,
+        figures: &figures,
+        files: &files,
+        provenance_md: &prov,
+        provenance_json: &manifest,
+    };
+    let p = dir.join("report.html");
+    crate::io::tables::atomic_write_bytes(&p, crate::io::html::render(&page).as_bytes()).map_err(|e| e.to_string())
 }

@@ -7,7 +7,8 @@
 //!   failed samples, timings, threads (the only file with timings);
 //! * `records/part-K-of-N.jsonl`: the append-only records of shard K of N (0 of 1 unsharded);
 //! * `samples.parquet`, `samples.csv`, `coefficients.csv`, `accuracy.csv`, `sensitivity.csv`,
-//!   `design_variables.csv`, `analysis.json`, `report.md`, `plots/*.svg`.
+//!   `design_variables.csv`, `analysis.json`, `report.md`, `plots/*.svg`, and `report.html`
+//!   (written last: it embeds the manifest).
 //!
 //! Every table lists rows in design order and depends only on the study file and the records,
 //! so it is bit-identical for any thread count.
@@ -362,6 +363,7 @@ const OUTPUTS: &[&str] = &[
     "design_variables.csv",
     "analysis.json",
     "report.md",
+    "report.html",
     "compare.csv",
     SETTINGS_FILE,
 ];
@@ -569,29 +571,50 @@ fn finish(
     let opt: Vec<Option<Record>> = recs.iter().cloned().map(Some).collect();
     let m = manifest_for(cfg, design, &opt, threads, shards, dropped, timings, true);
     write_manifest(dir, &m)?;
+    // The page embeds the manifest, so it comes last.
+    super::report::write_html(dir, &m).map_err(StudyError::Output)?;
     Ok(m)
 }
 
 /// `paquad analyze`: fit, score and rank again from the records of `dir`. `override_cfg`
-/// replaces the surrogate, reliability and export settings (not the design).
-pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>) -> Result<Manifest, StudyError> {
+/// replaces the surrogate, reliability and export settings (not the design). With `out` (not
+/// `dir`), the analysis files, `study.toml`, `inputs/` and `manifest.json` go there and `dir` is
+/// only read (its lock taken shared).
+pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>, out: Option<&Path>) -> Result<Manifest, StudyError> {
     let t_all = Instant::now();
+    let out = out.filter(|o| !same_dir(o, dir));
     // Refused while a run or a shard writes the directory (naming the shards in use).
-    let mut lock = if dir.is_dir() { Some(lock_dir(dir)?) } else { None };
-    let sharded = combine_shards(dir)?;
-    let study_path = dir.join("study.toml");
+    let mut lock = match (dir.is_dir(), out) {
+        (false, _) => None,
+        (true, None) => Some(lock_dir(dir)?),
+        (true, Some(_)) => Some(super::lock::lock_dir_shared(dir)?),
+    };
+    let target = out.unwrap_or(dir);
+    let mut out_lock = match out {
+        Some(o) => Some(prepare_out(dir, o)?),
+        None => None,
+    };
+    let sharded = combine_shards(dir, target)?;
+    let study_path = target.join("study.toml");
     let (threads, shards) = match sharded {
         Some(n) => (0, n),
         None => {
             let manifest = read_manifest(dir)?;
-            let text = std::fs::read_to_string(&study_path)
-                .map_err(|e| StudyError::Unreadable { path: study_path.clone(), reason: e.to_string() })?;
+            let src = dir.join("study.toml");
+            let text = std::fs::read_to_string(&src)
+                .map_err(|e| StudyError::Unreadable { path: src.clone(), reason: e.to_string() })?;
             if sha256_hex(&text) != manifest.study_sha256 {
-                return Err(inconsistent(&study_path, "does not match the hash in manifest.json"));
+                return Err(inconsistent(&src, "does not match the hash in manifest.json"));
+            }
+            if out.is_some() {
+                atomic_write_bytes(&study_path, text.as_bytes()).map_err(|e| io_err(&study_path, e))?;
             }
             (manifest.threads, manifest.shards)
         }
     };
+    if let Some(o) = out {
+        copy_dir_files(&dir.join(INPUTS_DIR), &o.join(INPUTS_DIR))?;
+    }
     let mut cfg = StudyConfig::load(&study_path)?;
     let design = StudyDesign::build(&cfg).map_err(|e| StudyError::Analysis(e.to_string()))?;
     if let Some(o) = override_cfg {
@@ -632,11 +655,56 @@ pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>) -> Result<Manif
         });
     }
     let recs: Vec<Record> = recs.into_iter().map(|r| r.expect("complete")).collect();
-    if let Some(l) = lock.as_mut() {
-        l.stamp()?;
+    match (out_lock.as_mut(), lock.as_mut()) {
+        (Some(l), _) | (None, Some(l)) => l.stamp()?,
+        (None, None) => {}
     }
     let timings = Timings { evaluation: 0.0, ..Default::default() };
-    finish(&cfg, &design, &recs, dir, threads, shards, dropped, timings, t_all, override_cfg)
+    finish(&cfg, &design, &recs, target, threads, shards, dropped, timings, t_all, override_cfg)
+}
+
+/// Whether two paths name the same directory (both existing), or are equal.
+fn same_dir(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+/// Create and lock the output directory of an analysis written elsewhere. It must not be a
+/// results directory with records of its own, nor another directory with files in it.
+fn prepare_out(dir: &Path, out: &Path) -> Result<super::lock::DirLock, StudyError> {
+    if out.exists() && !out.is_dir() {
+        return Err(StudyError::NotADirectory(out.to_path_buf()));
+    }
+    std::fs::create_dir_all(out)
+        .map_err(|e| StudyError::CreateDir { path: out.to_path_buf(), reason: e.to_string() })?;
+    let lock = lock_dir(out)?;
+    if out.join("records").exists() {
+        return Err(inconsistent(out, "holds records of its own: the analysis of another directory cannot go there"));
+    }
+    if !is_empty_dir(out) && !out.join("manifest.json").exists() {
+        return Err(inconsistent(
+            out,
+            format!("is not empty and holds no analysis: not writing the analysis of {} there", dir.display()),
+        ));
+    }
+    Ok(lock)
+}
+
+/// Copy the files of directory `from` (if any) into `to`.
+fn copy_dir_files(from: &Path, to: &Path) -> Result<(), StudyError> {
+    let Ok(rd) = std::fs::read_dir(from) else { return Ok(()) };
+    std::fs::create_dir_all(to).map_err(|e| io_fail(to, e))?;
+    for e in rd.flatten() {
+        let p = e.path();
+        if p.is_file() {
+            let bytes = std::fs::read(&p).map_err(|e| io_fail(&p, e))?;
+            let dest = to.join(e.file_name());
+            atomic_write_bytes(&dest, &bytes).map_err(|e| io_err(&dest, e))?;
+        }
+    }
+    Ok(())
 }
 
 fn shard_manifest_path(dir: &Path, k: usize, n: usize) -> PathBuf {
@@ -736,8 +804,9 @@ fn run_shard(
 }
 
 /// For a sharded directory: check that the parts 0..N are all present, of one study file and
-/// seed, and complete; write the directory's `study.toml`. Returns N (None: not sharded).
-fn combine_shards(dir: &Path) -> Result<Option<usize>, StudyError> {
+/// seed, and complete; write the directory's `study.toml` (into `target`). Returns N (None: not
+/// sharded).
+fn combine_shards(dir: &Path, target: &Path) -> Result<Option<usize>, StudyError> {
     let manifests = list_records(dir, "manifest-", ".json");
     if manifests.is_empty() {
         return Ok(None);
@@ -776,7 +845,7 @@ fn combine_shards(dir: &Path) -> Result<Option<usize>, StudyError> {
             return Err(inconsistent(&st, "does not match its shard manifest"));
         }
         if *k == 0 {
-            let copy = dir.join("study.toml");
+            let copy = target.join("study.toml");
             atomic_write_bytes(&copy, text.as_bytes()).map_err(|e| io_err(&copy, e))?;
         }
     }
@@ -887,7 +956,7 @@ pub(crate) fn write_outputs(
     atomic_write_bytes(&dir.join("analysis.json"), json.as_bytes()).map_err(tw)?;
     let report = super::report::report(cfg, design, recs, analysis);
     atomic_write_bytes(&dir.join("report.md"), report.as_bytes()).map_err(tw)?;
-    super::report::write_plots(&dir.join("plots"), analysis, detail).map_err(StudyError::Output)?;
+    super::report::write_plots(&dir.join("plots"), cfg, design, recs, analysis, detail).map_err(StudyError::Output)?;
     // The order comparison of this directory, as `paquad compare DIR` writes it.
     super::compare::write_compare_csv(&super::compare::compare_rows(".", analysis), &dir.join("compare.csv"))
         .map_err(tw)?;

@@ -8,11 +8,23 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use sha2::{Digest, Sha256};
+
 use crate::common::{cmd, file_hashes, fresh};
 
-/// Relative path -> SHA-256 of every file under `dir` but manifest.json and records/.
+/// Relative path -> SHA-256 of every file under `dir` but manifest.json and records/;
+/// report.html without its provenance section (which holds the manifest).
 fn outputs(dir: &Path) -> BTreeMap<String, String> {
-    file_hashes(dir).into_iter().filter(|(k, _)| k != "manifest.json" && !k.starts_with("records/")).collect()
+    let mut out: BTreeMap<String, String> =
+        file_hashes(dir).into_iter().filter(|(k, _)| k != "manifest.json" && !k.starts_with("records/")).collect();
+    if let Ok(html) = std::fs::read_to_string(dir.join("report.html")) {
+        let (a, b) = (html.find("<!-- provenance -->"), html.find("<!-- /provenance -->"));
+        let (a, b) = (a.expect("report.html marks its provenance"), b.expect("report.html ends its provenance"));
+        assert!(a < b && html[a..b].contains("manifest.json"), "{}: provenance section", dir.display());
+        let rest = format!("{}{}", &html[..a], &html[b..]);
+        out.insert("report.html".into(), Sha256::digest(rest.as_bytes()).iter().map(|b| format!("{b:02x}")).collect());
+    }
+    out
 }
 
 fn check(study: &str, must_have: &[&str]) {
@@ -61,6 +73,7 @@ fn every_output_file_is_identical_for_any_thread_count_and_between_runs() {
         "design_variables.csv",
         "analysis.json",
         "report.md",
+        "report.html",
         "study.toml",
     ];
     let mut paquad: Vec<&str> = all.to_vec();
@@ -70,11 +83,21 @@ fn every_output_file_is_identical_for_any_thread_count_and_between_runs() {
         "plots/predicted_f1.svg",
         "plots/predicted_f2.svg",
         "plots/sensitivity_f1.svg",
+        "plots/reliability_f1.svg",
+        "plots/workspace.svg",
     ]);
     check("studies/faults/unreachable.toml", &paquad);
     // failing.toml has no [reliability] section: no sensitivity tables.
     check(
         "studies/analytic/failing.toml",
-        &["samples.csv", "samples.parquet", "coefficients.csv", "accuracy.csv", "report.md", "plots/accuracy_y.svg"],
+        &[
+            "samples.csv",
+            "samples.parquet",
+            "coefficients.csv",
+            "accuracy.csv",
+            "report.md",
+            "report.html",
+            "plots/accuracy_y.svg",
+        ],
     );
 }

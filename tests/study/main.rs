@@ -8,6 +8,8 @@ mod cli;
 mod config;
 mod external;
 mod external_interrupt;
+mod figures;
+mod html;
 mod mechanism_file;
 mod plan;
 mod records;

@@ -90,7 +90,7 @@ fn run_prints_a_summary_unless_quiet() {
         "beta ",
         "R_p ",
         "top design variables (by global index): ",
-        &format!("report: {}", out.join("report.md").display()),
+        &format!("report: {}", out.join("report.html").display()),
     ] {
         assert!(stderr.contains(want), "missing {want:?} in:\n{stderr}");
     }

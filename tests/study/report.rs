@@ -121,3 +121,50 @@ fn analyze_with_another_study_file_says_so_in_the_directory() {
     assert!(!dir.join("analysis-settings.toml").exists());
     assert!(!std::fs::read_to_string(dir.join("report.md")).unwrap().contains("Analysis settings"));
 }
+
+#[test]
+fn analyze_out_writes_the_analysis_elsewhere_and_leaves_the_directory_as_it_was() {
+    let dir = fresh("out-src");
+    run("studies/analytic/quadratic.toml", &dir);
+    let before = crate::common::snapshot(&dir);
+    let text = std::fs::read_to_string(root().join("studies/analytic/quadratic.toml")).unwrap();
+    let over = fresh("out-over.toml");
+    std::fs::write(&over, text.replace("orders = [1, 2, 3]", "orders = [1, 2]")).unwrap();
+    let out = fresh("out-dst");
+    paquad(&[
+        "analyze",
+        dir.to_str().unwrap(),
+        "--study",
+        over.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    // DIR: every file as it was (the lock file, empty, is not an output).
+    let lock = |m: std::collections::BTreeMap<String, String>| {
+        m.into_iter().filter(|(k, _)| k != ".paquad.lock").collect::<std::collections::BTreeMap<_, _>>()
+    };
+    assert_eq!(lock(crate::common::snapshot(&dir)), lock(before), "analyze --out changed DIR");
+    // OUT: the analysis with the other settings, the study file the samples were run with.
+    for f in ["report.md", "report.html", "analysis.json", "accuracy.csv", "manifest.json", "analysis-settings.toml"] {
+        assert!(out.join(f).is_file(), "no {f} in OUT");
+    }
+    assert!(!out.join("records").exists(), "records belong to DIR");
+    assert_eq!(std::fs::read_to_string(out.join("study.toml")).unwrap(), text);
+    let acc = std::fs::read_to_string(out.join("accuracy.csv")).unwrap();
+    assert!(acc.lines().any(|l| l.starts_with("y,2,")) && !acc.lines().any(|l| l.starts_with("y,3,")), "{acc}");
+    assert!(std::fs::read_to_string(dir.join("accuracy.csv")).unwrap().lines().any(|l| l.starts_with("y,3,")));
+    // Without --study the same analysis as DIR's own, table for table.
+    let again = fresh("out-again");
+    paquad(&["analyze", dir.to_str().unwrap(), "--out", again.to_str().unwrap(), "--quiet"]);
+    for f in ["accuracy.csv", "coefficients.csv", "sensitivity.csv", "report.md", "plots/accuracy_y.svg"] {
+        assert_eq!(std::fs::read(again.join(f)).unwrap(), std::fs::read(dir.join(f)).unwrap(), "{f}");
+    }
+    // A results directory with records of its own is refused as OUT (exit 2), untouched.
+    let other = fresh("out-other");
+    run("studies/analytic/quadratic.toml", &other);
+    let snap = crate::common::snapshot(&other);
+    let o = crate::common::paquad(&["analyze", dir.to_str().unwrap(), "--out", other.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(lock(crate::common::snapshot(&other)), lock(snap));
+}
