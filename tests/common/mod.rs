@@ -87,6 +87,31 @@ pub fn file_hashes(dir: &Path) -> BTreeMap<String, String> {
     snapshot(dir).into_iter().filter(|(k, _)| !k.ends_with('/')).collect()
 }
 
+/// The bytes of a results directory's file `rel` as the comparisons of runs see them:
+/// `report.html` without its provenance section (it holds the manifest's timings and thread
+/// count), which must be there; any other file as it is.
+pub fn comparable(rel: &str, bytes: Vec<u8>) -> Vec<u8> {
+    if !rel.ends_with("report.html") {
+        return bytes;
+    }
+    let html = String::from_utf8(bytes).expect("report.html is UTF-8");
+    let a = html.find("<!-- provenance -->").expect("report.html marks its provenance");
+    let b = html.find("<!-- /provenance -->").expect("report.html ends its provenance");
+    assert!(a < b && html[a..b].contains("manifest.json"), "report.html: its provenance section");
+    format!("{}{}", &html[..a], &html[b..]).into_bytes()
+}
+
+/// [`file_hashes`] with each file's bytes taken through [`comparable`].
+pub fn output_hashes(dir: &Path) -> BTreeMap<String, String> {
+    file_hashes(dir)
+        .into_keys()
+        .map(|k| {
+            let bytes = comparable(&k, std::fs::read(dir.join(&k)).unwrap());
+            (k, Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
+        })
+        .collect()
+}
+
 /// Copy the directory tree `from` to `to` (created).
 pub fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();

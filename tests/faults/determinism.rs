@@ -8,23 +8,12 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use sha2::{Digest, Sha256};
-
-use crate::common::{cmd, file_hashes, fresh};
+use crate::common::{cmd, fresh, output_hashes};
 
 /// Relative path -> SHA-256 of every file under `dir` but manifest.json and records/;
 /// report.html without its provenance section (which holds the manifest).
 fn outputs(dir: &Path) -> BTreeMap<String, String> {
-    let mut out: BTreeMap<String, String> =
-        file_hashes(dir).into_iter().filter(|(k, _)| k != "manifest.json" && !k.starts_with("records/")).collect();
-    if let Ok(html) = std::fs::read_to_string(dir.join("report.html")) {
-        let (a, b) = (html.find("<!-- provenance -->"), html.find("<!-- /provenance -->"));
-        let (a, b) = (a.expect("report.html marks its provenance"), b.expect("report.html ends its provenance"));
-        assert!(a < b && html[a..b].contains("manifest.json"), "{}: provenance section", dir.display());
-        let rest = format!("{}{}", &html[..a], &html[b..]);
-        out.insert("report.html".into(), Sha256::digest(rest.as_bytes()).iter().map(|b| format!("{b:02x}")).collect());
-    }
-    out
+    output_hashes(dir).into_iter().filter(|(k, _)| k != "manifest.json" && !k.starts_with("records/")).collect()
 }
 
 fn check(study: &str, must_have: &[&str]) {

@@ -50,7 +50,7 @@ fn tables(dir: &Path) -> BTreeMap<String, String> {
             if p.is_dir() {
                 walk(base, &p, out);
             } else if rel != "manifest.json" && !rel.starts_with("records/manifest-") && !is_scratch(&p) {
-                let mut bytes = std::fs::read(&p).unwrap();
+                let mut bytes = crate::common::comparable(&rel, std::fs::read(&p).unwrap());
                 if rel.ends_with(".jsonl") {
                     let text = String::from_utf8(bytes).unwrap();
                     let mut lines: Vec<&str> = text.lines().collect();
