@@ -449,7 +449,7 @@ fn figures(dir: &Path) -> Result<Vec<crate::io::html::Figure>, String> {
 /// The manifest's provenance as markdown tables: versions, hashes, seed, counts, sets, timings.
 pub fn provenance(m: &super::results::Manifest) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "| | |\n|---|---|");
+    let _ = writeln!(s, "| what | value |\n|---|---|");
     for (k, v) in [
         ("paquad version", m.paquad_version.clone()),
         ("study", m.study.clone()),

@@ -168,3 +168,26 @@ fn analyze_out_writes_the_analysis_elsewhere_and_leaves_the_directory_as_it_was(
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(lock(crate::common::snapshot(&other)), lock(snap));
 }
+
+#[test]
+fn analyze_out_combines_shards_without_writing_into_their_directory() {
+    let dir = fresh("out-shards");
+    for k in ["0/2", "1/2"] {
+        paquad(&["run", "studies/analytic/quadratic.toml", "--out", dir.to_str().unwrap(), "--shard", k, "--quiet"]);
+    }
+    let before = crate::common::snapshot(&dir);
+    let out = fresh("out-shards-dst");
+    paquad(&["analyze", dir.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+    let lock = |m: std::collections::BTreeMap<String, String>| {
+        m.into_iter().filter(|(k, _)| k != ".paquad.lock").collect::<std::collections::BTreeMap<_, _>>()
+    };
+    assert_eq!(lock(crate::common::snapshot(&dir)), lock(before), "analyze --out wrote into the shards' directory");
+    assert!(!dir.join("study.toml").exists() && !dir.join("report.md").exists());
+    // The same tables as a single run of the study.
+    let single = fresh("out-shards-single");
+    run("studies/analytic/quadratic.toml", &single);
+    for f in ["accuracy.csv", "coefficients.csv", "sensitivity.csv", "report.md", "study.toml"] {
+        assert_eq!(std::fs::read(out.join(f)).unwrap(), std::fs::read(single.join(f)).unwrap(), "{f}");
+    }
+    assert!(out.join("report.html").is_file());
+}
