@@ -106,8 +106,8 @@ pub mod style {
     pub const TRAINING: RGBColor = SKY_BLUE;
     /// Validation points.
     pub const VALIDATION: RGBColor = VERMILLION;
-    /// Accepted levels and limits (thresholds, f_allow).
-    pub const LIMIT: RGBColor = VERMILLION;
+    /// Accepted levels and limits (thresholds, f_allow), dashed.
+    pub const LIMIT: RGBColor = BLACK;
 }
 
 use style::{AXIS, FONT, LEGEND, PANEL_TITLE, TICK, TITLE};
@@ -207,21 +207,31 @@ pub struct MetricPanel {
     pub threshold: Option<(f64, Accept)>,
     /// Value per order.
     pub values: Vec<Option<f64>>,
+    /// Published values per order to set beside ours (the paper's Table 4), or empty.
+    pub reference: Vec<Option<f64>>,
 }
 
 /// Accuracy by order of one response: one panel per metric (as many as given, in a grid), the
 /// orders that were run on the x axis, each panel's accepted level as a dashed line, a log
 /// axis where a panel's values span more than a decade. The legend sits below the panels.
-pub fn accuracy_by_order(path: &Path, response: &str, orders: &[u8], panels: &[MetricPanel]) -> Result<(), String> {
+/// `reference` names the panels' published values in the legend.
+pub fn accuracy_by_order(
+    path: &Path,
+    response: &str,
+    orders: &[u8],
+    panels: &[MetricPanel],
+    reference: &str,
+) -> Result<(), String> {
     register_fonts();
     let cols = (panels.len() as f64).sqrt().ceil().max(1.0) as usize;
     let rows = panels.len().div_ceil(cols).max(1);
     let (pw, ph) = (380u32, 300u32);
     let width = pw * cols as u32;
-    let legend = vec![
-        (Mark::LineDot(style::OURS), "on the validation set".to_string()),
-        (Mark::Dashed(style::LIMIT), "accepted level (paper's Table 4)".to_string()),
-    ];
+    let mut legend = vec![(Mark::LineDot(style::OURS), "this study, on the validation set".to_string())];
+    if panels.iter().any(|p| p.reference.iter().any(|v| v.is_some())) {
+        legend.push((Mark::LineDot(style::PAPER), reference.to_string()));
+    }
+    legend.push((Mark::Dashed(style::LIMIT), "accepted level (paper's Table 4)".to_string()));
     let lh = legend_height(width, &legend);
     let height = 40 + ph * rows as u32 + lh;
     let mut svg = String::new();
@@ -245,7 +255,8 @@ fn accuracy_panel<DB: DrawingBackend>(
     panel: &MetricPanel,
 ) -> Result<(), String> {
     let k = orders.len().max(1) as i32;
-    let mut vals: Vec<f64> = panel.values.iter().flatten().copied().filter(|v| v.is_finite()).collect();
+    let mut vals: Vec<f64> =
+        panel.values.iter().chain(&panel.reference).flatten().copied().filter(|v| v.is_finite()).collect();
     if let Some((t, _)) = panel.threshold {
         vals.push(t);
     }
@@ -257,14 +268,16 @@ fn accuracy_panel<DB: DrawingBackend>(
         Some((t, Accept::Below)) => format!("{} (accepted < {t})", panel.name),
         None => panel.name.clone(),
     };
-    let pts: Vec<(SegmentValue<i32>, f64)> = panel
-        .values
-        .iter()
-        .enumerate()
-        .filter_map(|(i, v)| {
-            v.filter(|v| v.is_finite() && (!log || *v > 0.0)).map(|v| (SegmentValue::CenterOf(i as i32), v))
-        })
-        .collect();
+    let points = |values: &[Option<f64>]| -> Vec<(SegmentValue<i32>, f64)> {
+        values
+            .iter()
+            .enumerate()
+            .filter_map(|(i, v)| {
+                v.filter(|v| v.is_finite() && (!log || *v > 0.0)).map(|v| (SegmentValue::CenterOf(i as i32), v))
+            })
+            .collect()
+    };
+    let series = [(points(&panel.reference), style::PAPER), (points(&panel.values), style::OURS)];
     let labels: Vec<String> = orders.iter().map(|o| o.to_string()).collect();
     let xfmt = move |v: &SegmentValue<i32>| match v {
         SegmentValue::CenterOf(i) => labels.get(*i as usize).cloned().unwrap_or_default(),
@@ -297,8 +310,10 @@ fn accuracy_panel<DB: DrawingBackend>(
                     ))
                     .map_err(err)?;
             }
-            chart.draw_series(LineSeries::new(pts.clone(), style::OURS.stroke_width(2))).map_err(err)?;
-            chart.draw_series(pts.iter().map(|p| Circle::new(p.clone(), 4, style::OURS.filled()))).map_err(err)?;
+            for (pts, color) in &series {
+                chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2))).map_err(err)?;
+                chart.draw_series(pts.iter().map(|p| Circle::new(p.clone(), 4, color.filled()))).map_err(err)?;
+            }
         }};
     }
     if log {

@@ -216,21 +216,29 @@ fn with_unit(cfg: &StudyConfig, name: &str) -> String {
     }
 }
 
-/// The metrics drawn by order, with Table 4's accepted levels: one panel each.
-pub fn accuracy_panels(fits: &[&FitSummary]) -> Vec<MetricPanel> {
+/// The metrics drawn by order, with Table 4's accepted levels, and the paper's values where
+/// `paper` is the study's reference (its row of `Reference::accuracy`): one panel each.
+pub fn accuracy_panels(fits: &[&FitSummary], paper: Option<&Reference>) -> Vec<MetricPanel> {
     let th = Thresholds::default();
-    let metrics: [(&str, Option<(f64, Accept)>, fn(&Accuracy) -> f64); 4] = [
-        ("RS", Some((th.rs_min, Accept::Above)), |a| a.rs),
-        ("RAAE", Some((th.raae_max, Accept::Below)), |a| a.raae),
-        ("RMAE", Some((th.rmae_max, Accept::Below)), |a| a.rmae),
-        ("RMSE", Some((th.rmse_max, Accept::Below)), |a| a.rmse),
+    type Metric = (&'static str, Option<(f64, Accept)>, fn(&Accuracy) -> f64, Option<usize>);
+    let metrics: [Metric; 4] = [
+        ("RS", Some((th.rs_min, Accept::Above)), |a| a.rs, Some(0)),
+        ("RAAE", Some((th.raae_max, Accept::Below)), |a| a.raae, Some(1)),
+        ("RMAE", Some((th.rmae_max, Accept::Below)), |a| a.rmae, Some(2)),
+        ("RMSE", Some((th.rmse_max, Accept::Below)), |a| a.rmse, Some(3)),
     ];
     metrics
         .iter()
-        .map(|(name, threshold, get)| MetricPanel {
+        .map(|(name, threshold, get, row)| MetricPanel {
             name: name.to_string(),
             threshold: *threshold,
             values: fits.iter().map(|f| f.accuracy.as_ref().map(get)).collect(),
+            reference: match (paper, row) {
+                (Some(p), Some(r)) => {
+                    fits.iter().map(|f| p.accuracy[*r].get((f.order as usize).wrapping_sub(1)).copied()).collect()
+                }
+                _ => Vec::new(),
+            },
         })
         .collect()
 }
@@ -268,7 +276,14 @@ pub fn write_plots(
         let fits: Vec<&FitSummary> = a.fits.iter().filter(|f| &f.response == resp).collect();
         let orders: Vec<u8> = fits.iter().map(|f| f.order).collect();
         let name = file_name(resp);
-        accuracy_by_order(&dir.join(format!("accuracy_{name}.svg")), resp, &orders, &accuracy_panels(&fits))?;
+        let paper = reference_for(cfg).filter(|r| r.response == resp);
+        accuracy_by_order(
+            &dir.join(format!("accuracy_{name}.svg")),
+            resp,
+            &orders,
+            &accuracy_panels(&fits, paper.as_ref()),
+            "paper (Table 4)",
+        )?;
         let Some(o) = sel else { continue };
         let Some(k) = a.fits.iter().position(|f| &f.response == resp && f.order == *o) else { continue };
         let f = &a.fits[k];

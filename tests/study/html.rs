@@ -124,6 +124,8 @@ fn the_paper_report_loads_in_headless_chromium_without_errors() {
     assert!(html.contains("Paper: first natural frequency at pose I.") && html.contains("<th>paper</th>"));
     let fig9 = std::fs::read_to_string(out.join("plots/sensitivity_f1.svg")).unwrap();
     assert!(fig9.contains("paper (Table 5"), "the paper's bars beside ours");
+    let acc = |r: &str| std::fs::read_to_string(out.join(format!("plots/accuracy_{r}.svg"))).unwrap();
+    assert!(acc("f1").contains("paper (Table 4)") && !acc("f2").contains("paper (Table 4)"), "Table 4 is of f1");
     let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root().join("target"));
     let shot = target.join("test-artifacts/report-top.png");
     let _ = std::fs::remove_file(&shot);
