@@ -388,7 +388,10 @@ pub fn predicted_vs_actual(
             .map_err(err)?;
         chart
             .draw_series(
-                validation.iter().filter(finite).map(|&p| TriangleMarker::new(p, 5, style::VALIDATION.filled())),
+                validation
+                    .iter()
+                    .filter(finite)
+                    .map(|&p| TriangleMarker::new(p, 4, style::VALIDATION.mix(0.85).filled())),
             )
             .map_err(err)?;
         let (x0, y0) = chart.backend_coord(&(lo, hi));
@@ -811,4 +814,54 @@ pub(crate) fn draw_heat_map<DB: DrawingBackend>(
         root.present().map_err(err)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tick_labels_are_short_and_log_axes_label_1_2_5_only() {
+        assert_eq!(log_label(0.05, true), "0.05");
+        assert_eq!(log_label(1.0, true), "1");
+        assert_eq!(log_label(0.2, true), "0.2");
+        assert_eq!(log_label(2e-5, true), "2e-5");
+        assert_eq!(log_label(0.3, true), "");
+        assert_eq!(log_label(0.15000000000000002, false), "0.15");
+        assert_eq!(log_label(47.5, false), "47.5");
+        assert_eq!(unit_of("f1 (Hz)"), "Hz");
+    }
+
+    #[test]
+    fn every_figure_writes_one_svg_document() {
+        let dir = std::env::temp_dir().join(format!("paquad-plots-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let panel = |name: &str, values: Vec<Option<f64>>| MetricPanel {
+            name: name.into(),
+            threshold: Some((0.2, Accept::Below)),
+            values,
+            reference: vec![Some(0.01), None],
+        };
+        accuracy_by_order(&dir.join("a.svg"), "y", &[1, 3], &[panel("E", vec![Some(0.5), Some(1e-4)])], "ref").unwrap();
+        let bars = vec![("a".to_string(), 1.0, Some(0.5)), ("b".to_string(), 0.0, None), ("c".to_string(), 1e-9, None)];
+        sensitivity_panels(
+            &dir.join("s.svg"),
+            "t",
+            "ours",
+            "paper",
+            &[SensitivityPanel { title: "p".into(), axis: "x".into(), bars }],
+        )
+        .unwrap();
+        reliability_histogram(&dir.join("r.svg"), "t", "y (m)", &[1.0, 2.0, 2.5], 1.5, Some((2.0, 0.5)), &[]).unwrap();
+        predicted_vs_actual(&dir.join("p.svg"), "t", "y", "note", &[(1.0, 1.1)], &[]).unwrap();
+        for f in ["a.svg", "s.svg", "r.svg", "p.svg"] {
+            let text = std::fs::read_to_string(dir.join(f)).unwrap();
+            assert!(text.starts_with("<svg") && text.trim_end().ends_with("</svg>"), "{f}");
+        }
+        let a = std::fs::read_to_string(dir.join("a.svg")).unwrap();
+        // Orders 1 and 3 are the two categories: no 2 on the axis.
+        let texts: Vec<&str> = a.lines().collect();
+        assert!(texts.contains(&"1") && texts.contains(&"3") && !texts.contains(&"2"), "{a}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
