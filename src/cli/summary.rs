@@ -64,7 +64,7 @@ pub fn render(a: &Analysis, dir: &Path) -> String {
         let _ = writeln!(s, "  note: {n}");
     }
     s.push_str(&warnings(a));
-    let _ = writeln!(s, "  report: {}", dir.join("report.md").display());
+    let _ = writeln!(s, "  report: {} (open in a browser; text: report.md)", dir.join("report.html").display());
     s
 }
 
