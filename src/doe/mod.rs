@@ -17,6 +17,7 @@ pub mod metrics;
 pub mod rank;
 pub mod reliability;
 pub mod sampling;
+pub mod series;
 pub mod space;
 pub mod surrogate;
 

@@ -10,6 +10,7 @@ pub mod builder;
 pub mod calibrate;
 pub mod diagnostics;
 pub mod file;
+pub mod modes;
 pub mod paper;
 pub mod params;
 pub mod translation;

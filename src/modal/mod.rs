@@ -27,6 +27,7 @@
 pub mod dense;
 pub mod lanczos;
 pub mod ldl;
+pub mod mac;
 pub mod reduce;
 
 use faer::sparse::SparseColMat;

@@ -30,6 +30,9 @@ use serde::Deserialize;
 pub mod command;
 pub mod expression;
 pub mod paquad;
+pub mod tracking;
+
+pub use tracking::{Evaluated, Modes, TrackingPlan};
 
 /// Why one evaluation of a model failed. The message is recorded with the failed sample in the
 /// results directory; the study goes on with the other samples.
@@ -68,6 +71,20 @@ pub trait Model: Send + Sync {
     /// them by the index); by default [`Model::evaluate`].
     fn evaluate_sample(&self, _index: usize, x: &[f64]) -> Result<Vec<f64>, EvalError> {
         self.evaluate(x)
+    }
+    /// The lowest modes at `x`, one [`Modes`] per configuration of the model (the PaQuad's
+    /// poses): frequencies and mode shapes in coordinates that are the same for every design,
+    /// and with `reference` also the mass matrix of those coordinates and each mode's family,
+    /// if the model knows them. What mode tracking ([`tracking`]) pairs. By default a model
+    /// gives no mode shapes (an error).
+    fn modes(&self, _x: &[f64], _reference: bool) -> Result<Vec<Modes>, EvalError> {
+        Err(EvalError::Model("this model gives no mode shapes".into()))
+    }
+    /// Evaluate design point `index` with what the study records beside the responses (the
+    /// tracked assignment and its MAC of a [`tracking::TrackedModel`]); by default
+    /// [`Model::evaluate_sample`] alone.
+    fn evaluate_recorded(&self, index: usize, x: &[f64]) -> Result<Evaluated, EvalError> {
+        Ok(Evaluated { y: self.evaluate_sample(index, x)?, tracking: None })
     }
 }
 
@@ -188,6 +205,13 @@ pub trait ModelSetup: std::fmt::Debug + Send + Sync {
     fn describe(&self) -> Vec<(String, String)> {
         Vec::new()
     }
+    /// The mode-tracking plan of a study varying these parameters (names and nominal values)
+    /// when its responses follow modes ([`tracking`]): the reference design's modes, clusters
+    /// and families and what each response follows. None for a model without tracked
+    /// responses (the default).
+    fn tracking(&self, _parameters: &[(String, f64)]) -> Result<Option<TrackingPlan>, ModelConfigError> {
+        Ok(None)
+    }
 }
 
 /// A file a model reads besides the study file.
@@ -280,6 +304,11 @@ pub trait ModelKind: Sync {
     fn name(&self) -> &'static str;
     /// Parse the `[model]` table of a study file's text (use [`model_table`]).
     fn parse(&self, study_text: &str, ctx: &ModelContext) -> Result<Box<dyn ModelSetup>, ModelConfigError>;
+    /// True when the kind's models give mode shapes ([`Model::modes`]), so that a study can
+    /// track modes (`[model.tracking]`); false by default.
+    fn gives_modes(&self) -> bool {
+        false
+    }
 }
 
 /// The model kinds a study file can name.

@@ -16,6 +16,7 @@ use serde::Deserialize;
 use crate::mechanism::file::{Design, Mechanism};
 use crate::mechanism::params::TABLE3;
 
+use super::tracking::{ModalResponse, Modes, RawTracking, TrackedModel, TrackingPlan, TrackingSpec};
 use super::{
     BuildContext, EvalError, KnownParameters, Model, ModelConfigError, ModelContext, ModelInput, ModelKind, ModelSetup,
     ParameterInfo, Reference,
@@ -72,17 +73,26 @@ pub struct PaquadModel {
     /// construction ([`crate::mechanism::warm_start`]); `None` if the nominal design cannot be
     /// evaluated there (the samples then start from the solver's default vector).
     warm: Vec<Option<crate::modal::WarmStart>>,
+    /// Modes computed per pose (at least the highest frequency reported).
+    n_modes: usize,
 }
 
 impl PaquadModel {
     /// A model for this configuration; computes the per-study start of the eigen-solver at
     /// every pose from the nominal design (one eigen-solve per pose).
     pub fn new(config: PaquadConfig) -> Self {
+        let n_modes = config.frequencies.iter().copied().max().unwrap_or(1);
+        Self::with_modes(config, n_modes)
+    }
+
+    /// [`PaquadModel::new`] computing `n_modes` modes per pose (at least the highest frequency
+    /// reported): what mode tracking asks for ([`Model::modes`]).
+    pub fn with_modes(config: PaquadConfig, n_modes: usize) -> Self {
+        let n_modes = n_modes.max(config.frequencies.iter().copied().max().unwrap_or(1));
         let mut nominal = config.mechanism.clone();
         nominal.design = Design::from_array(config.base);
-        let n_modes = config.frequencies.iter().copied().max().unwrap_or(1);
         let warm = config.poses.iter().map(|&p| crate::mechanism::warm_start(&nominal, p, n_modes).ok()).collect();
-        PaquadModel { config, warm }
+        PaquadModel { config, warm, n_modes }
     }
 
     /// The configuration.
@@ -115,7 +125,7 @@ impl Model for PaquadModel {
         let full = self.config.full_parameters(x)?;
         let mut mech = self.config.mechanism.clone();
         mech.design = Design::from_array(full);
-        let n_modes = self.config.frequencies.iter().copied().max().unwrap_or(1);
+        let n_modes = self.n_modes;
         let mut out = Vec::with_capacity(self.config.poses.len() * self.config.frequencies.len());
         let opts =
             crate::mechanism::EvalOptions { n_modes, want_shapes: false, method: crate::modal::Method::ShiftInvert };
@@ -125,6 +135,26 @@ impl Model for PaquadModel {
             for &f in &self.config.frequencies {
                 out.push(ev.frequencies_hz[f - 1]);
             }
+        }
+        Ok(out)
+    }
+
+    /// The lowest modes at every pose in reduced coordinates ([`crate::mechanism::modes`]):
+    /// M_r-orthonormal eigenvectors; for a reference also M_r and each mode's family.
+    fn modes(&self, x: &[f64], reference: bool) -> Result<Vec<Modes>, EvalError> {
+        let full = self.config.full_parameters(x)?;
+        let mut mech = self.config.mechanism.clone();
+        mech.design = Design::from_array(full);
+        let mut out = Vec::with_capacity(self.config.poses.len());
+        for (pose, warm) in self.config.poses.iter().zip(&self.warm) {
+            let m = crate::mechanism::modes::reduced_modes(&mech, *pose, self.n_modes, warm.as_ref(), reference)
+                .map_err(|e| EvalError::Model(e.to_string()))?;
+            out.push(Modes {
+                frequencies_hz: m.frequencies_hz,
+                vectors: m.vectors,
+                mass: m.mass,
+                families: m.families.map(|v| v.iter().map(|f| f.name().to_string()).collect()),
+            });
         }
         Ok(out)
     }
@@ -181,6 +211,8 @@ struct RawPaquadModel {
     responses: Option<toml::Value>,
     /// The mechanism file, relative to the study file (default: the embedded one).
     mechanism: Option<String>,
+    /// `[model.tracking]`: settings of the responses that follow modes.
+    tracking: Option<RawTracking>,
 }
 
 /// A validated PaQuad `[model]` table: the poses and frequencies, on a mechanism file (the
@@ -195,6 +227,10 @@ pub struct PaquadSetup {
     pub mechanism: Mechanism,
     /// The mechanism file read, if the study names one (None: the embedded file).
     pub mechanism_file: Option<ModelInput>,
+    /// The responses as named (`f1`, `mode2`, `cluster1_mean`, `lateral1`, ...), per pose.
+    pub modal: Vec<(String, ModalResponse)>,
+    /// The tracking settings, when a response follows a mode or `[model.tracking]` is given.
+    pub tracking: Option<TrackingSpec>,
 }
 
 fn parse_poses(raw: Option<Vec<Vec<f64>>>) -> Result<Vec<Pose>, ModelConfigError> {
@@ -218,7 +254,7 @@ fn parse_poses(raw: Option<Vec<Vec<f64>>>) -> Result<Vec<Pose>, ModelConfigError
     Ok(poses)
 }
 
-fn parse_frequencies(raw: Option<&toml::Value>) -> Result<Vec<usize>, ModelConfigError> {
+fn parse_frequencies(raw: Option<&toml::Value>) -> Result<Vec<(String, ModalResponse)>, ModelConfigError> {
     let list = match raw {
         None => vec!["f1".to_string()],
         Some(toml::Value::Array(a)) => {
@@ -243,24 +279,28 @@ fn parse_frequencies(raw: Option<&toml::Value>) -> Result<Vec<usize>, ModelConfi
             ))
         }
     };
-    let mut frequencies = Vec::new();
+    let mut out: Vec<(String, ModalResponse)> = Vec::new();
     for s in &list {
-        let k = s.strip_prefix('f').and_then(|n| n.parse::<usize>().ok()).filter(|&k| (1..=256).contains(&k));
-        match k {
-            Some(k) if !frequencies.contains(&k) => frequencies.push(k),
-            Some(_) => return Err(ModelConfigError::model("responses", format!("duplicate response {s:?}"))),
+        match ModalResponse::parse(s) {
+            Some(_) if out.iter().any(|(n, _)| n == s) => {
+                return Err(ModelConfigError::model("responses", format!("duplicate response {s:?}")))
+            }
+            Some(r) => out.push((s.clone(), r)),
             None => {
                 return Err(ModelConfigError::model(
                     "responses",
-                    format!("unknown response {s:?} (expected f1, f2, ...)"),
+                    format!(
+                        "unknown response {s:?} (expected f1, f2, ... (sorted) or the tracked mode1, cluster1_mean, \
+                         cluster1_spread, lateral1, torsion1, vertical1, spin1, other1, ...)"
+                    ),
                 ))
             }
         }
     }
-    if frequencies.is_empty() {
+    if out.is_empty() {
         return Err(ModelConfigError::model("responses", "needs at least one response"));
     }
-    Ok(frequencies)
+    Ok(out)
 }
 
 impl ModelKind for PaquadKind {
@@ -268,10 +308,23 @@ impl ModelKind for PaquadKind {
         "paquad"
     }
 
+    fn gives_modes(&self) -> bool {
+        true
+    }
+
     fn parse(&self, study_text: &str, ctx: &ModelContext) -> Result<Box<dyn ModelSetup>, ModelConfigError> {
         let raw: RawPaquadModel = super::model_table(study_text)?;
         let poses = parse_poses(raw.poses)?;
-        let frequencies = parse_frequencies(raw.responses.as_ref())?;
+        let modal = parse_frequencies(raw.responses.as_ref())?;
+        let kinds: Vec<ModalResponse> = modal.iter().map(|(_, r)| r.clone()).collect();
+        let tracking = TrackingSpec::from_raw(raw.tracking, &kinds)?;
+        let frequencies: Vec<usize> = kinds
+            .iter()
+            .filter_map(|r| match r {
+                ModalResponse::Sorted(k) => Some(*k),
+                _ => None,
+            })
+            .collect();
         let (mechanism, mechanism_file) = match &raw.mechanism {
             None => (Mechanism::default(), None),
             Some(given) => {
@@ -284,7 +337,7 @@ impl ModelKind for PaquadKind {
                 (mech, Some(input))
             }
         };
-        Ok(Box::new(PaquadSetup { poses, frequencies, mechanism, mechanism_file }))
+        Ok(Box::new(PaquadSetup { poses, frequencies, mechanism, mechanism_file, modal, tracking }))
     }
 }
 
@@ -315,13 +368,37 @@ impl PaquadSetup {
     }
 }
 
+impl PaquadSetup {
+    /// The response names with their pose (0-based) and what each asks for: `name` with one
+    /// pose, `name@p` (p from 1) with several.
+    fn named(&self) -> Vec<(String, usize, ModalResponse)> {
+        let mut out = Vec::new();
+        for p in 0..self.poses.len() {
+            for (n, r) in &self.modal {
+                let name = if self.poses.len() == 1 { n.clone() } else { format!("{n}@{}", p + 1) };
+                out.push((name, p, r.clone()));
+            }
+        }
+        out
+    }
+
+    /// The tracked model of this setup (its reference: the study's nominal design).
+    fn tracked(&self, config: PaquadConfig, parameters: &[(String, f64)]) -> Result<TrackedModel, ModelConfigError> {
+        let spec = self.tracking.clone().expect("a tracked setup");
+        let reference: Vec<f64> = parameters.iter().map(|(_, v)| *v).collect();
+        let inner = PaquadModel::with_modes(config, spec.modes);
+        TrackedModel::new(Box::new(inner), spec, self.named(), &reference)
+            .map_err(|e| ModelConfigError::model("responses", e))
+    }
+}
+
 impl ModelSetup for PaquadSetup {
     fn kind(&self) -> &'static str {
         "paquad"
     }
 
     fn response_names(&self) -> Vec<String> {
-        response_names(self.poses.len(), &self.frequencies)
+        self.named().into_iter().map(|(n, _, _)| n).collect()
     }
 
     fn known_parameters(&self) -> Option<KnownParameters> {
@@ -373,13 +450,31 @@ impl ModelSetup for PaquadSetup {
     }
 
     fn build(&self, parameters: &[(String, f64)], _ctx: &BuildContext) -> Result<Box<dyn Model>, ModelConfigError> {
-        Ok(Box::new(PaquadModel::new(PaquadConfig {
+        let config = PaquadConfig {
             poses: self.poses.clone(),
             frequencies: self.frequencies.clone(),
             varied: Self::indices(parameters)?,
             base: self.mechanism.design.to_array(),
             mechanism: self.mechanism.clone(),
-        })))
+        };
+        match &self.tracking {
+            None => Ok(Box::new(PaquadModel::new(config))),
+            Some(_) => Ok(Box::new(self.tracked(config, parameters)?)),
+        }
+    }
+
+    fn tracking(&self, parameters: &[(String, f64)]) -> Result<Option<TrackingPlan>, ModelConfigError> {
+        if self.tracking.is_none() {
+            return Ok(None);
+        }
+        let config = PaquadConfig {
+            poses: self.poses.clone(),
+            frequencies: self.frequencies.clone(),
+            varied: Self::indices(parameters)?,
+            base: self.mechanism.design.to_array(),
+            mechanism: self.mechanism.clone(),
+        };
+        Ok(Some(self.tracked(config, parameters)?.plan().clone()))
     }
 
     /// The paper's Tables 4 and 5 apply to a study at pose I alone, varying the 20 Table 3
@@ -411,6 +506,17 @@ impl ModelSetup for PaquadSetup {
             ("poses (z m, alpha beta gamma rad)".into(), poses.join(", ")),
             ("responses (Hz)".into(), self.response_names().join(", ")),
         ]
+        .into_iter()
+        .chain(self.tracking.iter().map(|t| {
+            (
+                "mode tracking".into(),
+                format!(
+                    "{} modes per pose paired with the nominal design's by the mass-weighted MAC; clusters within a relative gap of {}; samples flagged below MAC {}",
+                    t.modes, t.cluster_gap, t.min_mac
+                ),
+            )
+        }))
+        .collect()
     }
 }
 

@@ -153,6 +153,10 @@ pub struct Analysis {
     /// the study file as run (`paquad analyze --study FILE`): the file as given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settings_from: Option<String>,
+    /// Mode tracking: swaps of the sorted responses, flagged samples, the series system
+    /// ([`super::tracking`]); absent for a study whose model tracks no modes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracking: Option<super::tracking::TrackingSummary>,
 }
 
 /// Things the tables and plots need beyond the summary.
@@ -294,6 +298,8 @@ pub fn analyze(
         }
     }
 
+    let tracking = super::tracking::summarize(cfg, space, records, &fits, &surfaces, &selected, &mut notes)?;
+
     Ok((
         Analysis {
             study: cfg.name.clone(),
@@ -304,6 +310,7 @@ pub fn analyze(
             notes,
             sensitivity,
             settings_from: None,
+            tracking,
         },
         AnalysisDetail { surfaces, validation, fit_seconds, sensitivity_seconds: t1.elapsed().as_secs_f64() },
     ))

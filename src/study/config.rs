@@ -530,6 +530,13 @@ fn validate_model(loc: &Locator, text: &str, raw: &toml::Table) -> Result<Box<dy
     };
     let kind = models::kind(name)
         .ok_or_else(|| loc.err("model", "kind", format!("must be one of {}, got {name:?}", kinds.join(", "))))?;
+    if raw.contains_key("tracking") && !kind.gives_modes() {
+        return Err(loc.err(
+            "model.tracking",
+            "",
+            format!("the {name} model gives no mode shapes, so it cannot track modes (kind = \"paquad\" can)"),
+        ));
+    }
     kind.parse(text, &models::ModelContext::for_study(loc.path)).map_err(|e| loc.model_err(e))
 }
 

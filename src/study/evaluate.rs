@@ -61,7 +61,17 @@ pub struct EvalSummary {
 
 /// Evaluate design point `index` at `x`, turning a panic of the model into a failed sample.
 pub fn evaluate_point(model: &dyn Model, index: usize, x: &[f64]) -> Result<Vec<f64>, EvalError> {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| model.evaluate_sample(index, x))) {
+    evaluate_point_recorded(model, index, x).map(|e| e.y)
+}
+
+/// [`evaluate_point`] with what the model records beside the responses (a tracked model's
+/// assignment, [`Model::evaluate_recorded`]).
+pub fn evaluate_point_recorded(
+    model: &dyn Model,
+    index: usize,
+    x: &[f64],
+) -> Result<crate::models::Evaluated, EvalError> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| model.evaluate_recorded(index, x))) {
         Ok(r) => r,
         Err(p) => {
             let msg = p
@@ -98,16 +108,22 @@ pub fn evaluate(
                 return Err(EvaluateError::Interrupted { done: done.load(Ordering::Relaxed) });
             }
             let (set, x) = design.point(i).ok_or(EvaluateError::BadIndex(i))?;
-            let result = evaluate_point(model, i, x);
+            let result = evaluate_point_recorded(model, i, x);
             if result.is_err() && stop.load(Ordering::Relaxed) {
                 // A sample that fails while the run is being stopped (an external command
                 // killed by the interruption) is not recorded: a resume evaluates it again.
                 return Err(EvaluateError::Interrupted { done: done.load(Ordering::Relaxed) });
             }
             let rec = match result {
-                Ok(y) => {
-                    Record { index: i, set: set.spec.name.clone(), x: x.to_vec(), status: Status::Ok, y, error: None }
-                }
+                Ok(e) => Record {
+                    index: i,
+                    set: set.spec.name.clone(),
+                    x: x.to_vec(),
+                    status: Status::Ok,
+                    y: e.y,
+                    error: None,
+                    tracking: e.tracking,
+                },
                 Err(e) => {
                     failed.fetch_add(1, Ordering::Relaxed);
                     Record {
@@ -117,6 +133,7 @@ pub fn evaluate(
                         status: Status::Failed,
                         y: vec![],
                         error: Some(e.to_string()),
+                        tracking: None,
                     }
                 }
             };

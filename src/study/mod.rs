@@ -13,3 +13,4 @@ pub mod plan;
 pub mod records;
 pub mod report;
 pub mod results;
+pub mod tracking;

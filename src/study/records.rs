@@ -44,6 +44,10 @@ pub struct Record {
     pub y: Vec<f64>,
     /// Error message when failed.
     pub error: Option<String>,
+    /// The tracked assignment of a study whose responses follow modes (absent otherwise, and
+    /// then not written, so the records of other studies are unchanged).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracking: Option<crate::models::tracking::TrackRecord>,
 }
 
 /// Path of shard `k` of `n`'s records file inside a results directory.
@@ -220,6 +224,7 @@ mod tests {
             status: if i % 3 == 2 { Status::Failed } else { Status::Ok },
             y: if i % 3 == 2 { vec![] } else { vec![1.0 / (i as f64 + 1.0)] },
             error: if i % 3 == 2 { Some("boom \"quoted\"".into()) } else { None },
+            tracking: None,
         }
     }
 

@@ -198,6 +198,7 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         }
         let _ = writeln!(s, "\nExported design variables ({}): {}\n", sen.ranking, sen.exported.join(", "));
     }
+    s.push_str(&super::tracking::report_section(a));
     s
 }
 

@@ -363,6 +363,8 @@ const OUTPUTS: &[&str] = &[
     "analysis.json",
     "report.md",
     "compare.csv",
+    "tracking.csv",
+    "series_reliability.csv",
     SETTINGS_FILE,
 ];
 
@@ -815,6 +817,7 @@ pub(crate) fn write_outputs(
     for (k, name) in cfg.responses.iter().enumerate() {
         t = t.opt_f64(name, recs.iter().map(|r| if r.status == Status::Ok { Some(r.y[k]) } else { None }).collect());
     }
+    t = super::tracking::with_mac_columns(t, analysis, recs);
     t = t
         .str(
             "status",
@@ -880,6 +883,7 @@ pub(crate) fn write_outputs(
         .map_err(tw)?;
 
     write_sensitivity(cfg, analysis, dir)?;
+    super::tracking::write_tables(analysis, dir).map_err(StudyError::Output)?;
 
     // analysis.json, report, plots
     let mut json = serde_json::to_string_pretty(analysis).map_err(|e| StudyError::Output(e.to_string()))?;

@@ -7,5 +7,6 @@ mod common;
 mod metrics;
 mod reliability;
 mod sampling;
+mod series;
 mod space;
 mod surrogate;

@@ -8,5 +8,6 @@ mod common;
 mod analytic;
 mod cli;
 mod joints;
+mod mac;
 mod properties;
 mod reference;

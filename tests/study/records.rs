@@ -20,6 +20,7 @@ fn record() -> impl Strategy<Value = Record> {
             status: if ok { Status::Ok } else { Status::Failed },
             y: if ok { y } else { vec![] },
             error: if ok { None } else { Some(msg) },
+            tracking: None,
         })
 }
 
