@@ -543,3 +543,44 @@ impl Model for TrackedModel {
         self.inner.modes(x, reference)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_parse() {
+        use ModalResponse::*;
+        assert_eq!(ModalResponse::parse("f12"), Some(Sorted(12)));
+        assert_eq!(ModalResponse::parse("mode3"), Some(Mode(3)));
+        assert_eq!(ModalResponse::parse("cluster2_mean"), Some(ClusterMean(2)));
+        assert_eq!(ModalResponse::parse("cluster1_spread"), Some(ClusterSpread(1)));
+        assert_eq!(ModalResponse::parse("lateral2"), Some(Family("lateral".into(), 2)));
+        for bad in ["f0", "f01", "mode", "cluster1", "cluster_mean", "lateral", "x1", "f1a", "mode257"] {
+            assert_eq!(ModalResponse::parse(bad), None, "{bad}");
+        }
+        assert!(!Sorted(1).is_tracked() && Mode(1).is_tracked());
+    }
+
+    #[test]
+    fn clusters_are_runs_within_the_gap() {
+        let f = [10.0, 10.1, 10.25, 12.0, 20.0, 20.3];
+        assert_eq!(clusters(&f, 0.02), vec![vec![0, 1, 2], vec![4, 5]]);
+        assert_eq!(clusters(&f, 0.0), Vec::<Vec<usize>>::new());
+        assert_eq!(clusters(&[1.0, 1.0], 0.0), vec![vec![0, 1]]);
+    }
+
+    #[test]
+    fn the_spec_validates_and_defaults() {
+        let r = [ModalResponse::Mode(6)];
+        let s = TrackingSpec::from_raw(None, &r).unwrap().unwrap();
+        assert_eq!((s.modes, s.cluster_gap, s.min_mac), (10, 0.02, 0.8));
+        assert_eq!(TrackingSpec::from_raw(None, &[ModalResponse::Sorted(1)]).unwrap(), None);
+        let raw = RawTracking { modes: Some(6), ..Default::default() };
+        assert!(TrackingSpec::from_raw(Some(raw), &r).is_err());
+        let raw = RawTracking { reference: Some("worst".into()), ..Default::default() };
+        assert!(TrackingSpec::from_raw(Some(raw), &r).is_err());
+        let raw = RawTracking { min_mac: Some(1.5), ..Default::default() };
+        assert!(TrackingSpec::from_raw(Some(raw), &r).is_err());
+    }
+}

@@ -12,3 +12,4 @@ mod mechanism_file;
 mod plan;
 mod records;
 mod report;
+mod tracking;
