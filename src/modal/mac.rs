@@ -23,25 +23,30 @@ use faer::sparse::SparseColMat;
 use faer::Mat;
 
 /// `M V` for a sparse symmetric `m` (both triangles stored, as [`crate::modal::ReducedSystem`]
-/// keeps them) and the columns of `v` (n x k).
+/// keeps them) and the columns of `v` (n x k). One pass over the matrix for all k columns
+/// (they are interleaved row by row, so each stored entry updates k contiguous values).
 pub fn mass_times(m: &SparseColMat<usize, f64>, v: &Mat<f64>) -> Mat<f64> {
     let n = m.ncols();
+    let k = v.ncols();
     let (cp, ri, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
-    let mut out = Mat::<f64>::zeros(n, v.ncols());
-    for k in 0..v.ncols() {
-        let x = v.col_as_slice(k);
-        let y = out.col_as_slice_mut(k);
-        for j in 0..n {
-            let xj = x[j];
-            if xj == 0.0 {
-                continue;
-            }
-            for p in cp[j]..cp[j + 1] {
-                y[ri[p]] += val[p] * xj;
+    // x[j k + c] = v[(j, c)]
+    let mut x = vec![0.0; n * k];
+    for c in 0..k {
+        for (j, &e) in v.col_as_slice(c).iter().enumerate() {
+            x[j * k + c] = e;
+        }
+    }
+    let mut y = vec![0.0; n * k];
+    for j in 0..n {
+        let xj = &x[j * k..(j + 1) * k];
+        for (&i, &a) in ri[cp[j]..cp[j + 1]].iter().zip(&val[cp[j]..cp[j + 1]]) {
+            let yi = &mut y[i * k..(i + 1) * k];
+            for (o, &e) in yi.iter_mut().zip(xj) {
+                *o += a * e;
             }
         }
     }
-    out
+    Mat::from_fn(n, k, |r, c| y[r * k + c])
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -51,7 +56,9 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// `A^T B` (k_a x k_b) of two matrices with the same number of rows: with `B = M V` the M inner
 /// products of the columns of `A` and `V`.
 pub fn cross(a: &Mat<f64>, b: &Mat<f64>) -> Mat<f64> {
-    Mat::from_fn(a.ncols(), b.ncols(), |i, j| dot(a.col_as_slice(i), b.col_as_slice(j)))
+    let mut c = Mat::<f64>::zeros(a.ncols(), b.ncols());
+    faer::linalg::matmul::matmul(c.as_mut(), faer::Accum::Replace, a.transpose(), b.as_ref(), 1.0, faer::Par::Seq);
+    c
 }
 
 /// The MAC matrix from the M products `c = Phi^T M Psi` and the squared M-norms of the columns

@@ -506,7 +506,12 @@ impl TrackedModel {
 
     /// Pair the modes of a sample at `x` with the reference's, per pose.
     pub fn track(&self, x: &[f64]) -> Result<TrackRecord, EvalError> {
-        let modes = self.inner.modes(x, false)?;
+        self.pair(&self.inner.modes(x, false)?)
+    }
+
+    /// Pair a sample's modes (one [`Modes`] per pose) with the reference's: the tracking's own
+    /// cost, without the eigen-solve.
+    pub fn pair(&self, modes: &[Modes]) -> Result<TrackRecord, EvalError> {
         if modes.len() != self.trackers.len() {
             return Err(EvalError::Model(format!(
                 "tracking: {} poses, the reference has {}",
@@ -514,7 +519,7 @@ impl TrackedModel {
                 self.trackers.len()
             )));
         }
-        let poses = self.trackers.iter().zip(&modes).map(|(t, m)| t.track(m)).collect::<Result<Vec<_>, _>>()?;
+        let poses = self.trackers.iter().zip(modes).map(|(t, m)| t.track(m)).collect::<Result<Vec<_>, _>>()?;
         Ok(TrackRecord { poses })
     }
 
