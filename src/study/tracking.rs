@@ -360,10 +360,25 @@ pub fn report_section(a: &super::analysis::Analysis) -> String {
         }
         let _ = writeln!(s);
     }
-    let _ = writeln!(s, "| tracked response | follows reference mode(s) | selected order: RS |\n|---|---|---|");
-    for (name, _, modes) in &t.followed {
+    let _ = writeln!(
+        s,
+        "A single mode inside a cluster is paired with one of the cluster's sample modes by its own MAC: its identity is \
+         only as well defined as the cluster's modes are apart; the cluster's mean is defined either way.\n\n\
+         | tracked response | follows reference mode(s) | selected order: RS |\n|---|---|---|"
+    );
+    for (name, pose, modes) in &t.followed {
         let m: Vec<String> = modes.iter().map(|m| m.to_string()).collect();
-        let _ = writeln!(s, "| {name} | {} | {} |", m.join(", "), rs(name));
+        // a single mode inside a cluster: its identity is only as sharp as the cluster's gap
+        let within = match (modes.as_slice(), t.poses.get(*pose)) {
+            ([one], Some(r)) => r
+                .clusters
+                .iter()
+                .position(|c| c.contains(&(one - 1)))
+                .map(|c| format!(" (in cluster{})", c + 1))
+                .unwrap_or_default(),
+            _ => String::new(),
+        };
+        let _ = writeln!(s, "| {name} | {}{within} | {} |", m.join(", "), rs(name));
     }
     let _ = writeln!(
         s,
