@@ -68,3 +68,23 @@ fn every_shipped_study_validates_and_its_design_is_deterministic() {
         assert_eq!(seeds.len(), a.sets.len(), "{f}");
     }
 }
+
+#[test]
+fn paper_tracked_is_the_paper_design_with_the_lateral_pair_as_cluster1() {
+    let p = load("studies/paper.toml");
+    let t = load("studies/paper-tracked.toml");
+    assert_eq!((p.seed, &p.design, &p.parameters), (t.seed, &t.design, &t.parameters));
+    assert_eq!(&t.responses[..6], &p.responses[..]);
+    let (dp, dt) = (StudyDesign::build(&p).unwrap(), StudyDesign::build(&t).unwrap());
+    for i in 0..dp.len() {
+        assert_eq!(dp.point(i).unwrap().1, dt.point(i).unwrap().1);
+    }
+    // The nominal design's two lowest modes are its lateral pair, 0.3 % apart: cluster 1.
+    let plan = t.model.tracking(&t.nominal_parameters()).unwrap().unwrap();
+    let r = &plan.poses[0];
+    assert_eq!(r.clusters[0], vec![0, 1]);
+    assert_eq!((r.families[0].as_str(), r.families[1].as_str()), ("lateral", "lateral"));
+    let lateral2 = plan.responses.iter().find(|x| x.name == "lateral2").unwrap();
+    assert_eq!(lateral2.modes, vec![1]);
+    assert_eq!(p.model.tracking(&p.nominal_parameters()).unwrap(), None);
+}
