@@ -57,6 +57,21 @@ pub fn render(a: &Analysis, dir: &Path) -> String {
         };
         let _ = writeln!(s, "  top design variables (by {} index): {}", sens.ranking, top.join(", "));
     }
+    if let Some(se) = a.tracking.as_ref().and_then(|t| t.series.as_ref()) {
+        let (lo, hi) = se.bounds_moment;
+        let _ = writeln!(
+            s,
+            "  series system, every tracked mode above {} Hz ({} modes): {}first-order bounds on R {:.6} to {:.6}",
+            se.allowable,
+            se.components.len(),
+            se.monte_carlo
+                .as_ref()
+                .map(|m| format!("R {:.6} (Monte Carlo on the tracked surfaces, n = {}), ", 1.0 - m.pf, m.n))
+                .unwrap_or_default(),
+            1.0 - hi,
+            1.0 - lo
+        );
+    }
     for n in &a.notes {
         let _ = writeln!(s, "  note: {n}");
     }
