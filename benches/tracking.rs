@@ -56,7 +56,7 @@ fn tracking(c: &mut Criterion) {
         "lateral2",
     ];
     let responses = names.iter().map(|n| (n.to_string(), 0, ModalResponse::parse(n).unwrap())).collect();
-    let spec = TrackingSpec { modes: 10, cluster_gap: 0.02, min_mac: 0.8 };
+    let spec = TrackingSpec { modes: 10, cluster_gap: 0.02, min_mac: 0.8, reference: Vec::new() };
     let tracked =
         TrackedModel::new(Box::new(PaquadModel::with_modes(config(&mech), 10)), spec, responses, &nominal).unwrap();
     c.bench_function("paper evaluation (6 modes, no shapes)", |b| b.iter(|| paper.evaluate(black_box(&x)).unwrap()));

@@ -385,7 +385,8 @@ impl PaquadSetup {
     /// The tracked model of this setup (its reference: the study's nominal design).
     fn tracked(&self, config: PaquadConfig, parameters: &[(String, f64)]) -> Result<TrackedModel, ModelConfigError> {
         let spec = self.tracking.clone().expect("a tracked setup");
-        let reference: Vec<f64> = parameters.iter().map(|(_, v)| *v).collect();
+        let reference =
+            spec.reference_point(parameters).map_err(|e| ModelConfigError::model("tracking.reference", e))?;
         let inner = PaquadModel::with_modes(config, spec.modes);
         TrackedModel::new(Box::new(inner), spec, self.named(), &reference)
             .map_err(|e| ModelConfigError::model("responses", e))

@@ -2,7 +2,7 @@
 //!
 //! Sorted frequencies (`f1` = the lowest at each design) are kinked wherever two modes cross:
 //! no polynomial fits them there. A tracked response follows one mode of a *reference design*
-//! (the study's nominal point) instead: at every sample, the sample's modes are paired with the
+//! (the study's nominal point, or the design `[model.tracking] reference` names) instead: at every sample, the sample's modes are paired with the
 //! reference's modes by the mass-weighted MAC ([`crate::modal::mac`]) with an optimal
 //! one-to-one assignment (Kuhn-Munkres on the MAC, i.e. on `-MAC`).
 //!
@@ -99,8 +99,9 @@ impl PoseRecord {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawTracking {
-    /// `"nominal"` (the only reference design so far).
-    pub reference: Option<String>,
+    /// `"nominal"`, or a table of parameter values (the other parameters at their nominal
+    /// values).
+    pub reference: Option<toml::Value>,
     /// Modes computed at every sample and at the reference.
     pub modes: Option<i64>,
     /// Relative frequency gap under which consecutive reference modes form a cluster.
@@ -118,6 +119,29 @@ pub struct TrackingSpec {
     pub cluster_gap: f64,
     /// Flag threshold of the assignment MAC.
     pub min_mac: f64,
+    /// The reference design's values that differ from the nominal design (parameter name,
+    /// value in its unit); empty: the nominal design.
+    pub reference: Vec<(String, f64)>,
+}
+
+impl TrackingSpec {
+    /// The reference parameter vector: the study's parameters (names and nominal values, in
+    /// design order) with [`TrackingSpec::reference`] set. Error: a name that is not varied.
+    pub fn reference_point(&self, parameters: &[(String, f64)]) -> Result<Vec<f64>, String> {
+        let mut x: Vec<f64> = parameters.iter().map(|p| p.1).collect();
+        for (n, v) in &self.reference {
+            match parameters.iter().position(|p| &p.0 == n) {
+                Some(j) => x[j] = *v,
+                None => {
+                    return Err(format!(
+                        "{n:?} is not a varied parameter of the study ({})",
+                        parameters.iter().map(|p| p.0.as_str()).collect::<Vec<_>>().join(", ")
+                    ))
+                }
+            }
+        }
+        Ok(x)
+    }
 }
 
 /// The family names a response can name (`lateral1`, ...).
@@ -197,9 +221,28 @@ impl TrackingSpec {
             key: k.into(),
             message: m,
         };
-        if let Some(r) = &raw.reference {
-            if r != "nominal" {
-                return Err(err("reference", format!("must be \"nominal\" (the study's nominal design), got {r:?}")));
+        let mut reference = Vec::new();
+        match &raw.reference {
+            None => {}
+            Some(toml::Value::String(r)) if r == "nominal" => {}
+            Some(toml::Value::Table(t)) => {
+                for (n, v) in t {
+                    match v.as_float().or_else(|| v.as_integer().map(|i| i as f64)) {
+                        Some(x) if x.is_finite() => reference.push((n.clone(), x)),
+                        _ => {
+                            return Err(err(
+                                "reference",
+                                format!("{n}: expected a number (the parameter's unit), got {v}"),
+                            ))
+                        }
+                    }
+                }
+            }
+            Some(r) => {
+                return Err(err(
+                    "reference",
+                    format!("must be \"nominal\" or a table of parameter values {{ name = value }}, got {r}"),
+                ))
             }
         }
         let needed = responses.iter().map(|r| r.needs()).max().unwrap_or(1);
@@ -221,7 +264,7 @@ impl TrackingSpec {
         if !(min_mac.is_finite() && (0.0..=1.0).contains(&min_mac)) {
             return Err(err("min_mac", format!("must be in [0, 1], got {min_mac}")));
         }
-        Ok(Some(TrackingSpec { modes, cluster_gap, min_mac }))
+        Ok(Some(TrackingSpec { modes, cluster_gap, min_mac, reference }))
     }
 }
 
@@ -583,7 +626,7 @@ mod tests {
         assert_eq!(TrackingSpec::from_raw(None, &[ModalResponse::Sorted(1)]).unwrap(), None);
         let raw = RawTracking { modes: Some(6), ..Default::default() };
         assert!(TrackingSpec::from_raw(Some(raw), &r).is_err());
-        let raw = RawTracking { reference: Some("worst".into()), ..Default::default() };
+        let raw = RawTracking { reference: Some(toml::Value::String("worst".into())), ..Default::default() };
         assert!(TrackingSpec::from_raw(Some(raw), &r).is_err());
         let raw = RawTracking { min_mac: Some(1.5), ..Default::default() };
         assert!(TrackingSpec::from_raw(Some(raw), &r).is_err());

@@ -61,7 +61,7 @@ struct CrossingSetup;
 
 impl CrossingSetup {
     fn tracked(&self, parameters: &[(String, f64)]) -> Result<TrackedModel, ModelConfigError> {
-        let spec = TrackingSpec { modes: 3, cluster_gap: 0.15, min_mac: 0.8 };
+        let spec = TrackingSpec { modes: 3, cluster_gap: 0.15, min_mac: 0.8, reference: Vec::new() };
         let responses = NAMES.iter().map(|n| (n.to_string(), 0, ModalResponse::parse(n).unwrap())).collect();
         let x0: Vec<f64> = parameters.iter().map(|p| p.1).collect();
         TrackedModel::new(Box::new(Crossing), spec, responses, &x0).map_err(|e| ModelConfigError::model("responses", e))
@@ -228,4 +228,27 @@ fn a_paquad_study_tracks_the_lateral_pair_and_flags_the_swap() {
         assert!((num(r, "cluster1_mean") - mean).abs() < 1e-9 * mean);
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_reference_away_from_the_nominal_design_renames_the_modes() {
+    let nominal = [("a".to_string(), 0.5), ("b".to_string(), -0.5)];
+    let spec = TrackingSpec {
+        modes: 3,
+        cluster_gap: 0.0,
+        min_mac: 0.8,
+        reference: vec![("a".into(), -0.5), ("b".into(), 0.5)],
+    };
+    assert_eq!(spec.reference_point(&nominal).unwrap(), vec![-0.5, 0.5]);
+    let bad = TrackingSpec { reference: vec![("c".into(), 1.0)], ..spec.clone() };
+    assert!(bad.reference_point(&nominal).unwrap_err().contains("\"c\" is not a varied parameter"));
+    let x0 = spec.reference_point(&nominal).unwrap();
+    let responses =
+        ["f1", "mode1", "mode2"].iter().map(|n| (n.to_string(), 0, ModalResponse::parse(n).unwrap())).collect();
+    let m = TrackedModel::new(Box::new(Crossing), spec, responses, &x0).unwrap();
+    // At (-0.5, 0.5) mode a (9.5 Hz) is the lowest: mode1 follows a, mode2 follows b.
+    let y = m.evaluate(&[0.2, 0.7]).unwrap();
+    assert_eq!(y, vec![10.2, 10.2, 10.7]);
+    let y = m.evaluate(&[0.9, -0.3]).unwrap();
+    assert_eq!(y, vec![9.7, 10.9, 9.7]);
 }
