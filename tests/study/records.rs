@@ -57,3 +57,25 @@ proptest! {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+#[test]
+fn a_tracked_record_round_trips_and_an_untracked_one_has_no_tracking_key() {
+    use paquad::models::tracking::{PoseRecord, TrackRecord};
+    let mut r = Record {
+        index: 3,
+        set: "train_1".into(),
+        x: vec![0.5, -0.25],
+        status: Status::Ok,
+        y: vec![47.1, 47.9],
+        error: None,
+        tracking: None,
+    };
+    // Records of studies that track nothing are what they were before tracking existed.
+    assert!(!encode(&r).contains("tracking"));
+    r.tracking = Some(TrackRecord {
+        poses: vec![PoseRecord { f: vec![47.1, 47.9, 88.6], order: vec![1, 0, 2], mac: vec![0.99, 0.99, 0.87] }],
+    });
+    let line = encode(&r);
+    assert_eq!(decode(line.trim_end()).unwrap(), r);
+    assert_eq!(r.tracking.unwrap().poses[0].paired(), vec![1, 0, 2]);
+}
