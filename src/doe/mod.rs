@@ -21,6 +21,7 @@ pub mod rank;
 pub mod reliability;
 pub mod sampling;
 pub mod scaled;
+pub mod series;
 pub mod sobol;
 pub mod space;
 pub mod surrogate;

@@ -13,4 +13,5 @@ pub mod plan;
 pub mod records;
 pub mod report;
 pub mod results;
+pub mod tracking;
 pub mod warnings;

@@ -216,6 +216,7 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         s.push_str(&rankings_side_by_side(sen, reference.filter(|p| p.response == sen.response).as_ref()));
     }
     s.push_str(&sobol_section(a));
+    s.push_str(&super::tracking::report_section(a));
     s
 }
 

@@ -55,6 +55,26 @@ pub enum Warning {
         /// Monte Carlo samples.
         n: usize,
     },
+    /// A sorted response (f_k) swapped order with a neighbouring mode inside the design: it is
+    /// kinked there and no polynomial follows it; the tracked responses do.
+    Kinked {
+        /// The sorted response.
+        response: String,
+        /// Samples in which it swapped with the mode below or above.
+        swaps: usize,
+        /// Samples compared.
+        samples: usize,
+        /// Smallest gap to a neighbouring mode over the design (Hz; infinite if none).
+        min_gap: f64,
+    },
+    /// Samples whose mode assignment has a MAC below the study's threshold: their tracked
+    /// responses may follow another mode.
+    LowMac {
+        /// `[model.tracking] min_mac`.
+        threshold: f64,
+        /// (sample index, its lowest assignment MAC).
+        samples: Vec<(usize, f64)>,
+    },
 }
 
 /// True when R_p is 0 or 1 to double precision or |beta| > [`FAR_BETA`].
@@ -116,6 +136,23 @@ impl fmt::Display for Warning {
                  close enough to normal for R_p = Phi(beta) (eq. (43)); trust the Monte Carlo value",
                 (rp - rp_mc).abs() / standard_error.max(1.0 / *n as f64)
             ),
+            Warning::Kinked { response, swaps, samples, min_gap } => write!(
+                f,
+                "{response} is kinked: it swapped order with a neighbouring mode in {swaps} of {samples} samples \
+                 (smallest gap {} Hz); a polynomial cannot follow it there, use the tracked responses",
+                if min_gap.is_finite() { format!("{min_gap:.4}") } else { "-".into() }
+            ),
+            Warning::LowMac { threshold, samples } => {
+                let list: Vec<String> = samples.iter().take(20).map(|(i, m)| format!("{i} ({m:.3})")).collect();
+                write!(
+                    f,
+                    "{} sample(s) have an assignment MAC below {threshold} (their tracked responses may follow another \
+                     mode): {}{}",
+                    samples.len(),
+                    list.join(", "),
+                    if samples.len() > 20 { ", ..." } else { "" }
+                )
+            }
         }
     }
 }

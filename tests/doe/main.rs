@@ -8,6 +8,7 @@ mod metrics;
 mod reliability;
 mod sampling;
 mod scaled;
+mod series;
 mod sobol;
 mod space;
 mod surrogate;

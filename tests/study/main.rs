@@ -15,4 +15,5 @@ mod plan;
 mod rankings;
 mod records;
 mod report;
+mod tracking;
 mod warnings;
