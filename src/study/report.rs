@@ -89,6 +89,27 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
     s.push_str(&super::warnings::markdown(&a.warnings));
 
     let reference = reference_for(cfg);
+    s.push_str(&accuracy_section(a, reference.as_ref()));
+    if !a.notes.is_empty() {
+        let _ = writeln!(s, "Notes:\n");
+        for n in &a.notes {
+            let _ = writeln!(s, "- {n}");
+        }
+        let _ = writeln!(s);
+    }
+
+    if let Some(sen) = &a.sensitivity {
+        s.push_str(&sensitivity_section(sen, reference.filter(|p| p.response == sen.response).as_ref()));
+    }
+    s.push_str(&sobol_section(a));
+    s.push_str(&super::tracking::report_section(a));
+    s
+}
+
+/// The Table 4 section: per response, the accuracy of every order on its validation set, with
+/// the paper's values beside ours when `reference` is the study's.
+fn accuracy_section(a: &Analysis, reference: Option<&Reference>) -> String {
+    let mut s = String::new();
     let _ = writeln!(
         s,
         "## Accuracy of the response surfaces (Table 4)\n\nOn the validation sets. RMSE is the conventional sqrt(mean squared error), \
@@ -159,64 +180,60 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
         }
         let _ = writeln!(s, "{line}\n");
     }
-    if !a.notes.is_empty() {
-        let _ = writeln!(s, "Notes:\n");
-        for n in &a.notes {
-            let _ = writeln!(s, "- {n}");
-        }
-        let _ = writeln!(s);
-    }
+    s
+}
 
-    if let Some(sen) = &a.sensitivity {
+/// The Table 5 section: reliability by both moment methods, the Monte Carlo check, the
+/// sensitivity table (the paper's columns beside ours when `reference` is of this response) and
+/// the rankings side by side.
+fn sensitivity_section(sen: &super::analysis::SensitivitySummary, reference: Option<&Reference>) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "## Reliability and sensitivity (Table 5)\n\nResponse {}, order {} surrogate, g(x) = f(x) - {}; input moments: {}.\n\n\
+         | method | mu_g | sigma_g | beta | R_p |\n|---|---|---|---|---|\n| exact | {} | {} | {} | {} |\n| FOSM | {} | {} | {} | {} |\n",
+        sen.response, sen.order, sen.allowable, sen.moments,
+        g(Some(sen.exact.mu_g)), g(Some(sen.exact.sigma_g)), g(Some(sen.exact.beta)), g(Some(sen.exact.rp)),
+        g(Some(sen.fosm.mu_g)), g(Some(sen.fosm.sigma_g)), g(Some(sen.fosm.beta)), g(Some(sen.fosm.rp)),
+    );
+    if let Some(mc) = sen.monte_carlo {
         let _ = writeln!(
             s,
-            "## Reliability and sensitivity (Table 5)\n\nResponse {}, order {} surrogate, g(x) = f(x) - {}; input moments: {}.\n\n\
-             | method | mu_g | sigma_g | beta | R_p |\n|---|---|---|---|---|\n| exact | {} | {} | {} | {} |\n| FOSM | {} | {} | {} | {} |\n",
-            sen.response, sen.order, sen.allowable, sen.moments,
-            g(Some(sen.exact.mu_g)), g(Some(sen.exact.sigma_g)), g(Some(sen.exact.beta)), g(Some(sen.exact.rp)),
-            g(Some(sen.fosm.mu_g)), g(Some(sen.fosm.sigma_g)), g(Some(sen.fosm.beta)), g(Some(sen.fosm.rp)),
+            "Monte Carlo on the surrogate ({} samples): R_p = {} (95 % interval {} to {}).\n",
+            mc.n,
+            g(Some(mc.rp)),
+            g(Some(mc.ci_low)),
+            g(Some(mc.ci_high))
         );
-        if let Some(mc) = sen.monte_carlo {
-            let _ = writeln!(
-                s,
-                "Monte Carlo on the surrogate ({} samples): R_p = {} (95 % interval {} to {}).\n",
-                mc.n,
-                g(Some(mc.rp)),
-                g(Some(mc.ci_low)),
-                g(Some(mc.ci_high))
-            );
-        }
-        let _ = writeln!(
-            s,
-            "kappa = dR_p/dmu_j, sigma = dR_p/d(sigma_j^2) by the {} moments; epsilon (46) is eq. (46) as printed; \
-             epsilon mean = |kappa|/max|kappa| (what the paper's Table 5 epsilon column holds). Ranked and exported by: {}.\n",
-            sen.method, sen.ranking
-        );
-        let _ = writeln!(s, "| parameter | kappa | sigma (x 1e-3) | epsilon (46) | epsilon mean | rank | paper kappa | paper sigma (x 1e-3) | paper epsilon |\n|---|---|---|---|---|---|---|---|---|");
-        for r in &sen.rows {
-            let paper = reference
-                .filter(|p| p.response == sen.response)
-                .and_then(|p| p.sensitivity.iter().find(|p| p.0 == r.parameter));
-            let (pk, ps, pe) = match paper {
-                Some(p) => (format!("{}", p.1), format!("{}", p.2), format!("{}", p.3)),
-                None => ("-".into(), "-".into(), "-".into()),
-            };
-            let _ = writeln!(
-                s,
-                "| {} | {:.4e} | {:.4e} | {:.4} | {:.4} | {} | {pk} | {ps} | {pe} |",
-                r.parameter,
-                r.kappa,
-                r.sigma * 1e3,
-                r.epsilon,
-                r.epsilon_mean,
-                r.rank
-            );
-        }
-        let _ = writeln!(s, "\nExported design variables ({}): {}\n", sen.ranking, sen.exported.join(", "));
-        s.push_str(&rankings_side_by_side(sen, reference.filter(|p| p.response == sen.response).as_ref()));
     }
-    s.push_str(&sobol_section(a));
-    s.push_str(&super::tracking::report_section(a));
+    let _ = writeln!(
+        s,
+        "kappa = dR_p/dmu_j, sigma = dR_p/d(sigma_j^2) by the {} moments; epsilon (46) is eq. (46) as printed; \
+         epsilon mean = |kappa|/max|kappa| (what the paper's Table 5 epsilon column holds). Ranked and exported by: {}.\n",
+        sen.method, sen.ranking
+    );
+    let _ = writeln!(s, "| parameter | kappa | sigma (x 1e-3) | epsilon (46) | epsilon mean | rank | paper kappa | paper sigma (x 1e-3) | paper epsilon |\n|---|---|---|---|---|---|---|---|---|");
+    for r in &sen.rows {
+        let paper = reference
+            .filter(|p| p.response == sen.response)
+            .and_then(|p| p.sensitivity.iter().find(|p| p.0 == r.parameter));
+        let (pk, ps, pe) = match paper {
+            Some(p) => (format!("{}", p.1), format!("{}", p.2), format!("{}", p.3)),
+            None => ("-".into(), "-".into(), "-".into()),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {:.4e} | {:.4e} | {:.4} | {:.4} | {} | {pk} | {ps} | {pe} |",
+            r.parameter,
+            r.kappa,
+            r.sigma * 1e3,
+            r.epsilon,
+            r.epsilon_mean,
+            r.rank
+        );
+    }
+    let _ = writeln!(s, "\nExported design variables ({}): {}\n", sen.ranking, sen.exported.join(", "));
+    s.push_str(&rankings_side_by_side(sen, reference));
     s
 }
 
