@@ -237,6 +237,39 @@ fn coded_moments(space: &DesignSpace, moments: &InputMoments) -> (Vec<f64>, Vec<
     (mc, vc, scale)
 }
 
+/// Draws of the inputs in coded variables for the Monte Carlo checks ([`monte_carlo`],
+/// [`sample_responses`], `series::series_monte_carlo`): independent, each of its parameter's
+/// distribution family (uniform or normal) with the given moments, m_c = (m - o)/s and
+/// sd_c = sqrt(v)/s (a uniform of sd sd_c is m_c + sd_c sqrt 3 (2u - 1)).
+pub(crate) struct CodedDraw {
+    mean: Vec<f64>,
+    sd: Vec<f64>,
+    uniform: Vec<bool>,
+}
+
+impl CodedDraw {
+    /// The draws of `space`'s parameters with `moments` (physical units).
+    pub(crate) fn new(space: &DesignSpace, moments: &InputMoments) -> Self {
+        let (mean, vc, _) = coded_moments(space, moments);
+        let sd = vc.iter().map(|v| v.sqrt()).collect();
+        let uniform = space.parameters.iter().map(|p| matches!(p.distribution, Distribution::Uniform { .. })).collect();
+        CodedDraw { mean, sd, uniform }
+    }
+
+    /// One draw into `x` (coded), one random number per parameter in order.
+    pub(crate) fn draw(&self, rng: &mut super::sampling::DoeRng, x: &mut [f64]) {
+        for j in 0..x.len() {
+            let z: f64 = if self.uniform[j] {
+                let u: f64 = rng.random();
+                (2.0 * u - 1.0) * 3f64.sqrt()
+            } else {
+                rng.sample(rand_distr::StandardNormal)
+            };
+            x[j] = self.mean[j] + self.sd[j] * z;
+        }
+    }
+}
+
 /// Exact mean and variance of the surrogate's response f(X) (response unit and its square) for
 /// independent inputs of the space's distribution families with the given moments.
 pub fn exact_moments(
@@ -395,22 +428,11 @@ pub fn sample_responses(
     use rand::SeedableRng;
     let d = space.dim();
     let mut rng = super::sampling::DoeRng::seed_from_u64(seed);
-    let (mc, vc, _) = coded_moments(space, moments);
-    let sd: Vec<f64> = vc.iter().map(|v| v.sqrt()).collect();
-    let uniform: Vec<bool> =
-        space.parameters.iter().map(|p| matches!(p.distribution, Distribution::Uniform { .. })).collect();
+    let draw = CodedDraw::new(space, moments);
     let mut x = vec![0.0; d];
     let mut row = vec![0.0; surface.basis.n_terms()];
     for _ in 0..n {
-        for j in 0..d {
-            let z: f64 = if uniform[j] {
-                let u: f64 = rng.random();
-                (2.0 * u - 1.0) * 3f64.sqrt()
-            } else {
-                rng.sample(rand_distr::StandardNormal)
-            };
-            x[j] = mc[j] + sd[j] * z;
-        }
+        draw.draw(&mut rng, &mut x);
         surface.basis.eval(&x, &mut row);
         each(row.iter().zip(&surface.coefficients).map(|(a, b)| a * b).sum());
     }

@@ -10,12 +10,11 @@
 //! seed, same order of draws), so with the same seed the system and a single surface's check
 //! see the same input samples (common random numbers).
 
-use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::error::DoeError;
 use super::reliability::InputMoments;
-use super::space::{DesignSpace, Distribution};
+use super::space::DesignSpace;
 use super::surrogate::ResponseSurface;
 
 /// Monte Carlo estimate of a series system's failure probability on its component surfaces.
@@ -72,31 +71,14 @@ pub fn series_monte_carlo(
     if moments.mean.len() != d || moments.variance.len() != d {
         return Err(DoeError::LengthMismatch { what: "input moments", expected: d, found: moments.mean.len() });
     }
-    // Coded moments, as in reliability.rs: m_c = (m - o)/s, v_c = v / s^2.
-    let mut mc = vec![0.0; d];
-    let mut sd = vec![0.0; d];
-    for j in 0..d {
-        let (s, o) = space.coding_affine(j);
-        mc[j] = (moments.mean[j] - o) / s;
-        sd[j] = (moments.variance[j] / (s * s)).sqrt();
-    }
-    let uniform: Vec<bool> =
-        space.parameters.iter().map(|p| matches!(p.distribution, Distribution::Uniform { .. })).collect();
+    let draw = super::reliability::CodedDraw::new(space, moments);
     let mut rng = super::sampling::DoeRng::seed_from_u64(seed);
     let mut x = vec![0.0; d];
     let mut rows: Vec<Vec<f64>> = surfaces.iter().map(|s| vec![0.0; s.basis.n_terms()]).collect();
     let mut fails = vec![0usize; surfaces.len()];
     let mut system = 0usize;
     for _ in 0..n {
-        for j in 0..d {
-            let z: f64 = if uniform[j] {
-                let u: f64 = rng.random();
-                (2.0 * u - 1.0) * 3f64.sqrt()
-            } else {
-                rng.sample(rand_distr::StandardNormal)
-            };
-            x[j] = mc[j] + sd[j] * z;
-        }
+        draw.draw(&mut rng, &mut x);
         let mut any = false;
         for (k, s) in surfaces.iter().enumerate() {
             s.basis.eval(&x, &mut rows[k]);

@@ -353,6 +353,17 @@ impl PaquadSetup {
         v
     }
 
+    /// The model's configuration for a study varying these parameters (names and nominal values).
+    fn config(&self, parameters: &[(String, f64)]) -> Result<PaquadConfig, ModelConfigError> {
+        Ok(PaquadConfig {
+            poses: self.poses.clone(),
+            frequencies: self.frequencies.clone(),
+            varied: Self::indices(parameters)?,
+            base: self.mechanism.design.to_array(),
+            mechanism: self.mechanism.clone(),
+        })
+    }
+
     /// Indices into [`TABLE3`] of these parameter names.
     fn indices(parameters: &[(String, f64)]) -> Result<Vec<usize>, ModelConfigError> {
         parameters
@@ -451,13 +462,7 @@ impl ModelSetup for PaquadSetup {
     }
 
     fn build(&self, parameters: &[(String, f64)], _ctx: &BuildContext) -> Result<Box<dyn Model>, ModelConfigError> {
-        let config = PaquadConfig {
-            poses: self.poses.clone(),
-            frequencies: self.frequencies.clone(),
-            varied: Self::indices(parameters)?,
-            base: self.mechanism.design.to_array(),
-            mechanism: self.mechanism.clone(),
-        };
+        let config = self.config(parameters)?;
         match &self.tracking {
             None => Ok(Box::new(PaquadModel::new(config))),
             Some(_) => Ok(Box::new(self.tracked(config, parameters)?)),
@@ -468,13 +473,7 @@ impl ModelSetup for PaquadSetup {
         if self.tracking.is_none() {
             return Ok(None);
         }
-        let config = PaquadConfig {
-            poses: self.poses.clone(),
-            frequencies: self.frequencies.clone(),
-            varied: Self::indices(parameters)?,
-            base: self.mechanism.design.to_array(),
-            mechanism: self.mechanism.clone(),
-        };
+        let config = self.config(parameters)?;
         Ok(Some(self.tracked(config, parameters)?.plan().clone()))
     }
 
