@@ -7,7 +7,8 @@
 //! Run: `cargo bench --bench evaluation` (add `-- stage` for the stages only).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use paquad::mechanism::{build, evaluate, Mechanism, Pose};
+use paquad::mechanism::{build, evaluate, evaluate_with_start, warm_start, EvalOptions, Mechanism, Pose};
+use paquad::modal::evaluator::Evaluator;
 use paquad::modal::lanczos::{matvec_symmetric, ShiftInvert};
 use paquad::modal::ldl::{amd, Ldl};
 use paquad::modal::{solve_system, Method, ModalOptions, ReducedSystem};
@@ -68,6 +69,49 @@ fn evaluation(c: &mut Criterion) {
     });
     let mu = 1.1 * si.eigen(k, m, 6, false, 6).unwrap().values[5];
     c.bench_function("stage: Sturm count", |b| b.iter(|| si.count_below(black_box(k), m, mu).unwrap()));
+    fast_route(c, &mech, pose, &built.model);
+}
+
+/// The stages of the fast route.
+fn fast_route(c: &mut Criterion, mech: &Mechanism, pose: Pose, model: &paquad::fe::FrameModel) {
+    let warm = warm_start(mech, pose, 6).unwrap();
+    let opts = EvalOptions { n_modes: 6, want_shapes: false, method: Method::ShiftInvert };
+    c.bench_function("fast: evaluate with the warm start (pose I, 6 modes)", |b| {
+        b.iter(|| evaluate_with_start(black_box(mech), &[], pose, opts, Some(&warm)).unwrap())
+    });
+    c.bench_function("fast: evaluate with h_ip2 override, warm start", |b| {
+        b.iter(|| evaluate_with_start(black_box(mech), &[("h_ip2", 0.38)], pose, opts, Some(&warm)).unwrap())
+    });
+    let mo = ModalOptions { n_modes: 6, want_shapes: false, method: Method::ShiftInvert, max_rigid_modes: 6 };
+    let mut ev = Evaluator::new();
+    c.bench_function("fast: modal solve (reduce + eigen, warm start)", |b| {
+        b.iter(|| ev.solve(black_box(model), &mo, Some(&warm)).unwrap())
+    });
+    let mo_shapes = ModalOptions { want_shapes: true, ..mo };
+    c.bench_function("fast: modal solve with shapes", |b| {
+        b.iter(|| ev.solve(black_box(model), &mo_shapes, Some(&warm)).unwrap())
+    });
+    let steps = {
+        ev.solve(model, &mo, Some(&warm)).unwrap();
+        ev.last_steps
+    };
+    c.bench_function("fast: reduce stage (T, plan cached, K_r and M_r)", |b| {
+        b.iter(|| ev.reduce_stage(black_box(model)).unwrap())
+    });
+    c.bench_function("fast: reduce stage, plan built (new evaluator)", |b| {
+        b.iter(|| Evaluator::new().reduce_stage(black_box(model)).unwrap())
+    });
+    let n = ev.reduce_stage(model).unwrap();
+    let (nnz_a, nnz_l, pushes) = ev.nnz();
+    eprintln!("fast route: {pushes} contributions t_p v t_q per evaluation");
+    c.bench_function(&format!("fast: one LDL^T factorization (n {n}, nnz(A) {nnz_a}, nnz(L) {nnz_l})"), |b| {
+        b.iter(|| assert!(ev.factor_stage(black_box(1e-3))))
+    });
+    let mut x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+    c.bench_function("fast: one LDL^T solve", |b| b.iter(|| ev.solve_stage(black_box(&mut x))));
+    let mut y = vec![0.0; n];
+    c.bench_function("fast: one product with M", |b| b.iter(|| ev.matvec_stage(black_box(&x), &mut y)));
+    eprintln!("fast route: {steps} Lanczos steps at pose I with the warm start");
 }
 
 criterion_group!(benches, evaluation);

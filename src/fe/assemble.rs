@@ -16,24 +16,35 @@ use super::model::{Dof, FrameModel, NodalMass};
 /// Global DoF numbering: node id -> position; DoF `6 * position + dof`.
 #[derive(Debug, Clone)]
 pub struct DofMap {
+    /// Id -> position, unless the ids are the positions (`identity`).
     pos: HashMap<usize, usize>,
+    identity: bool,
     n_nodes: usize,
 }
 
 impl DofMap {
     /// Numbering of the model's nodes; fails on duplicate ids.
     pub fn new(model: &FrameModel) -> Result<Self, FeError> {
-        let mut pos = HashMap::with_capacity(model.nodes.len());
+        let n_nodes = model.nodes.len();
+        // the builders number nodes 0, 1, 2, ...: no table needed then
+        if model.nodes.iter().enumerate().all(|(i, n)| n.id == i) {
+            return Ok(DofMap { pos: HashMap::new(), identity: true, n_nodes });
+        }
+        let mut pos = HashMap::with_capacity(n_nodes);
         for (i, n) in model.nodes.iter().enumerate() {
             if pos.insert(n.id, i).is_some() {
                 return Err(FeError::DuplicateNode(n.id));
             }
         }
-        Ok(DofMap { pos, n_nodes: model.nodes.len() })
+        Ok(DofMap { pos, identity: false, n_nodes })
     }
     /// Position of a node id in `model.nodes`.
     pub fn node(&self, id: usize) -> Option<usize> {
-        self.pos.get(&id).copied()
+        if self.identity {
+            (id < self.n_nodes).then_some(id)
+        } else {
+            self.pos.get(&id).copied()
+        }
     }
     /// Position of a node, or a [`FeError::MissingNode`] naming `what` asked.
     pub fn node_or(&self, id: usize, what: &'static str) -> Result<usize, FeError> {
@@ -140,14 +151,46 @@ fn vec_to_node_axes<const N: usize>(model: &FrameModel, nodes: &[usize], f: &mut
     }
 }
 
-/// `T^T a T` for `T = diag(R, R, R, R)`: each 3x3 block `a_ab` becomes `R^T a_ab R`.
+/// `T^T a T` for `T = diag(R, R, R, R)` and a symmetric `a`: each 3x3 block `a_ab` becomes
+/// `R^T a_ab R = sum_ij a_ab[i][j] r_i r_j^T` (r_i the rows of R), summed over the block's
+/// nonzeros only. The local beam matrices of eq. (12) have at most three nonzeros per block,
+/// so this takes ~1/4 of the flops of the dense `R^T a_ab R` products; the blocks below the
+/// diagonal are the transposes of those above (`a` symmetric), so the result is exactly
+/// symmetric.
 fn rotate_blocks(a: &Mat12, r: &Matrix3<f64>) -> Mat12 {
+    // outer[i][j] = r_i r_j^T (row-major 3x3)
+    let row = |i: usize| [r[(i, 0)], r[(i, 1)], r[(i, 2)]];
+    let rows = [row(0), row(1), row(2)];
+    let mut outer = [[[0.0f64; 9]; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            for u in 0..3 {
+                for v in 0..3 {
+                    outer[i][j][3 * u + v] = rows[i][u] * rows[j][v];
+                }
+            }
+        }
+    }
     let mut out = Mat12::zeros();
-    let rt = r.transpose();
     for bi in 0..4 {
-        for bj in 0..4 {
-            let blk: Matrix3<f64> = a.fixed_view::<3, 3>(3 * bi, 3 * bj).into_owned();
-            out.fixed_view_mut::<3, 3>(3 * bi, 3 * bj).copy_from(&(rt * blk * r));
+        for bj in bi..4 {
+            let mut blk = [0.0f64; 9];
+            for i in 0..3 {
+                for j in 0..3 {
+                    let v = a[(3 * bi + i, 3 * bj + j)];
+                    if v != 0.0 {
+                        for (b, o) in blk.iter_mut().zip(&outer[i][j]) {
+                            *b += v * o;
+                        }
+                    }
+                }
+            }
+            for u in 0..3 {
+                for v in 0..3 {
+                    out[(3 * bi + u, 3 * bj + v)] = blk[3 * u + v];
+                    out[(3 * bj + v, 3 * bi + u)] = blk[3 * u + v];
+                }
+            }
         }
     }
     out
@@ -173,8 +216,8 @@ pub fn beam_blocks(
         index: b.section,
     })?;
     // eq. (12), `K^e = T^T k T` with `T = diag(R, R, R, R)`, done by 3x3 blocks
-    // (`R^T k_ab R`): the same numbers as `beam::beam_matrices` to rounding, with 1/8 of the
-    // flops of the dense 12x12 products (a sixth of the assembly time otherwise)
+    // (`R^T k_ab R` over the nonzeros of k_ab): the same numbers as `beam::beam_matrices` to
+    // rounding, with ~1/30 of the flops of the dense 12x12 products
     let (r, len) = beam::local_axes(model.nodes[pi].xyz, model.nodes[pj].xyz, b.vecxz)
         .map_err(|err| FeError::Element { element: b.id, err })?;
     let bm = beam::BeamMatrices {
@@ -239,22 +282,30 @@ pub fn assemble_stream(
     f: &mut [f64],
     sink: &mut impl FnMut(Target, usize, usize, f64),
 ) -> Result<(), FeError> {
-    fn block<const N: usize>(
-        t: Target,
-        nodes: &[usize],
-        a: &SMatrix<f64, N, N>,
-        sink: &mut impl FnMut(Target, usize, usize, f64),
-    ) {
-        for r in 0..N {
-            for c in 0..N {
-                sink(t, 6 * nodes[r / 6] + r % 6, 6 * nodes[c / 6] + c % 6, a[(r, c)]);
+    assemble_blocks(model, map, f, &mut |t, nodes, a| {
+        let nn = 6 * nodes.len();
+        for r in 0..nn {
+            for c in 0..nn {
+                sink(t, 6 * nodes[r / 6] + r % 6, 6 * nodes[c / 6] + c % 6, a[c * nn + r]);
             }
         }
-    }
+    })
+}
+
+/// [`assemble_stream`] by element blocks: `sink(target, nodes, block)` with the node positions
+/// of the block (one or two) and the `6 n x 6 n` block in column-major order (entry `(r, c)` at
+/// `block[c * 6 n + r]`, rows and columns in the order of the nodes' DoFs), in the order of
+/// [`assemble_stream`], whose entries are the blocks' entries row by row.
+pub fn assemble_blocks(
+    model: &FrameModel,
+    map: &DofMap,
+    f: &mut [f64],
+    sink: &mut impl FnMut(Target, &[usize], &[f64]),
+) -> Result<(), FeError> {
     for e in 0..model.beams.len() {
         let (nodes, ke, me, bm) = beam_blocks(model, map, e)?;
-        block(Target::K, &nodes, &ke, sink);
-        block(Target::M, &nodes, &me, sink);
+        sink(Target::K, &nodes, ke.as_slice());
+        sink(Target::M, &nodes, me.as_slice());
         if let Some(g) = model.gravity {
             let b = &model.beams[e];
             let (rho, a) = (model.materials[b.material].rho, model.sections[b.section].a);
@@ -269,7 +320,7 @@ pub fn assemble_stream(
         let p = map.node_or(nm.node, "nodal mass")?;
         let mut mm = lumped_mass_matrix(nm);
         to_node_axes(model, &[p], &mut mm);
-        block(Target::M, &[p], &mm, sink);
+        sink(Target::M, &[p], mm.as_slice());
         if let Some(g) = model.gravity {
             // the weight D g acts at the mass centre: node force D g, moment c x (D g) = A^T D g
             let dg = Vector3::from(nm.mass).component_mul(&Vector3::from(g));
@@ -290,7 +341,7 @@ pub fn assemble_stream(
         kk.fixed_view_mut::<6, 6>(0, 6).copy_from(&(-ks));
         kk.fixed_view_mut::<6, 6>(6, 0).copy_from(&(-ks));
         to_node_axes(model, &[pa, pb], &mut kk);
-        block(Target::K, &[pa, pb], &kk, sink);
+        sink(Target::K, &[pa, pb], kk.as_slice());
     }
     for (id, load) in &model.loads {
         let p = map.node_or(*id, "load")?;
@@ -337,6 +388,7 @@ mod tests {
         {
             let fast = rotate_blocks(&local, &r);
             assert!((fast - dense).abs().max() <= 1e-15 * dense.abs().max());
+            assert_eq!(fast, fast.transpose(), "exactly symmetric");
         }
     }
 

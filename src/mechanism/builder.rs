@@ -39,7 +39,17 @@ fn skew(r: Vector3<f64>) -> Matrix3<f64> {
 impl Builder {
     /// An empty model with one material (index 0).
     pub fn new(material: Material, mesh: usize) -> Self {
-        let model = FrameModel { materials: vec![material], ..Default::default() };
+        // capacities of the PaQuad model (85 nodes, 66 beams, ~110 constraints, 16 springs):
+        // the vectors are not grown and copied while it is built
+        let model = FrameModel {
+            materials: vec![material],
+            nodes: Vec::with_capacity(96 * mesh.max(1)),
+            beams: Vec::with_capacity(72 * mesh.max(1)),
+            sections: Vec::with_capacity(24),
+            constraints: Vec::with_capacity(128),
+            springs: Vec::with_capacity(20),
+            ..Default::default()
+        };
         Builder { model, mesh: mesh.max(1) }
     }
 

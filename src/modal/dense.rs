@@ -52,6 +52,46 @@ pub fn eigen(
     eigen_dense(&to_dense(k), &to_dense(m), nev, want_vectors, max_rigid_modes, lambda_scale(k, m))
 }
 
+/// Lowest `nev` eigenvalues of `K phi = lambda M phi` by a dense solve of the inverted pencil:
+/// `K + tau M = L L^T` (`tau >= 0` such that it is positive definite), the eigenvalues `mu` of
+/// `C = L^-1 M L^-T` (faer's self-adjoint solver), `lambda = 1 / mu - tau` for the largest `mu`.
+/// The solver's error is about `eps * mu_max = eps / (lambda_1 + tau)` absolute in `mu`, i.e.
+/// `eps * lambda_i / lambda_1` relative for the lowest eigenvalues, where [`eigen`] (which
+/// reduces with the Cholesky factor of M) has `eps * lambda_max / lambda_i`: the accurate dense
+/// oracle of stiff FE models (the PaQuad's lambda_max / lambda_1 is ~1e8). A test oracle:
+/// O(n^3), no zero-mode checks.
+pub fn lowest_by_inversion(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    nev: usize,
+    tau: f64,
+) -> Result<Vec<f64>, ModalError> {
+    let (kd, md) = (to_dense(k), to_dense(m));
+    let n = kd.nrows();
+    let a = Mat::from_fn(n, n, |i, j| kd[(i, j)] + tau * md[(i, j)]);
+    let l = cholesky_lower(&a).ok_or(ModalError::NonFinite)?;
+    let mut x = md.clone();
+    solve_lower_triangular_in_place(l.as_ref(), x.as_mut(), Par::Seq);
+    let mut c = x.transpose().to_owned();
+    solve_lower_triangular_in_place(l.as_ref(), c.as_mut(), Par::Seq);
+    for j in 0..n {
+        for i in 0..j {
+            let s = 0.5 * (c[(i, j)] + c[(j, i)]);
+            c[(i, j)] = s;
+            c[(j, i)] = s;
+        }
+    }
+    let mu = c.self_adjoint_eigenvalues(faer::Side::Lower).map_err(|_| ModalError::NoConvergence {
+        converged: 0,
+        wanted: nev,
+        steps: 0,
+    })?;
+    // ascending mu: the largest are the lowest lambda
+    let mut lambda: Vec<f64> = mu.iter().rev().take(nev.min(n)).map(|&v| 1.0 / v - tau).collect();
+    lambda.sort_by(f64::total_cmp);
+    Ok(lambda)
+}
+
 /// [`eigen`] on dense matrices; `scale` is the zero-mode scale (`max K_ii/M_ii`).
 pub fn eigen_dense(
     k: &Mat<f64>,

@@ -283,12 +283,9 @@ impl ShiftInvert {
     ) -> Result<Eigen, ModalError> {
         let n = k.ncols();
         let start = warm.filter(|w| w.vector.len() == n).map(|w| w.vector.as_slice());
-        let nev = nev.min(n);
-        if nev == 0 {
+        if nev.min(n) == 0 {
             return Ok(Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(n, 0)) });
         }
-        let scale = lambda_scale(k, m);
-        let tau0 = 1e-8 * scale;
         // every factor uses one ordering and one symbolic analysis, of the union pattern
         let (ku, mu) = union_pattern(k, m);
         let perm = self.ordering.get(ku.symbolic());
@@ -296,92 +293,16 @@ impl ShiftInvert {
         debug_assert!(ok, "AMD returns a permutation");
         self.main.analyze(&ku, &mu);
         self.aux.clone_from(&self.main);
-        // M must be positive definite (the Lanczos uses its inner product): all pivots > 0
-        if !(self.aux.factor_combination(&ku, &mu, 0.0, 1.0) && self.aux.d().iter().all(|&d| d > 0.0)) {
-            return Err(ModalError::MassNotPositiveDefinite);
-        }
-        let pd = |l: &mut Ldl, tau: f64| l.factor_combination(&ku, &mu, 1.0, tau) && l.d().iter().all(|&d| d > 0.0);
-        let sigma = if max_rigid_modes == 0 && pd(&mut self.main, 0.0) {
-            0.0
-        } else if pd(&mut self.main, tau0) {
-            -tau0
-        } else {
-            return Err(ModalError::NonFinite);
-        };
-        self.last_nnz_l = self.main.nnz_l();
         // M without stored zeros for the products of the Lanczos steps (reused buffers)
         let mut m_buf = std::mem::take(&mut self.m_nz);
         m_buf.set(m);
-        let m_nz = &m_buf;
-        // the Sturm check below makes the lowest `nev` complete, so the zero modes among them
-        // are all the zero modes unless every one found is zero (counted separately below)
-        let want = nev.min(n);
-        let mut none = Basis::new(n);
-        let (values, vectors, mut total_steps) = lanczos(&self.main, m_nz, n, want, want_vectors, &mut none, 1, start)?;
-        let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
-        // Sturm check: no eigenvalue below the highest one found may be missing (a
-        // single-vector Lanczos finds the copies of a multiple eigenvalue only through
-        // rounding, late, and a residual test cannot tell that one is missing)
-        let sturm_mu = |top: f64| top + STURM_MARGIN * top.abs().max(tau0);
-        let mut count = if want == n { want } else { self.count_below_analyzed(&ku, &mu, sturm_mu(values[want - 1]))? };
-        let (values, vectors) = if count <= want {
-            (values, vectors)
-        } else {
-            // deflation: lock the pairs found (the same run again, with vectors) and look for
-            // the missing ones M-orthogonal to them, with another start vector
-            let (v0, x0, s0) = lanczos(&self.main, m_nz, n, want, true, &mut none, 1, start)?;
-            total_steps += s0;
-            let mut locked = Basis::new(n);
-            let mut pairs: Vec<(f64, Vec<f64>)> = Vec::new();
-            let lock = |vals: &[f64], x: &Mat<f64>, locked: &mut Basis, pairs: &mut Vec<(f64, Vec<f64>)>| {
-                let mut mx = vec![0.0; n];
-                for (c, &l) in vals.iter().enumerate() {
-                    let col: Vec<f64> = (0..n).map(|r| x[(r, c)]).collect();
-                    m_nz.matvec(&col, &mut mx);
-                    locked.push(&col, &mx, 1.0);
-                    pairs.push((l + sigma, col));
-                }
-            };
-            lock(&v0, x0.as_ref().expect("asked for"), &mut locked, &mut pairs);
-            let mut rounds = 0u64;
-            loop {
-                rounds += 1;
-                let missing = (count - pairs.len()).min(n - pairs.len());
-                if rounds > 8 || missing == 0 {
-                    return Err(ModalError::NoConvergence {
-                        converged: pairs.len(),
-                        wanted: count,
-                        steps: total_steps,
-                    });
-                }
-                let (v, x, st) = lanczos(&self.main, m_nz, n, missing, true, &mut locked, 1 + rounds, None)?;
-                total_steps += st;
-                lock(&v, x.as_ref().expect("asked for"), &mut locked, &mut pairs);
-                pairs.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
-                let top = pairs.last().expect("nonempty").0;
-                count =
-                    if pairs.len() >= n { pairs.len() } else { self.count_below_analyzed(&ku, &mu, sturm_mu(top))? };
-                if count <= pairs.len() {
-                    break;
-                }
-            }
-            let values: Vec<f64> = pairs.iter().map(|p| p.0).collect();
-            let vectors = want_vectors.then(|| Mat::from_fn(n, pairs.len(), |r, c| pairs[c].1[r]));
-            (values, vectors)
-        };
+        let mut pencil = SparsePencil { k: &ku, m: &mu, m_nz: &m_buf, main: &mut self.main, aux: &mut self.aux };
+        let out = eigen_pencil(&mut pencil, nev, want_vectors, max_rigid_modes, start);
         self.m_nz = m_buf;
-        self.last_steps = total_steps;
-        check_zero_modes(&values, scale, max_rigid_modes)?;
-        let threshold = ZERO_TOL * scale;
-        if values.len() < n && values.iter().all(|&l| l < threshold) {
-            // all found are zero modes: more may lie beyond them
-            let zero = self.count_below_analyzed(&ku, &mu, threshold)?;
-            if zero > max_rigid_modes {
-                return Err(ModalError::Mechanism { zero_modes: zero, allowed: max_rigid_modes });
-            }
-        }
-        let vectors = vectors.map(|v| v.subcols(0, nev).to_owned());
-        Ok(Eigen { values: values[..nev].to_vec(), vectors })
+        let (eig, steps, nnz_l) = out?;
+        self.last_steps = steps;
+        self.last_nnz_l = nnz_l;
+        Ok(eig)
     }
 
     /// Number of eigenvalues of `K phi = lambda M phi` below `mu`: the number of negative
@@ -404,24 +325,186 @@ impl ShiftInvert {
         self.count_below_analyzed(&ku, &mu_u, mu)
     }
 
-    /// [`ShiftInvert::count_below`] with `self.aux` already ordered and analyzed for the
-    /// pattern of `k` and `m` (one pattern).
     fn count_below_analyzed(
         &mut self,
         k: &SparseColMat<usize, f64>,
         m: &SparseColMat<usize, f64>,
         mu: f64,
     ) -> Result<usize, ModalError> {
-        let (ku, mu_u) = (k, m);
-        let mut mu = mu;
-        for _ in 0..3 {
-            if self.aux.factor_combination(ku, mu_u, 1.0, -mu) {
-                return Ok(self.aux.d().iter().filter(|&&d| d < 0.0).count());
-            }
-            mu += 1e-9 * mu.abs().max(f64::MIN_POSITIVE);
-        }
-        Err(ModalError::NonFinite)
+        let m_nz = CompactSym::default();
+        let mut pencil = SparsePencil { k, m, m_nz: &m_nz, main: &mut self.main, aux: &mut self.aux };
+        count_below(&mut pencil, mu)
     }
+}
+
+/// What the shift-invert Lanczos needs of a matrix pencil `(K, M)` of order n: the `L D L^T`
+/// of `K + tau M` (the operator, solved at every step), of M (its positive-definiteness) and of
+/// `K - mu M` (the Sturm count), and products with M. [`ShiftInvert`] implements it on any
+/// pair of sparse matrices; [`super::evaluator`] on a structure cached per model topology, in
+/// the factor's own ordering (vectors then live in that ordering).
+pub(crate) trait Pencil {
+    /// Order n.
+    fn n(&self) -> usize;
+    /// `max_i K_ii / M_ii` over the DoFs with positive mass (1 if none): [`lambda_scale`].
+    fn lambda_scale(&self) -> f64;
+    /// Whether M is positive definite (every pivot of its `L D L^T` positive).
+    fn mass_positive_definite(&mut self) -> bool;
+    /// Factor `K + tau M` as the operator; whether it is positive definite.
+    fn factor_operator(&mut self, tau: f64) -> bool;
+    /// Nonzeros below the diagonal of the operator's factor.
+    fn nnz_l(&self) -> usize;
+    /// `x <- (K + tau M)^-1 x` with the operator's factor; `work` is scratch.
+    fn solve(&self, x: &mut [f64], work: &mut Vec<f64>);
+    /// `y = M x`.
+    fn m_matvec(&self, x: &[f64], y: &mut [f64]);
+    /// The number of negative pivots of `K - mu M`, or `None` if a pivot is zero or not
+    /// finite (the operator's factor is kept).
+    fn inertia(&mut self, mu: f64) -> Option<usize>;
+}
+
+/// [`Pencil`] on sparse K and M sharing one pattern, with [`Ldl`] factors ordered and analyzed
+/// for it.
+struct SparsePencil<'a> {
+    k: &'a SparseColMat<usize, f64>,
+    m: &'a SparseColMat<usize, f64>,
+    m_nz: &'a CompactSym,
+    main: &'a mut Ldl,
+    aux: &'a mut Ldl,
+}
+
+impl Pencil for SparsePencil<'_> {
+    fn n(&self) -> usize {
+        self.k.ncols()
+    }
+    fn lambda_scale(&self) -> f64 {
+        lambda_scale(self.k, self.m)
+    }
+    fn mass_positive_definite(&mut self) -> bool {
+        self.aux.factor_combination(self.k, self.m, 0.0, 1.0) && self.aux.d().iter().all(|&d| d > 0.0)
+    }
+    fn factor_operator(&mut self, tau: f64) -> bool {
+        self.main.factor_combination(self.k, self.m, 1.0, tau) && self.main.d().iter().all(|&d| d > 0.0)
+    }
+    fn nnz_l(&self) -> usize {
+        self.main.nnz_l()
+    }
+    fn solve(&self, x: &mut [f64], work: &mut Vec<f64>) {
+        self.main.solve_in_place(x, work);
+    }
+    fn m_matvec(&self, x: &[f64], y: &mut [f64]) {
+        self.m_nz.matvec(x, y);
+    }
+    fn inertia(&mut self, mu: f64) -> Option<usize> {
+        self.aux.factor_combination(self.k, self.m, 1.0, -mu).then(|| self.aux.d().iter().filter(|&&d| d < 0.0).count())
+    }
+}
+
+/// Number of eigenvalues below `mu` (Sturm count, [`ShiftInvert::count_below`]); if a pivot is
+/// exactly zero or not finite (mu on an eigenvalue), mu moves up by a relative 1e-9 and the
+/// count is tried again.
+pub(crate) fn count_below<P: Pencil>(p: &mut P, mu: f64) -> Result<usize, ModalError> {
+    let mut mu = mu;
+    for _ in 0..3 {
+        if let Some(c) = p.inertia(mu) {
+            return Ok(c);
+        }
+        mu += 1e-9 * mu.abs().max(f64::MIN_POSITIVE);
+    }
+    Err(ModalError::NonFinite)
+}
+
+/// The shift-invert eigen-solve of [`ShiftInvert::eigen_from`] on any [`Pencil`]: the M check,
+/// the shift, the Lanczos iteration, the Sturm check with deflation, and the zero-mode counts.
+/// Returns the eigenpairs (vectors in the pencil's ordering), the Lanczos steps and the
+/// operator factor's nonzeros.
+pub(crate) fn eigen_pencil<P: Pencil>(
+    p: &mut P,
+    nev: usize,
+    want_vectors: bool,
+    max_rigid_modes: usize,
+    start: Option<&[f64]>,
+) -> Result<(Eigen, usize, usize), ModalError> {
+    let n = p.n();
+    let nev = nev.min(n);
+    if nev == 0 {
+        return Ok((Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(n, 0)) }, 0, 0));
+    }
+    let scale = p.lambda_scale();
+    let tau0 = 1e-8 * scale;
+    // M must be positive definite (the Lanczos uses its inner product): all pivots > 0
+    if !p.mass_positive_definite() {
+        return Err(ModalError::MassNotPositiveDefinite);
+    }
+    let sigma = if max_rigid_modes == 0 && p.factor_operator(0.0) {
+        0.0
+    } else if p.factor_operator(tau0) {
+        -tau0
+    } else {
+        return Err(ModalError::NonFinite);
+    };
+    let nnz_l = p.nnz_l();
+    // the Sturm check below makes the lowest `nev` complete, so the zero modes among them
+    // are all the zero modes unless every one found is zero (counted separately below)
+    let want = nev;
+    let mut none = Basis::new(n);
+    let (values, vectors, mut total_steps) = lanczos(&*p, n, want, want_vectors, &mut none, 1, start)?;
+    let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
+    // Sturm check: no eigenvalue below the highest one found may be missing (a
+    // single-vector Lanczos finds the copies of a multiple eigenvalue only through
+    // rounding, late, and a residual test cannot tell that one is missing)
+    let sturm_mu = |top: f64| top + STURM_MARGIN * top.abs().max(tau0);
+    let mut count = if want == n { want } else { count_below(p, sturm_mu(values[want - 1]))? };
+    let (values, vectors) = if count <= want {
+        (values, vectors)
+    } else {
+        // deflation: lock the pairs found (the same run again, with vectors) and look for
+        // the missing ones M-orthogonal to them, with another start vector
+        let (v0, x0, s0) = lanczos(&*p, n, want, true, &mut none, 1, start)?;
+        total_steps += s0;
+        let mut locked = Basis::new(n);
+        let mut pairs: Vec<(f64, Vec<f64>)> = Vec::new();
+        let lock = |p: &P, vals: &[f64], x: &Mat<f64>, locked: &mut Basis, pairs: &mut Vec<(f64, Vec<f64>)>| {
+            let mut mx = vec![0.0; n];
+            for (c, &l) in vals.iter().enumerate() {
+                let col: Vec<f64> = (0..n).map(|r| x[(r, c)]).collect();
+                p.m_matvec(&col, &mut mx);
+                locked.push(&col, &mx, 1.0);
+                pairs.push((l + sigma, col));
+            }
+        };
+        lock(p, &v0, x0.as_ref().expect("asked for"), &mut locked, &mut pairs);
+        let mut rounds = 0u64;
+        loop {
+            rounds += 1;
+            let missing = (count - pairs.len()).min(n - pairs.len());
+            if rounds > 8 || missing == 0 {
+                return Err(ModalError::NoConvergence { converged: pairs.len(), wanted: count, steps: total_steps });
+            }
+            let (v, x, st) = lanczos(&*p, n, missing, true, &mut locked, 1 + rounds, None)?;
+            total_steps += st;
+            lock(p, &v, x.as_ref().expect("asked for"), &mut locked, &mut pairs);
+            pairs.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+            let top = pairs.last().expect("nonempty").0;
+            count = if pairs.len() >= n { pairs.len() } else { count_below(p, sturm_mu(top))? };
+            if count <= pairs.len() {
+                break;
+            }
+        }
+        let values: Vec<f64> = pairs.iter().map(|p| p.0).collect();
+        let vectors = want_vectors.then(|| Mat::from_fn(n, pairs.len(), |r, c| pairs[c].1[r]));
+        (values, vectors)
+    };
+    check_zero_modes(&values, scale, max_rigid_modes)?;
+    let threshold = ZERO_TOL * scale;
+    if values.len() < n && values.iter().all(|&l| l < threshold) {
+        // all found are zero modes: more may lie beyond them
+        let zero = count_below(p, threshold)?;
+        if zero > max_rigid_modes {
+            return Err(ModalError::Mechanism { zero_modes: zero, allowed: max_rigid_modes });
+        }
+    }
+    let vectors = vectors.map(|v| v.subcols(0, nev).to_owned());
+    Ok((Eigen { values: values[..nev].to_vec(), vectors }, total_steps, nnz_l))
 }
 
 /// Relative margin above the highest eigenvalue found at which the Sturm check counts
@@ -688,9 +771,8 @@ fn ritz(alpha: &[f64], beta: &[f64], full: bool) -> Result<(Vec<f64>, Vec<f64>),
 /// Convergence is first tested after `2 want + 6` steps (fewer never converged the PaQuad
 /// model's 7 lowest pairs), then at steps predicted from the decay of the residuals (each test
 /// costs O(m^2) with the last-row QL of [`tridiagonal_eigen`], about two Lanczos steps here).
-fn lanczos(
-    llt: &Ldl,
-    m: &CompactSym,
+fn lanczos<P: Pencil>(
+    p: &P,
     n: usize,
     want: usize,
     want_vectors: bool,
@@ -716,7 +798,7 @@ fn lanczos(
         None => start_vector(n, seed),
     };
     locked.m_orthogonalize(&mut w0);
-    m.matvec(&w0, &mut mw);
+    p.m_matvec(&w0, &mut mw);
     let nrm = dot(&w0, &mw).sqrt();
     if !(nrm > 0.0 && nrm.is_finite()) {
         return Err(ModalError::NonFinite);
@@ -726,13 +808,13 @@ fn lanczos(
         let j = basis.len() - 1;
         // w = A^-1 M q_j, alpha_j = q_j^T M w
         w.copy_from_slice(basis.mq(j));
-        llt.solve_in_place(&mut w, &mut work);
+        p.solve(&mut w, &mut work);
         alpha.push(dot(basis.mq(j), &w));
         // full reorthogonalization against every basis vector (removes alpha_j q_j and
         // beta_{j-1} q_{j-1} as well)
         locked.m_orthogonalize(&mut w);
         basis.m_orthogonalize(&mut w);
-        m.matvec(&w, &mut mw);
+        p.m_matvec(&w, &mut mw);
         let b = dot(&w, &mw).max(0.0).sqrt();
         if !b.is_finite() || !alpha[j].is_finite() {
             return Err(ModalError::NonFinite);
@@ -778,7 +860,8 @@ fn lanczos(
             }
             // the slowest wanted pair's residual over its tolerance, and a prediction of the
             // steps it still needs from its decay since the last check (residuals fall about
-            // geometrically); check again after 70 % of them, so as not to overshoot
+            // geometrically, faster as they converge); check again after 70 % of them, so as not to
+            // overshoot
             let worst = idx.iter().map(|&i| b * last[i].abs() / (tol * vals[i].abs())).fold(0.0f64, f64::max);
             let skip = match last_check {
                 Some((s0, w0)) if w0 > worst && worst > 1.0 => {
@@ -799,7 +882,7 @@ fn lanczos(
             let mut w1 = start_vector(n, seed + 1000 * restarts);
             locked.m_orthogonalize(&mut w1);
             basis.m_orthogonalize(&mut w1);
-            m.matvec(&w1, &mut mw);
+            p.m_matvec(&w1, &mut mw);
             let nb = dot(&w1, &mw).max(0.0).sqrt();
             beta.push(0.0);
             basis.push(&w1, &mw, nb);

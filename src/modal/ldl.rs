@@ -241,6 +241,229 @@ impl Ldl {
     }
 }
 
+/// The structure of `L` in `A = L D L^T` for one symmetric pattern given in the factor's own
+/// order (a permuted pattern, both triangles, sorted rows): the elimination tree, the column
+/// pointers and row indices of L, and, per row k of L, the columns the up-looking algorithm
+/// visits (in its topological order) with the position of each entry in L's column storage.
+///
+/// Computed once per model topology from the structural pattern, so the numeric
+/// factorization ([`LdlFactor::factor`]) is the arithmetic of [`Ldl::factor_combination`]
+/// without its elimination-tree walks and zero tests: entries that happen to be exact zeros are
+/// carried (adding `+-0.0` products changes no sum), which is what lets one structure serve
+/// every design and pose of a study.
+#[derive(Debug, Clone, Default)]
+pub struct LdlSymbolic {
+    n: usize,
+    /// Column pointers of L (strictly lower part).
+    lp: Vec<usize>,
+    /// Row indices of L by columns, increasing.
+    li: Vec<u32>,
+    /// Row pointers into `rcol`/`rpos`.
+    rp: Vec<usize>,
+    /// Per row k, the columns i < k with `L[k, i]` structurally nonzero, in the up-looking order.
+    rcol: Vec<u32>,
+    /// Position of `L[k, rcol[t]]` in the column storage (`li`).
+    rpos: Vec<u32>,
+}
+
+impl LdlSymbolic {
+    /// The structure of L for the pattern `cp`, `ri` (n x n, both triangles, rows sorted per
+    /// column; only the entries above the diagonal are read). Indices must fit in `u32`.
+    pub fn new(n: usize, cp: &[usize], ri: &[u32]) -> Self {
+        let mut parent = vec![NONE; n];
+        let mut flag = vec![NONE; n];
+        let mut lnz = vec![0usize; n];
+        for k in 0..n {
+            flag[k] = k;
+            for &r in &ri[cp[k]..cp[k + 1]] {
+                let mut i = r as usize;
+                if i >= k {
+                    break;
+                }
+                while flag[i] != k {
+                    if parent[i] == NONE {
+                        parent[i] = k;
+                    }
+                    lnz[i] += 1;
+                    flag[i] = k;
+                    i = parent[i];
+                }
+            }
+        }
+        let mut lp = Vec::with_capacity(n + 1);
+        lp.push(0);
+        for k in 0..n {
+            lp.push(lp[k] + lnz[k]);
+        }
+        let nnz = lp[n];
+        let mut li = vec![0u32; nnz];
+        let (mut rp, mut rcol, mut rpos) =
+            (Vec::with_capacity(n + 1), Vec::with_capacity(nnz), Vec::with_capacity(nnz));
+        rp.push(0);
+        flag.iter_mut().for_each(|f| *f = NONE);
+        let mut cnt = vec![0usize; n];
+        let mut pattern = vec![0usize; n];
+        for k in 0..n {
+            let mut top = n;
+            flag[k] = k;
+            for &r in &ri[cp[k]..cp[k + 1]] {
+                let mut i = r as usize;
+                if i > k {
+                    break;
+                }
+                let mut len = 0;
+                while flag[i] != k {
+                    pattern[len] = i;
+                    len += 1;
+                    flag[i] = k;
+                    i = parent[i];
+                }
+                while len > 0 {
+                    top -= 1;
+                    len -= 1;
+                    pattern[top] = pattern[len];
+                }
+            }
+            for &i in &pattern[top..n] {
+                let pos = lp[i] + cnt[i];
+                cnt[i] += 1;
+                li[pos] = k as u32;
+                rcol.push(i as u32);
+                rpos.push(pos as u32);
+            }
+            rp.push(rcol.len());
+        }
+        LdlSymbolic { n, lp, li, rp, rcol, rpos }
+    }
+
+    /// Order of the matrix.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Nonzeros of L below the diagonal (structural).
+    pub fn nnz_l(&self) -> usize {
+        self.lp[self.n]
+    }
+}
+
+/// The numeric `L D L^T` on an [`LdlSymbolic`] structure (reusable buffers). The pivots'
+/// reciprocals are kept and multiplied by (in the factorization and the solves) instead of
+/// dividing, which changes results by rounding only.
+#[derive(Debug, Clone, Default)]
+pub struct LdlFactor {
+    /// L by columns (as the symbolic `li`).
+    lx: Vec<f64>,
+    /// L by rows (as the symbolic `rcol`).
+    rx: Vec<f64>,
+    d: Vec<f64>,
+    /// `1 / d`.
+    dinv: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl LdlFactor {
+    /// Factor `alpha K + beta M`, K and M given by their values on the pattern of `s` (`cp`,
+    /// `ri` as given to [`LdlSymbolic::new`]; `upper_end[k]` is the end of column k's entries
+    /// with row <= k). The up-looking algorithm of [`Ldl::factor_combination`]. Returns false
+    /// if a pivot is zero or not finite.
+    #[allow(clippy::too_many_arguments)]
+    pub fn factor(
+        &mut self,
+        s: &LdlSymbolic,
+        cp: &[usize],
+        ri: &[u32],
+        upper_end: &[usize],
+        kx: &[f64],
+        mx: &[f64],
+        alpha: f64,
+        beta: f64,
+    ) -> bool {
+        let n = s.n;
+        let nnz = s.nnz_l();
+        self.lx.resize(nnz, 0.0);
+        self.rx.resize(nnz, 0.0);
+        self.d.resize(n, 0.0);
+        self.dinv.resize(n, 0.0);
+        self.y.clear();
+        self.y.resize(n, 0.0);
+        let (lp, li, rp, rcol, rpos) = (&s.lp[..], &s.li[..], &s.rp[..], &s.rcol[..], &s.rpos[..]);
+        let (lx, rx, d, dinv, y) =
+            (&mut self.lx[..], &mut self.rx[..], &mut self.d[..], &mut self.dinv[..], &mut self.y[..]);
+        for k in 0..n {
+            for p in cp[k]..upper_end[k] {
+                y[ri[p] as usize] += alpha * kx[p] + beta * mx[p];
+            }
+            let mut dk = y[k];
+            y[k] = 0.0;
+            for t in rp[k]..rp[k + 1] {
+                let i = rcol[t] as usize;
+                let yi = y[i];
+                y[i] = 0.0;
+                let (p0, p2) = (lp[i], rpos[t] as usize);
+                for (&r, &l) in li[p0..p2].iter().zip(&lx[p0..p2]) {
+                    y[r as usize] -= l * yi;
+                }
+                let l_ki = yi * dinv[i];
+                dk -= l_ki * yi;
+                lx[p2] = l_ki;
+                rx[t] = l_ki;
+            }
+            if dk == 0.0 || !dk.is_finite() {
+                y.iter_mut().for_each(|v| *v = 0.0);
+                return false;
+            }
+            d[k] = dk;
+            dinv[k] = 1.0 / dk;
+        }
+        true
+    }
+
+    /// The pivots D.
+    pub fn d(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// Solve `A x = b` in place (x in the factor's order).
+    pub fn solve_in_place(&self, s: &LdlSymbolic, x: &mut [f64]) {
+        let n = s.n;
+        let (lp, li, rp, rcol) = (&s.lp[..], &s.li[..], &s.rp[..], &s.rcol[..]);
+        let (lx, rx, dinv) = (&self.lx[..], &self.rx[..], &self.dinv[..]);
+        for k in 0..n {
+            let (p0, p1) = (rp[k], rp[k + 1]);
+            x[k] -= gather_dot(&rcol[p0..p1], &rx[p0..p1], x);
+        }
+        for (v, di) in x.iter_mut().zip(dinv) {
+            *v *= di;
+        }
+        for j in (0..n).rev() {
+            let (p0, p1) = (lp[j], lp[j + 1]);
+            x[j] -= gather_dot(&li[p0..p1], &lx[p0..p1], x);
+        }
+    }
+}
+
+/// `sum_t val[t] * x[idx[t]]` with four independent partial sums (a fixed order: the result
+/// depends on the data only), so that a row of a few dozen entries is not one chain of
+/// dependent additions.
+#[inline]
+pub fn gather_dot(idx: &[u32], val: &[f64], x: &[f64]) -> f64 {
+    debug_assert_eq!(idx.len(), val.len());
+    let mut acc = [0.0f64; 4];
+    let (ci, cv) = (idx.chunks_exact(4), val.chunks_exact(4));
+    let (ri, rv) = (ci.remainder(), cv.remainder());
+    for (i, v) in ci.zip(cv) {
+        for l in 0..4 {
+            acc[l] += v[l] * x[i[l] as usize];
+        }
+    }
+    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for (&i, &v) in ri.iter().zip(rv) {
+        s += v * x[i as usize];
+    }
+    s
+}
+
 /// A fill-reducing ordering (`perm[new] = old`) of a symmetric pattern (both triangles,
 /// sorted rows): faer's AMD; the identity if AMD fails.
 pub fn amd(a: SymbolicSparseColMatRef<'_, usize>) -> Vec<usize> {

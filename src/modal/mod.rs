@@ -25,6 +25,7 @@
 //! reported among the frequencies (at or near 0 Hz).
 
 pub mod dense;
+pub mod evaluator;
 pub mod lanczos;
 pub mod ldl;
 pub mod reduce;
@@ -145,6 +146,8 @@ thread_local! {
     static ASSEMBLY: std::cell::RefCell<reduce::PlanCache> = std::cell::RefCell::new(reduce::PlanCache::default());
     /// The sparse solver of [`eigen_reduced`], with its buffers and cached ordering, per thread.
     static SHIFT_INVERT: std::cell::RefCell<lanczos::ShiftInvert> = std::cell::RefCell::new(lanczos::ShiftInvert::new());
+    /// The fast route of [`solve_from`] ([`evaluator`]), per thread.
+    static EVALUATOR: std::cell::RefCell<evaluator::Evaluator> = std::cell::RefCell::new(evaluator::Evaluator::new());
 }
 
 /// Eigenpairs in reduced coordinates.
@@ -236,7 +239,35 @@ pub fn solve(model: &FrameModel, opts: &ModalOptions) -> Result<ModalResult, Mod
 }
 
 /// [`solve`] with a per-study [`WarmStart`] for the shift-invert route.
+///
+/// The shift-invert route (and [`Method::Auto`] above [`AUTO_DENSE_MAX`] free DoFs) takes the
+/// fast path of [`evaluator`]: the same result to rounding as [`solve_system_from`] on
+/// [`ReducedSystem::new`], on a structure cached per topology and thread.
 pub fn solve_from(
+    model: &FrameModel,
+    opts: &ModalOptions,
+    warm: Option<&WarmStart>,
+) -> Result<ModalResult, ModalError> {
+    if opts.method != Method::Dense {
+        let fast = EVALUATOR.with(|e| e.borrow_mut().solve_if_sparse(model, opts, warm));
+        if let Some(r) = fast {
+            return r;
+        }
+    }
+    let sys = ReducedSystem::new(model)?;
+    solve_system_from(&sys, opts, warm)
+}
+
+/// Lanczos steps of the last fast-route solve ([`solve_from`]) on this thread (diagnostics:
+/// `paquad bench` reports their mean).
+pub fn last_lanczos_steps() -> usize {
+    EVALUATOR.with(|e| e.borrow().last_steps)
+}
+
+/// The old general route of [`solve_from`]: [`ReducedSystem::new`], then
+/// [`solve_system_from`] (sparse matrices in the reduced DoF order, the general
+/// [`lanczos::ShiftInvert`]). The reference the fast path is tested against.
+pub fn solve_general(
     model: &FrameModel,
     opts: &ModalOptions,
     warm: Option<&WarmStart>,

@@ -84,6 +84,8 @@ pub struct BenchReport {
     pub spread: f64,
     /// Mean f1 over the successful evaluations, Hz (a sanity figure).
     pub mean_f1_hz: f64,
+    /// Mean number of Lanczos steps of the successful evaluations.
+    pub mean_lanczos_steps: f64,
 }
 
 /// The `n` random design sets (Table 3 order) for `seed`: parameter `j` of set `i` is
@@ -115,7 +117,7 @@ pub fn run_bench(mech: &Mechanism, spec: &BenchSpec, progress: &dyn Progress) ->
 
     progress.start("bench", spec.evaluations as u64, 0);
     let t0 = Instant::now();
-    let results: Vec<(f64, Option<(f64, usize)>)> = pool.install(|| {
+    let results: Vec<(f64, Option<(f64, usize, usize)>)> = pool.install(|| {
         designs
             .par_iter()
             .with_max_len(1)
@@ -125,7 +127,7 @@ pub fn run_bench(mech: &Mechanism, spec: &BenchSpec, progress: &dyn Progress) ->
                 let r = evaluate_with_start(mech, &overrides, spec.pose, opts, warm.as_ref());
                 let dt = t.elapsed().as_secs_f64();
                 progress.advance(1);
-                (dt, r.ok().map(|ev| (ev.frequencies_hz[0], ev.n_free_dofs)))
+                (dt, r.ok().map(|ev| (ev.frequencies_hz[0], ev.n_free_dofs, crate::modal::last_lanczos_steps())))
             })
             .collect()
     });
@@ -135,7 +137,7 @@ pub fn run_bench(mech: &Mechanism, spec: &BenchSpec, progress: &dyn Progress) ->
     times.sort_by(f64::total_cmp);
     let n = spec.evaluations;
     let median = if n % 2 == 1 { times[n / 2] } else { 0.5 * (times[n / 2 - 1] + times[n / 2]) };
-    let ok: Vec<(f64, usize)> = results.iter().filter_map(|r| r.1).collect();
+    let ok: Vec<(f64, usize, usize)> = results.iter().filter_map(|r| r.1).collect();
     Ok(BenchReport {
         evaluations: n,
         failed: n - ok.len(),
@@ -149,5 +151,10 @@ pub fn run_bench(mech: &Mechanism, spec: &BenchSpec, progress: &dyn Progress) ->
         seed: spec.seed,
         spread: spec.spread,
         mean_f1_hz: if ok.is_empty() { f64::NAN } else { ok.iter().map(|o| o.0).sum::<f64>() / ok.len() as f64 },
+        mean_lanczos_steps: if ok.is_empty() {
+            f64::NAN
+        } else {
+            ok.iter().map(|o| o.2 as f64).sum::<f64>() / ok.len() as f64
+        },
     })
 }

@@ -7,6 +7,7 @@ mod common;
 
 mod calibration;
 mod cli;
+mod fastpath;
 mod fidelity;
 mod hjoint;
 mod ik;

@@ -1,0 +1,455 @@
+//! The fast route of [`super::solve_from`] for the shift-invert solver: one structure per model
+//! topology, cached per thread, holding everything about an evaluation that does not depend on
+//! the numbers (the union pattern of `K_r` and `M_r` already in the AMD order of the factor,
+//! the slot of every streamed element entry in it, and the structure of `L`), so that an
+//! evaluation only streams its element entries into two value arrays ([`super::reduce`]'s plan,
+//! eqs. (13)-(14), (17), (30), (34)), factors on the cached structure ([`LdlSymbolic`]) and runs
+//! the shift-invert Lanczos of [`super::lanczos`] (eq. (35)) in the factor's ordering.
+//!
+//! The arithmetic is the one of [`super::ReducedSystem::new`] followed by
+//! [`super::lanczos::ShiftInvert::eigen_from`]: the same sums (contributions added in stream
+//! order), the same up-looking factorization, the same Lanczos, Sturm check and deflation
+//! ([`super::lanczos::eigen_pencil`]). What differs is the order of the unknowns (the Lanczos
+//! vectors are permuted) and that exact zeros are carried through the factorization, so the
+//! results agree to rounding (tested against the dense route and the general sparse one in
+//! `tests/mechanism/speed.rs`). The cache is a deterministic function of the topology, so it
+//! cannot make a result depend on what was evaluated before or on which thread.
+
+use faer::sparse::SymbolicSparseColMat;
+use faer::Mat;
+
+use super::lanczos::{eigen_pencil, Pencil, WarmStart};
+use super::ldl::{amd, gather_dot, LdlFactor, LdlSymbolic};
+use super::{Eigen, Method, ModalError, ModalOptions, ModalResult, AUTO_DENSE_MAX};
+use crate::fe::assemble::{assemble_blocks, assemble_stream, topology_key, Target};
+use crate::fe::{DofMap, FeError, FrameModel, Reduction};
+
+/// The evaluation structure of one topology.
+#[derive(Debug, Clone)]
+struct Plan {
+    key: Vec<usize>,
+    n: usize,
+    /// `perm[new] = old` (reduced DoFs).
+    perm: Vec<usize>,
+    /// Union pattern of `P K_r P^T` and `P M_r P^T`, both triangles, sorted rows.
+    cp: Vec<usize>,
+    ri: Vec<u32>,
+    /// End of the entries with row <= column, per column.
+    upper_end: Vec<usize>,
+    /// Position of each column's diagonal entry (`usize::MAX` if structurally absent).
+    diag: Vec<usize>,
+    /// Slot of every streamed contribution, in stream order.
+    slots_k: Vec<u32>,
+    slots_m: Vec<u32>,
+    sym: LdlSymbolic,
+}
+
+/// Per-thread state of the fast route: the plan of the last topology and reusable buffers.
+#[derive(Debug, Default)]
+pub struct Evaluator {
+    plan: Option<Plan>,
+    key: Vec<usize>,
+    kx: Vec<f64>,
+    mx: Vec<f64>,
+    f: Vec<f64>,
+    t_ptr: Vec<u32>,
+    t_coef: Vec<f64>,
+    main: LdlFactor,
+    aux: LdlFactor,
+    /// Evaluations that reused the cached plan.
+    pub hits: usize,
+    /// Lanczos steps of the last evaluation.
+    pub last_steps: usize,
+}
+
+impl Evaluator {
+    /// An empty evaluator.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// `K_r`, `M_r` of a validated model into the value arrays, on the cached plan (built on
+    /// a new topology).
+    fn reduce(&mut self, model: &FrameModel, map: &DofMap, reduction: &Reduction) -> Result<(), FeError> {
+        self.key.clear();
+        topology_key(model, map, &mut self.key)?;
+        self.key.push(reduction.n_reduced);
+        for row in &reduction.rows {
+            self.key.push(row.len());
+            self.key.extend(row.iter().map(|e| e.0));
+        }
+        if matches!(&self.plan, Some(p) if p.key == self.key) {
+            self.hits += 1;
+        } else {
+            self.plan = Some(plan(model, map, reduction, std::mem::take(&mut self.key))?);
+        }
+        let plan = self.plan.as_ref().expect("just set");
+        let nnz = plan.ri.len();
+        let (kx, mx) = (&mut self.kx, &mut self.mx);
+        kx.clear();
+        kx.resize(nnz, 0.0);
+        mx.clear();
+        mx.resize(nnz, 0.0);
+        self.f.clear();
+        self.f.resize(map.n_dofs(), 0.0);
+        // the rows of T flattened (pointers, coefficients)
+        let (tp, tc) = (&mut self.t_ptr, &mut self.t_coef);
+        tp.clear();
+        tc.clear();
+        tp.push(0u32);
+        for row in &reduction.rows {
+            tc.extend(row.iter().map(|e| e.1));
+            tp.push(tc.len() as u32);
+        }
+        let (tp, tc) = (&tp[..], &tc[..]);
+        let (mut ck, mut cm) = (0usize, 0usize);
+        // the entries of each block in stream order (row by row), each through the rows of T:
+        // `val[slot] += (t_p v) t_q`, as `reduce::reduce` does entry by entry
+        assemble_blocks(model, map, &mut self.f, &mut |t, nodes, a| {
+            let (slots, vals, c) = match t {
+                Target::K => (&plan.slots_k[..], &mut kx[..], &mut ck),
+                Target::M => (&plan.slots_m[..], &mut mx[..], &mut cm),
+            };
+            let nn = 6 * nodes.len();
+            let dof = |r: usize| 6 * nodes[r / 6] + r % 6;
+            for r in 0..nn {
+                let i = dof(r);
+                let (a0, a1) = (tp[i] as usize, tp[i + 1] as usize);
+                if a0 == a1 {
+                    continue; // a fixed DoF: no contribution
+                }
+                for cc in 0..nn {
+                    let j = dof(cc);
+                    let (b0, b1) = (tp[j] as usize, tp[j + 1] as usize);
+                    let v = a[cc * nn + r];
+                    for &ta in &tc[a0..a1] {
+                        let tav = ta * v;
+                        for &tb in &tc[b0..b1] {
+                            vals[slots[*c] as usize] += tav * tb;
+                            *c += 1;
+                        }
+                    }
+                }
+            }
+        })?;
+        debug_assert!(ck == plan.slots_k.len() && cm == plan.slots_m.len());
+        Ok(())
+    }
+
+    /// Lowest `opts.n_modes` modes of a model by the shift-invert route (see the module docs):
+    /// what [`super::solve_system_from`] returns for [`super::ReducedSystem::new`] of it.
+    pub fn solve(
+        &mut self,
+        model: &FrameModel,
+        opts: &ModalOptions,
+        warm: Option<&WarmStart>,
+    ) -> Result<ModalResult, ModalError> {
+        self.eigen(model, opts, warm).map(|(eig, reduction)| result(eig, &reduction))
+    }
+
+    /// [`Evaluator::solve`] unless `opts.method` is [`super::Method::Auto`] and the model has
+    /// at most [`super::AUTO_DENSE_MAX`] free DoFs (`None`: the dense route applies) or is
+    /// [`super::Method::Dense`].
+    pub fn solve_if_sparse(
+        &mut self,
+        model: &FrameModel,
+        opts: &ModalOptions,
+        warm: Option<&WarmStart>,
+    ) -> Option<Result<ModalResult, ModalError>> {
+        let prepared = match prepare(model) {
+            Ok(p) => p,
+            Err(e) => return Some(Err(e)),
+        };
+        let dense = match opts.method {
+            Method::Dense => true,
+            Method::ShiftInvert => false,
+            Method::Auto => prepared.1.n_reduced <= AUTO_DENSE_MAX,
+        };
+        if dense {
+            return None;
+        }
+        Some(self.eigen_prepared(model, prepared, opts, warm).map(|(eig, reduction)| result(eig, &reduction)))
+    }
+
+    /// Eigenpairs in reduced coordinates (the order of [`Reduction::free`], M_r-orthonormal
+    /// vectors when asked for), as [`super::eigen_reduced_from`] returns them for
+    /// [`super::ReducedSystem::new`] of the model, with the reduction (`T`, to expand them).
+    pub fn eigen(
+        &mut self,
+        model: &FrameModel,
+        opts: &ModalOptions,
+        warm: Option<&WarmStart>,
+    ) -> Result<(Eigen, Reduction), ModalError> {
+        let prepared = prepare(model)?;
+        self.eigen_prepared(model, prepared, opts, warm)
+    }
+
+    fn eigen_prepared(
+        &mut self,
+        model: &FrameModel,
+        (map, reduction): (DofMap, Reduction),
+        opts: &ModalOptions,
+        warm: Option<&WarmStart>,
+    ) -> Result<(Eigen, Reduction), ModalError> {
+        self.reduce(model, &map, &reduction)?;
+        if self.kx.iter().chain(&self.mx).chain(&self.f).any(|v| !v.is_finite()) {
+            return Err(ModalError::NonFinite);
+        }
+        let plan = self.plan.as_ref().expect("reduced");
+        let n = plan.n;
+        let start: Option<Vec<f64>> =
+            warm.filter(|w| w.vector.len() == n).map(|w| plan.perm.iter().map(|&o| w.vector[o]).collect());
+        let mass_pd = mass_positive_definite_by_elements(model, &map, &reduction);
+        let mut pencil =
+            PlanPencil { plan, kx: &self.kx, mx: &self.mx, main: &mut self.main, aux: &mut self.aux, mass_pd };
+        let (eig, steps, _) =
+            eigen_pencil(&mut pencil, opts.n_modes.min(n), opts.want_shapes, opts.max_rigid_modes, start.as_deref())?;
+        self.last_steps = steps;
+        let vectors = eig.vectors.map(|v| {
+            let mut u = Mat::<f64>::zeros(n, v.ncols());
+            for c in 0..v.ncols() {
+                for (new, &old) in plan.perm.iter().enumerate() {
+                    u[(old, c)] = v[(new, c)];
+                }
+            }
+            u
+        });
+        Ok((Eigen { values: eig.values, vectors }, reduction))
+    }
+}
+
+impl Evaluator {
+    /// The reduce stage alone (validation, T, the topology plan, `K_r` and `M_r` into the
+    /// value arrays); returns the number of free DoFs. For stage benchmarks.
+    pub fn reduce_stage(&mut self, model: &FrameModel) -> Result<usize, ModalError> {
+        let (map, reduction) = prepare(model)?;
+        self.reduce(model, &map, &reduction)?;
+        Ok(reduction.n_reduced)
+    }
+
+    /// One factorization of `K + tau M` on the cached structure (after
+    /// [`Evaluator::reduce_stage`]); whether it is positive definite. For stage benchmarks.
+    pub fn factor_stage(&mut self, tau: f64) -> bool {
+        let plan = self.plan.as_ref().expect("reduce_stage first");
+        let mut pencil =
+            PlanPencil { plan, kx: &self.kx, mx: &self.mx, main: &mut self.main, aux: &mut self.aux, mass_pd: false };
+        pencil.factor_operator(tau)
+    }
+
+    /// One solve with the factor of [`Evaluator::factor_stage`] (vectors in the factor's
+    /// order). For stage benchmarks.
+    pub fn solve_stage(&mut self, x: &mut [f64]) {
+        let plan = self.plan.as_ref().expect("reduce_stage first");
+        self.main.solve_in_place(&plan.sym, x);
+    }
+
+    /// One product with `M_r` (the factor's order). For stage benchmarks.
+    pub fn matvec_stage(&mut self, x: &[f64], y: &mut [f64]) {
+        let plan = self.plan.as_ref().expect("reduce_stage first");
+        let pencil =
+            PlanPencil { plan, kx: &self.kx, mx: &self.mx, main: &mut self.main, aux: &mut self.aux, mass_pd: false };
+        pencil.m_matvec(x, y);
+    }
+
+    /// Sizes of the cached structure: nonzeros of `K_r` (both triangles), of `L`, and the
+    /// number of contributions `t_p v t_q` an evaluation adds up.
+    pub fn nnz(&self) -> (usize, usize, usize) {
+        self.plan.as_ref().map_or((0, 0, 0), |p| (p.ri.len(), p.sym.nnz_l(), p.slots_k.len() + p.slots_m.len()))
+    }
+}
+
+/// A sufficient condition for `M_r = T^T M T` to be positive definite, read from the elements
+/// instead of a factorization: every free DoF's node carries an element whose own mass matrix
+/// is positive definite on the node's six DoFs (a beam with `rho A > 0` and `rho Ip > 0`: its
+/// consistent mass of eq. (10) is the Gram matrix of independent shape functions; a lumped mass
+/// with every mass > 0 and a positive definite inertia). Then `u_r != 0` makes some free DoF,
+/// hence some such element's DoFs, nonzero in `u = T u_r` (T's row of a free DoF is a unit
+/// vector), and `u_r^T M_r u_r >= u_e^T M_e u_e > 0`. When it does not hold, M_r is factored.
+fn mass_positive_definite_by_elements(model: &FrameModel, map: &DofMap, reduction: &Reduction) -> bool {
+    let mut covered = vec![false; map.n_nodes()];
+    for b in &model.beams {
+        let (Some(mat), Some(sec)) = (model.materials.get(b.material), model.sections.get(b.section)) else {
+            return false;
+        };
+        if mat.rho > 0.0 && sec.a > 0.0 && sec.ip > 0.0 {
+            for id in b.nodes {
+                match map.node(id) {
+                    Some(p) => covered[p] = true,
+                    None => return false,
+                }
+            }
+        }
+    }
+    for nm in &model.masses {
+        let j = nm.inertia;
+        let sym = |a: usize, b: usize| 0.5 * (j[a][b] + j[b][a]);
+        let m2 = sym(0, 0) * sym(1, 1) - sym(0, 1) * sym(0, 1);
+        let det = nalgebra::Matrix3::from_fn(|a, b| sym(a, b)).determinant();
+        if nm.mass.iter().all(|&m| m > 0.0) && sym(0, 0) > 0.0 && m2 > 0.0 && det > 0.0 {
+            match map.node(nm.node) {
+                Some(p) => covered[p] = true,
+                None => return false,
+            }
+        }
+    }
+    reduction.free.iter().all(|&dof| covered[dof / 6])
+}
+
+/// Validate a model, number its DoFs and build `T`.
+fn prepare(model: &FrameModel) -> Result<(DofMap, Reduction), ModalError> {
+    model.validate()?;
+    let map = DofMap::new(model)?;
+    let reduction = Reduction::new(model, &map)?;
+    Ok((map, reduction))
+}
+
+/// Frequencies and expanded shapes from reduced eigenpairs (as [`super::solve_system_from`]).
+fn result(eig: Eigen, reduction: &Reduction) -> ModalResult {
+    let n = reduction.n_reduced;
+    let frequencies_hz = eig.values.iter().map(|&l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect();
+    let shapes = eig.vectors.map(|v| {
+        (0..v.ncols())
+            .map(|c| {
+                let ur: Vec<f64> = (0..n).map(|r| v[(r, c)]).collect();
+                reduction.expand(&ur)
+            })
+            .collect()
+    });
+    ModalResult { frequencies_hz, eigenvalues: eig.values, shapes, n_free_dofs: n }
+}
+
+/// Build the plan of a topology: the streamed `(p, q)` positions, their union pattern, its AMD
+/// ordering, the permuted pattern, the slot of each contribution and the structure of L.
+fn plan(model: &FrameModel, map: &DofMap, reduction: &Reduction, key: Vec<usize>) -> Result<Plan, FeError> {
+    let n = reduction.n_reduced;
+    let rows = &reduction.rows;
+    let (mut pk, mut pm): (Vec<(usize, usize)>, Vec<(usize, usize)>) = (Vec::new(), Vec::new());
+    let mut f = vec![0.0; map.n_dofs()];
+    assemble_stream(model, map, &mut f, &mut |t, i, j, _| {
+        let out = match t {
+            Target::K => &mut pk,
+            Target::M => &mut pm,
+        };
+        for &(p, _) in &rows[i] {
+            for &(q, _) in &rows[j] {
+                out.push((q, p)); // (col, row)
+            }
+        }
+    })?;
+    let mut all: Vec<(usize, usize)> = pk.iter().chain(&pm).copied().collect();
+    all.sort_unstable();
+    all.dedup();
+    // AMD of the union pattern (unpermuted), then the pattern in the new order
+    let csc = |entries: &[(usize, usize)]| {
+        let mut cp = vec![0usize; n + 1];
+        for &(c, _) in entries {
+            cp[c + 1] += 1;
+        }
+        for c in 0..n {
+            cp[c + 1] += cp[c];
+        }
+        (cp, entries.iter().map(|e| e.1).collect::<Vec<usize>>())
+    };
+    let (cp0, ri0) = csc(&all);
+    let perm = amd(SymbolicSparseColMat::new_checked(n, n, cp0, None, ri0).as_ref());
+    let mut pinv = vec![0usize; n];
+    for (new, &old) in perm.iter().enumerate() {
+        pinv[old] = new;
+    }
+    let mut permuted: Vec<(usize, usize)> = all.iter().map(|&(c, r)| (pinv[c], pinv[r])).collect();
+    permuted.sort_unstable();
+    let (cp, ri) = csc(&permuted);
+    let ri: Vec<u32> = ri.into_iter().map(|r| r as u32).collect();
+    let mut upper_end = vec![0usize; n];
+    let mut diag = vec![usize::MAX; n];
+    for c in 0..n {
+        let col = &ri[cp[c]..cp[c + 1]];
+        upper_end[c] = cp[c] + col.partition_point(|&r| r as usize <= c);
+        if let Ok(p) = col.binary_search(&(c as u32)) {
+            diag[c] = cp[c] + p;
+        }
+    }
+    let slot = |&(c, r): &(usize, usize)| {
+        let (c, r) = (pinv[c], pinv[r] as u32);
+        (cp[c] + ri[cp[c]..cp[c + 1]].binary_search(&r).expect("in the union")) as u32
+    };
+    let slots_k = pk.iter().map(slot).collect();
+    let slots_m = pm.iter().map(slot).collect();
+    let sym = LdlSymbolic::new(n, &cp, &ri);
+    Ok(Plan { key, n, perm, cp, ri, upper_end, diag, slots_k, slots_m, sym })
+}
+
+/// [`Pencil`] on the value arrays of a [`Plan`] (the factor's ordering).
+struct PlanPencil<'a> {
+    plan: &'a Plan,
+    kx: &'a [f64],
+    mx: &'a [f64],
+    main: &'a mut LdlFactor,
+    aux: &'a mut LdlFactor,
+    /// M is known to be positive definite ([`mass_positive_definite_by_elements`]).
+    mass_pd: bool,
+}
+
+impl PlanPencil<'_> {
+    fn factor(&self, l: &mut LdlFactor, alpha: f64, beta: f64) -> bool {
+        let p = self.plan;
+        l.factor(&p.sym, &p.cp, &p.ri, &p.upper_end, self.kx, self.mx, alpha, beta)
+    }
+}
+
+impl Pencil for PlanPencil<'_> {
+    fn n(&self) -> usize {
+        self.plan.n
+    }
+    fn lambda_scale(&self) -> f64 {
+        let s = self
+            .plan
+            .diag
+            .iter()
+            .filter(|&&p| p != usize::MAX)
+            .map(|&p| (self.kx[p], self.mx[p]))
+            .filter(|(_, b)| *b > 0.0)
+            .map(|(a, b)| a.abs() / b)
+            .fold(0.0, f64::max);
+        if s > 0.0 {
+            s
+        } else {
+            1.0
+        }
+    }
+    fn mass_positive_definite(&mut self) -> bool {
+        if self.mass_pd {
+            return true;
+        }
+        let mut aux = std::mem::take(self.aux);
+        let ok = self.factor(&mut aux, 0.0, 1.0) && aux.d().iter().all(|&d| d > 0.0);
+        *self.aux = aux;
+        ok
+    }
+    fn factor_operator(&mut self, tau: f64) -> bool {
+        let mut main = std::mem::take(self.main);
+        let ok = self.factor(&mut main, 1.0, tau) && main.d().iter().all(|&d| d > 0.0);
+        *self.main = main;
+        ok
+    }
+    fn nnz_l(&self) -> usize {
+        self.plan.sym.nnz_l()
+    }
+    fn solve(&self, x: &mut [f64], _work: &mut Vec<f64>) {
+        self.main.solve_in_place(&self.plan.sym, x);
+    }
+    fn m_matvec(&self, x: &[f64], y: &mut [f64]) {
+        let (cp, ri, v) = (&self.plan.cp, &self.plan.ri, self.mx);
+        for (j, yj) in y.iter_mut().enumerate() {
+            let (p0, p1) = (cp[j], cp[j + 1]);
+            *yj = gather_dot(&ri[p0..p1], &v[p0..p1], x);
+        }
+    }
+    fn inertia(&mut self, mu: f64) -> Option<usize> {
+        let mut aux = std::mem::take(self.aux);
+        let ok = self.factor(&mut aux, 1.0, -mu);
+        let count = ok.then(|| aux.d().iter().filter(|&&d| d < 0.0).count());
+        *self.aux = aux;
+        count
+    }
+}
