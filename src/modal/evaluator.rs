@@ -243,6 +243,12 @@ impl Evaluator {
         self.main.solve_in_place(&plan.sym, x);
     }
 
+    /// [`Evaluator::solve_stage`] entry by entry (by rows, then columns). For stage benchmarks.
+    pub fn solve_stage_by_rows(&mut self, x: &mut [f64]) {
+        let plan = self.plan.as_ref().expect("reduce_stage first");
+        self.main.solve_in_place_by_rows(&plan.sym, x);
+    }
+
     /// One product with `M_r` (the factor's order). For stage benchmarks.
     pub fn matvec_stage(&mut self, x: &[f64], y: &mut [f64]) {
         let plan = self.plan.as_ref().expect("reduce_stage first");
