@@ -108,10 +108,7 @@ fn fast_route(c: &mut Criterion, mech: &Mechanism, pose: Pose, model: &paquad::f
         b.iter(|| assert!(ev.factor_stage(black_box(1e-3))))
     });
     let mut x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
-    c.bench_function("fast: one LDL^T solve (supernodal)", |b| b.iter(|| ev.solve_stage(black_box(&mut x))));
-    c.bench_function("fast: one LDL^T solve (entry by entry)", |b| {
-        b.iter(|| ev.solve_stage_by_rows(black_box(&mut x)))
-    });
+    c.bench_function("fast: one LDL^T solve", |b| b.iter(|| ev.solve_stage(black_box(&mut x))));
     let mut y = vec![0.0; n];
     c.bench_function("fast: one product with M", |b| b.iter(|| ev.matvec_stage(black_box(&x), &mut y)));
     eprintln!("fast route: {steps} Lanczos steps at pose I with the warm start");

@@ -111,16 +111,32 @@ impl Evaluator {
                 Target::M => (&plan.slots_m[..], &mut mx[..], &mut cm),
             };
             let nn = 6 * nodes.len();
-            let dof = |r: usize| 6 * nodes[r / 6] + r % 6;
+            // the rows of T of the block's DoFs; a row `[(p, 1.0)]` (a free DoF) passes
+            // `(1 v) 1 = v` exactly, so a block of such rows only adds its entries
+            let mut range = [(0usize, 0usize); 12];
+            let mut unit = true;
+            for (r, rg) in range.iter_mut().enumerate().take(nn) {
+                let i = 6 * nodes[r / 6] + r % 6;
+                *rg = (tp[i] as usize, tp[i + 1] as usize);
+                unit &= rg.1 == rg.0 + 1 && tc[rg.0] == 1.0;
+            }
+            if unit {
+                let s = &slots[*c..*c + nn * nn];
+                for r in 0..nn {
+                    for cc in 0..nn {
+                        vals[s[r * nn + cc] as usize] += a[cc * nn + r];
+                    }
+                }
+                *c += nn * nn;
+                return;
+            }
             for r in 0..nn {
-                let i = dof(r);
-                let (a0, a1) = (tp[i] as usize, tp[i + 1] as usize);
+                let (a0, a1) = range[r];
                 if a0 == a1 {
                     continue; // a fixed DoF: no contribution
                 }
                 for cc in 0..nn {
-                    let j = dof(cc);
-                    let (b0, b1) = (tp[j] as usize, tp[j + 1] as usize);
+                    let (b0, b1) = range[cc];
                     let v = a[cc * nn + r];
                     for &ta in &tc[a0..a1] {
                         let tav = ta * v;
@@ -241,12 +257,6 @@ impl Evaluator {
     pub fn solve_stage(&mut self, x: &mut [f64]) {
         let plan = self.plan.as_ref().expect("reduce_stage first");
         self.main.solve_in_place(&plan.sym, x);
-    }
-
-    /// [`Evaluator::solve_stage`] entry by entry (by rows, then columns). For stage benchmarks.
-    pub fn solve_stage_by_rows(&mut self, x: &mut [f64]) {
-        let plan = self.plan.as_ref().expect("reduce_stage first");
-        self.main.solve_in_place_by_rows(&plan.sym, x);
     }
 
     /// One product with `M_r` (the factor's order). For stage benchmarks.

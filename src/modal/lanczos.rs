@@ -582,6 +582,7 @@ impl CompactSym {
 
 /// Dot product with eight independent partial sums (vectorizable; a fixed summation order,
 /// so the result does not depend on the thread or the call site).
+#[inline]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     debug_assert_eq!(a.len(), b.len());
     let mut acc = [0.0f64; 8];

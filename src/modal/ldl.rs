@@ -264,11 +264,6 @@ pub struct LdlSymbolic {
     rcol: Vec<u32>,
     /// Position of `L[k, rcol[t]]` in the column storage (`li`).
     rpos: Vec<u32>,
-    /// Supernodes `[first, end)`: runs of columns j with parent j + 1 and one entry more than
-    /// column j + 1, so that every column of a run has the rows of the run below it and then
-    /// the same rows `R` (those of the run's last column); the solves treat each run as a
-    /// dense block (a node's six DoFs make one here).
-    supernodes: Vec<(u32, u32)>,
 }
 
 impl LdlSymbolic {
@@ -338,16 +333,7 @@ impl LdlSymbolic {
             }
             rp.push(rcol.len());
         }
-        let mut supernodes = Vec::new();
-        let mut first = 0;
-        for j in 0..n {
-            let joins = j + 1 < n && parent[j] == j + 1 && lnz[j] == lnz[j + 1] + 1;
-            if !joins {
-                supernodes.push((first as u32, (j + 1) as u32));
-                first = j + 1;
-            }
-        }
-        LdlSymbolic { n, lp, li, rp, rcol, rpos, supernodes }
+        LdlSymbolic { n, lp, li, rp, rcol, rpos }
     }
 
     /// Order of the matrix.
@@ -443,8 +429,12 @@ impl LdlFactor {
         &self.d
     }
 
-    /// [`LdlFactor::solve_in_place`] by rows (forward) and columns (backward), entry by entry.
-    pub fn solve_in_place_by_rows(&self, s: &LdlSymbolic, x: &mut [f64]) {
+    /// Solve `A x = b` in place (x in the factor's order): forward by rows, backward by
+    /// columns, each a gathered dot product ([`gather_dot`]). (Measured here against a
+    /// supernodal variant treating a node's six columns as a dense block, and against runs of
+    /// consecutive indices instead of one index per entry: both were slower at these sizes,
+    /// whose blocks are 6 x 12.)
+    pub fn solve_in_place(&self, s: &LdlSymbolic, x: &mut [f64]) {
         let n = s.n;
         let (lp, li, rp, rcol) = (&s.lp[..], &s.li[..], &s.rp[..], &s.rcol[..]);
         let (lx, rx, dinv) = (&self.lx[..], &self.rx[..], &self.dinv[..]);
@@ -458,83 +448,6 @@ impl LdlFactor {
         for j in (0..n).rev() {
             let (p0, p1) = (lp[j], lp[j + 1]);
             x[j] -= gather_dot(&li[p0..p1], &lx[p0..p1], x);
-        }
-    }
-
-    /// Solve `A x = b` in place (x in the factor's order), supernode by supernode
-    /// ([`LdlSymbolic`]): within a run of w columns a dense unit triangle, below it the rows R
-    /// gathered once and updated by w contiguous columns (forward), or w contiguous dot
-    /// products with the gathered R (backward).
-    pub fn solve_in_place(&self, s: &LdlSymbolic, x: &mut [f64]) {
-        let (lp, li, lx) = (&s.lp[..], &s.li[..], &self.lx[..]);
-        let mut buf = [0.0f64; 64];
-        let mut big = Vec::new();
-        // L y = b
-        for &(f, l) in &s.supernodes {
-            let (f, l) = (f as usize, l as usize);
-            let w = l - f;
-            for c in 0..w {
-                let xc = x[f + c];
-                let col = lp[f + c];
-                for c2 in c + 1..w {
-                    x[f + c2] -= lx[col + c2 - c - 1] * xc;
-                }
-            }
-            let rows = &li[lp[l - 1]..lp[l]];
-            let r = rows.len();
-            if r == 0 {
-                continue;
-            }
-            let acc: &mut [f64] = if r <= buf.len() {
-                &mut buf[..r]
-            } else {
-                big.resize(r, 0.0);
-                &mut big[..]
-            };
-            acc.iter_mut().for_each(|a| *a = 0.0);
-            for c in 0..w {
-                let xc = x[f + c];
-                let off = lp[f + c] + (w - 1 - c);
-                for (a, &v) in acc.iter_mut().zip(&lx[off..off + r]) {
-                    *a += v * xc;
-                }
-            }
-            for (&i, &a) in rows.iter().zip(acc.iter()) {
-                x[i as usize] -= a;
-            }
-        }
-        for (v, di) in x.iter_mut().zip(&self.dinv) {
-            *v *= di;
-        }
-        // L^T x = y
-        for &(f, l) in s.supernodes.iter().rev() {
-            let (f, l) = (f as usize, l as usize);
-            let w = l - f;
-            let rows = &li[lp[l - 1]..lp[l]];
-            let r = rows.len();
-            if r > 0 {
-                let g: &mut [f64] = if r <= buf.len() {
-                    &mut buf[..r]
-                } else {
-                    big.resize(r, 0.0);
-                    &mut big[..]
-                };
-                for (gi, &i) in g.iter_mut().zip(rows) {
-                    *gi = x[i as usize];
-                }
-                for c in 0..w {
-                    let off = lp[f + c] + (w - 1 - c);
-                    x[f + c] -= super::lanczos::dot(&lx[off..off + r], g);
-                }
-            }
-            for c in (0..w).rev() {
-                let col = lp[f + c];
-                let mut t = x[f + c];
-                for c2 in c + 1..w {
-                    t -= lx[col + c2 - c - 1] * x[f + c2];
-                }
-                x[f + c] = t;
-            }
         }
     }
 }
@@ -675,13 +588,10 @@ mod tests {
             let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).cos()).collect();
             let mut x_general = b.clone();
             ldl.solve_in_place(&mut x_general, &mut Vec::new());
-            let mut x_sn: Vec<f64> = perm.iter().map(|&o| b[o]).collect();
-            let mut x_rows = x_sn.clone();
-            f.solve_in_place(&sym, &mut x_sn);
-            f.solve_in_place_by_rows(&sym, &mut x_rows);
+            let mut x: Vec<f64> = perm.iter().map(|&o| b[o]).collect();
+            f.solve_in_place(&sym, &mut x);
             for (new, &old) in perm.iter().enumerate() {
-                assert!((x_sn[new] - x_general[old]).abs() <= 1e-12 * x_general[old].abs().max(1.0));
-                assert!((x_rows[new] - x_general[old]).abs() <= 1e-12 * x_general[old].abs().max(1.0));
+                assert!((x[new] - x_general[old]).abs() <= 1e-12 * x_general[old].abs().max(1.0));
             }
         }
     }
