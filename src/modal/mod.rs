@@ -15,6 +15,13 @@
 //! result (each is a deterministic function of what it is keyed by; tested in
 //! `tests/mechanism/speed.rs`).
 //!
+//! [`solve_from`] (what every model evaluation calls) takes the fast form of the shift-invert
+//! route, [`evaluator`]: per topology and thread it caches the union pattern already in the
+//! factor's order, the slot of every element contribution and the structure of `L`
+//! ([`ldl::LdlSymbolic`]), and runs the same Lanczos, Sturm check and deflation
+//! ([`lanczos::eigen_pencil`]) in that order; [`solve_general`] is the route through
+//! [`ReducedSystem`] (the two agree to rounding: `tests/mechanism/fastpath.rs`).
+//!
 //! [`Method::Auto`] takes the dense route up to [`AUTO_DENSE_MAX`] reduced DoFs.
 //! Every kernel runs sequentially (`Par::Seq` for the dense factorizations); callers
 //! parallelize over samples.
