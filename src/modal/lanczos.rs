@@ -769,9 +769,11 @@ fn ritz(alpha: &[f64], beta: &[f64], full: bool) -> Result<(Vec<f64>, Vec<f64>),
 /// Returns the `want` lowest values `1/theta` of the shift-inverted problem, ascending,
 /// optional vectors (columns, M-orthonormal) and the number of Lanczos steps.
 ///
-/// Convergence is first tested after `2 want + 6` steps (fewer never converged the PaQuad
-/// model's 7 lowest pairs), then at steps predicted from the decay of the residuals (each test
-/// costs O(m^2) with the last-row QL of [`tridiagonal_eigen`], about two Lanczos steps here).
+/// Convergence is first tested after `max(2 want + 6, 3 want + 3)` steps (fewer never
+/// converged the PaQuad model's 7 lowest pairs from a random start; from the per-study warm
+/// start its 6 lowest take 18 steps at the nominal design, 27.5 on average over +-10 %
+/// designs), then at steps predicted from the decay of the residuals (each test costs O(m^2)
+/// with the last-row QL of [`tridiagonal_eigen`], about one Lanczos step here).
 fn lanczos<P: Pencil>(
     p: &P,
     n: usize,
@@ -791,7 +793,7 @@ fn lanczos<P: Pencil>(
     let mut w = vec![0.0; n];
     let mut work = Vec::with_capacity(n);
     let mut restarts = 0u64;
-    let mut next_check = (2 * want + 6).min(max_steps);
+    let mut next_check = (2 * want + 6).max(3 * want + 3).min(max_steps);
     let mut last_check: Option<(usize, f64)> = None;
     // first vector
     let mut w0 = match start {
@@ -861,13 +863,14 @@ fn lanczos<P: Pencil>(
             }
             // the slowest wanted pair's residual over its tolerance, and a prediction of the
             // steps it still needs from its decay since the last check (residuals fall about
-            // geometrically, faster as they converge); check again after 70 % of them, so as not to
-            // overshoot
+            // geometrically, faster as they converge); check again when it predicts convergence
+            // (a test costs about as much as a step: 0.7 of the prediction took 5.1 tests and
+            // 27.6 steps per PaQuad evaluation, the full prediction 3.8 and 28.1)
             let worst = idx.iter().map(|&i| b * last[i].abs() / (tol * vals[i].abs())).fold(0.0f64, f64::max);
             let skip = match last_check {
                 Some((s0, w0)) if w0 > worst && worst > 1.0 => {
                     let rate = (w0 / worst).ln() / (steps - s0) as f64;
-                    (0.7 * worst.ln() / rate).floor().clamp(1.0, 16.0) as usize
+                    (worst.ln() / rate).floor().clamp(1.0, 16.0) as usize
                 }
                 _ => 2,
             };
