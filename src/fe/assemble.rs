@@ -158,6 +158,13 @@ fn vec_to_node_axes<const N: usize>(model: &FrameModel, nodes: &[usize], f: &mut
 /// diagonal are the transposes of those above (`a` symmetric), so the result is exactly
 /// symmetric.
 fn rotate_blocks(a: &Mat12, r: &Matrix3<f64>) -> Mat12 {
+    let mut out = Mat12::zeros();
+    rotate_blocks_into(a, r, &mut out);
+    out
+}
+
+/// [`rotate_blocks`] into `out` (every entry written).
+fn rotate_blocks_into(a: &Mat12, r: &Matrix3<f64>, out: &mut Mat12) {
     // outer[i][j] = r_i r_j^T (row-major 3x3)
     let row = |i: usize| [r[(i, 0)], r[(i, 1)], r[(i, 2)]];
     let rows = [row(0), row(1), row(2)];
@@ -171,7 +178,6 @@ fn rotate_blocks(a: &Mat12, r: &Matrix3<f64>) -> Mat12 {
             }
         }
     }
-    let mut out = Mat12::zeros();
     for bi in 0..4 {
         for bj in bi..4 {
             let mut blk = [0.0f64; 9];
@@ -193,7 +199,6 @@ fn rotate_blocks(a: &Mat12, r: &Matrix3<f64>) -> Mat12 {
             }
         }
     }
-    out
 }
 
 /// Element matrices of beam `e` in the nodes' DoF axes, with its node positions.
@@ -231,6 +236,37 @@ pub fn beam_blocks(
     to_node_axes(model, &[pi, pj], &mut k);
     to_node_axes(model, &[pi, pj], &mut m);
     Ok(([pi, pj], k, m, bm))
+}
+
+/// [`beam_blocks`] into reused matrices (no copies of 12 x 12 blocks): the node positions, the
+/// rotation R and the length.
+fn beam_blocks_into(
+    model: &FrameModel,
+    map: &DofMap,
+    e: usize,
+    k: &mut Mat12,
+    m: &mut Mat12,
+) -> Result<([usize; 2], Matrix3<f64>, f64), FeError> {
+    let b = &model.beams[e];
+    let pi = map.node_or(b.nodes[0], "element")?;
+    let pj = map.node_or(b.nodes[1], "element")?;
+    let mat = model.materials.get(b.material).ok_or(FeError::UnknownRef {
+        element: b.id,
+        what: "material",
+        index: b.material,
+    })?;
+    let sec = model.sections.get(b.section).ok_or(FeError::UnknownRef {
+        element: b.id,
+        what: "section",
+        index: b.section,
+    })?;
+    let (r, len) = beam::local_axes(model.nodes[pi].xyz, model.nodes[pj].xyz, b.vecxz)
+        .map_err(|err| FeError::Element { element: b.id, err })?;
+    rotate_blocks_into(&beam::local_stiffness(len, mat.e, mat.g, sec), &r, k);
+    rotate_blocks_into(&beam::local_mass(len, mat.rho, sec), &r, m);
+    to_node_axes(model, &[pi, pj], k);
+    to_node_axes(model, &[pi, pj], m);
+    Ok(([pi, pj], r, len))
 }
 
 /// Assemble K, M and F of a validated model (call [`FrameModel::validate`] first for the
@@ -302,14 +338,15 @@ pub fn assemble_blocks(
     f: &mut [f64],
     sink: &mut impl FnMut(Target, &[usize], &[f64]),
 ) -> Result<(), FeError> {
+    let (mut ke, mut me) = (Mat12::zeros(), Mat12::zeros());
     for e in 0..model.beams.len() {
-        let (nodes, ke, me, bm) = beam_blocks(model, map, e)?;
+        let (nodes, r, len) = beam_blocks_into(model, map, e, &mut ke, &mut me)?;
         sink(Target::K, &nodes, ke.as_slice());
         sink(Target::M, &nodes, me.as_slice());
         if let Some(g) = model.gravity {
             let b = &model.beams[e];
             let (rho, a) = (model.materials[b.material].rho, model.sections[b.section].a);
-            let mut fe = beam::gravity_load(&bm.r, bm.len, rho, a, g);
+            let mut fe = beam::gravity_load(&r, len, rho, a, g);
             vec_to_node_axes(model, &nodes, &mut fe);
             for (r, v) in fe.iter().enumerate() {
                 f[6 * nodes[r / 6] + r % 6] += v;
