@@ -1,13 +1,16 @@
 //! Modal solver timings: dense vs shift-invert Lanczos on the 40-element cantilever
 //! (240 free DoFs), the 160-element NAFEMS FV2 double cross (467 free DoFs) and a random
-//! 3D frame of ~256 free DoFs. `cargo bench --bench modal`.
+//! 3D frame of ~256 free DoFs; per case also the fast route of `modal::solve_from`
+//! (`modal::evaluator`, structure cached per topology) beside the general one
+//! (`modal::solve_general`). `cargo bench --bench modal`.
 
 use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use paquad::fe::{Beam, FrameModel, Material, Node, Section};
 use paquad::io::frame_json::read_frame;
-use paquad::modal::{eigen_reduced, lanczos::ShiftInvert, solve, Method, ModalOptions, ReducedSystem};
+use paquad::modal::evaluator::Evaluator;
+use paquad::modal::{eigen_reduced, lanczos::ShiftInvert, solve, solve_general, Method, ModalOptions, ReducedSystem};
 
 fn data(name: &str) -> FrameModel {
     read_frame(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)).unwrap()
@@ -90,6 +93,12 @@ fn bench(c: &mut Criterion) {
             b.iter(|| si.eigen(&sys.k, &sys.m, 6, false, 0).unwrap())
         });
         g.bench_function("full_solve_auto_6", |b| b.iter(|| solve(model, &ModalOptions::default()).unwrap()));
+        let si6 = ModalOptions { method: Method::ShiftInvert, ..Default::default() };
+        g.bench_function("full_solve_shift_invert_6_general_route", |b| {
+            b.iter(|| solve_general(model, &si6, None).unwrap())
+        });
+        let mut ev = Evaluator::new();
+        g.bench_function("full_solve_shift_invert_6_fast_route", |b| b.iter(|| ev.solve(model, &si6, None).unwrap()));
         g.bench_function("assemble_reduce", |b| b.iter(|| ReducedSystem::new(model).unwrap()));
         g.finish();
     }
