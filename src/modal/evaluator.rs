@@ -54,6 +54,7 @@ pub struct Evaluator {
     f: Vec<f64>,
     t_ptr: Vec<u32>,
     t_coef: Vec<f64>,
+    m_nz: CompactM,
     main: LdlFactor,
     aux: LdlFactor,
     /// Evaluations that reused the cached plan.
@@ -216,8 +217,16 @@ impl Evaluator {
         let start: Option<Vec<f64>> =
             warm.filter(|w| w.vector.len() == n).map(|w| plan.perm.iter().map(|&o| w.vector[o]).collect());
         let mass_pd = mass_positive_definite_by_elements(model, &map, &reduction);
-        let mut pencil =
-            PlanPencil { plan, kx: &self.kx, mx: &self.mx, main: &mut self.main, aux: &mut self.aux, mass_pd };
+        self.m_nz.set(&plan.cp, &plan.ri, &self.mx);
+        let mut pencil = PlanPencil {
+            plan,
+            kx: &self.kx,
+            mx: &self.mx,
+            main: &mut self.main,
+            aux: &mut self.aux,
+            mass_pd,
+            m_nz: &self.m_nz,
+        };
         let (eig, steps, _) =
             eigen_pencil(&mut pencil, opts.n_modes.min(n), opts.want_shapes, opts.max_rigid_modes, start.as_deref())?;
         self.last_steps = steps;
@@ -247,23 +256,38 @@ impl Evaluator {
     /// [`Evaluator::reduce_stage`]); whether it is positive definite. For stage benchmarks.
     pub fn factor_stage(&mut self, tau: f64) -> bool {
         let plan = self.plan.as_ref().expect("reduce_stage first");
-        let mut pencil =
-            PlanPencil { plan, kx: &self.kx, mx: &self.mx, main: &mut self.main, aux: &mut self.aux, mass_pd: false };
+        self.m_nz.set(&plan.cp, &plan.ri, &self.mx);
+        let mut pencil = PlanPencil {
+            plan,
+            kx: &self.kx,
+            mx: &self.mx,
+            main: &mut self.main,
+            aux: &mut self.aux,
+            mass_pd: false,
+            m_nz: &self.m_nz,
+        };
         pencil.factor_operator(tau)
     }
 
     /// One solve with the factor of [`Evaluator::factor_stage`] (vectors in the factor's
     /// order). For stage benchmarks.
     pub fn solve_stage(&mut self, x: &mut [f64]) {
-        let plan = self.plan.as_ref().expect("reduce_stage first");
-        self.main.solve_in_place(&plan.sym, x);
+        self.main.solve_compact(x);
     }
 
     /// One product with `M_r` (the factor's order). For stage benchmarks.
     pub fn matvec_stage(&mut self, x: &[f64], y: &mut [f64]) {
         let plan = self.plan.as_ref().expect("reduce_stage first");
-        let pencil =
-            PlanPencil { plan, kx: &self.kx, mx: &self.mx, main: &mut self.main, aux: &mut self.aux, mass_pd: false };
+        self.m_nz.set(&plan.cp, &plan.ri, &self.mx);
+        let pencil = PlanPencil {
+            plan,
+            kx: &self.kx,
+            mx: &self.mx,
+            main: &mut self.main,
+            aux: &mut self.aux,
+            mass_pd: false,
+            m_nz: &self.m_nz,
+        };
         pencil.m_matvec(x, y);
     }
 
@@ -404,6 +428,34 @@ struct PlanPencil<'a> {
     aux: &'a mut LdlFactor,
     /// M is known to be positive definite ([`mass_positive_definite_by_elements`]).
     mass_pd: bool,
+    /// M without its exact zeros, for the products.
+    m_nz: &'a CompactM,
+}
+
+/// A symmetric matrix on the plan's pattern without its exact zeros (both triangles).
+#[derive(Debug, Clone, Default)]
+struct CompactM {
+    cp: Vec<usize>,
+    ri: Vec<u32>,
+    v: Vec<f64>,
+}
+
+impl CompactM {
+    fn set(&mut self, cp: &[usize], ri: &[u32], v: &[f64]) {
+        self.cp.clear();
+        self.ri.clear();
+        self.v.clear();
+        self.cp.push(0);
+        for j in 0..cp.len() - 1 {
+            for p in cp[j]..cp[j + 1] {
+                if v[p] != 0.0 {
+                    self.ri.push(ri[p]);
+                    self.v.push(v[p]);
+                }
+            }
+            self.cp.push(self.ri.len());
+        }
+    }
 }
 
 impl PlanPencil<'_> {
@@ -445,6 +497,9 @@ impl Pencil for PlanPencil<'_> {
     fn factor_operator(&mut self, tau: f64) -> bool {
         let mut main = std::mem::take(self.main);
         let ok = self.factor(&mut main, 1.0, tau) && main.d().iter().all(|&d| d > 0.0);
+        if ok {
+            main.compact(&self.plan.sym);
+        }
         *self.main = main;
         ok
     }
@@ -452,13 +507,14 @@ impl Pencil for PlanPencil<'_> {
         self.plan.sym.nnz_l()
     }
     fn solve(&self, x: &mut [f64], _work: &mut Vec<f64>) {
-        self.main.solve_in_place(&self.plan.sym, x);
+        self.main.solve_compact(x);
     }
     fn m_matvec(&self, x: &[f64], y: &mut [f64]) {
-        let (cp, ri, v) = (&self.plan.cp, &self.plan.ri, self.mx);
+        // by rows (the columns of a symmetric matrix), M's exact zeros left out
+        let m = self.m_nz;
         for (j, yj) in y.iter_mut().enumerate() {
-            let (p0, p1) = (cp[j], cp[j + 1]);
-            *yj = gather_dot(&ri[p0..p1], &v[p0..p1], x);
+            let (p0, p1) = (m.cp[j], m.cp[j + 1]);
+            *yj = gather_dot(&m.ri[p0..p1], &m.v[p0..p1], x);
         }
     }
     fn inertia(&mut self, mu: f64) -> Option<usize> {

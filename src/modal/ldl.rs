@@ -365,6 +365,20 @@ pub struct LdlFactor {
     /// `1 / d`.
     dinv: Vec<f64>,
     y: Vec<f64>,
+    /// L without its exact zeros ([`LdlFactor::compact`]), by rows and by columns.
+    compact: Compact,
+}
+
+/// A lower triangle without its exact zeros, by rows (`rp`, `rj`, `rx`) and by columns (`lp`,
+/// `li`, `lx`), for the solves.
+#[derive(Debug, Clone, Default)]
+struct Compact {
+    rp: Vec<usize>,
+    rj: Vec<u32>,
+    rx: Vec<f64>,
+    lp: Vec<usize>,
+    li: Vec<u32>,
+    lx: Vec<f64>,
 }
 
 impl LdlFactor {
@@ -427,6 +441,55 @@ impl LdlFactor {
     /// The pivots D.
     pub fn d(&self) -> &[f64] {
         &self.d
+    }
+
+    /// Keep a copy of L without its exact zeros for [`LdlFactor::solve_compact`] (the factor of
+    /// a symmetric pose has many: an axis-aligned beam's rotated blocks are sparse).
+    pub fn compact(&mut self, s: &LdlSymbolic) {
+        let c = &mut self.compact;
+        let n = s.n;
+        for v in [&mut c.rp, &mut c.lp] {
+            v.clear();
+            v.push(0);
+        }
+        c.rj.clear();
+        c.rx.clear();
+        c.li.clear();
+        c.lx.clear();
+        for k in 0..n {
+            for t in s.rp[k]..s.rp[k + 1] {
+                if self.rx[t] != 0.0 {
+                    c.rj.push(s.rcol[t]);
+                    c.rx.push(self.rx[t]);
+                }
+            }
+            c.rp.push(c.rj.len());
+            for q in s.lp[k]..s.lp[k + 1] {
+                if self.lx[q] != 0.0 {
+                    c.li.push(s.li[q]);
+                    c.lx.push(self.lx[q]);
+                }
+            }
+            c.lp.push(c.li.len());
+        }
+    }
+
+    /// [`LdlFactor::solve_in_place`] on the copy made by [`LdlFactor::compact`] after the last
+    /// factorization (the same sums without their `0 * x` terms).
+    pub fn solve_compact(&self, x: &mut [f64]) {
+        let c = &self.compact;
+        let n = c.rp.len() - 1;
+        for k in 0..n {
+            let (p0, p1) = (c.rp[k], c.rp[k + 1]);
+            x[k] -= gather_dot(&c.rj[p0..p1], &c.rx[p0..p1], x);
+        }
+        for (v, di) in x.iter_mut().zip(&self.dinv) {
+            *v *= di;
+        }
+        for j in (0..n).rev() {
+            let (p0, p1) = (c.lp[j], c.lp[j + 1]);
+            x[j] -= gather_dot(&c.li[p0..p1], &c.lx[p0..p1], x);
+        }
     }
 
     /// Solve `A x = b` in place (x in the factor's order): forward by rows, backward by
@@ -589,9 +652,13 @@ mod tests {
             let mut x_general = b.clone();
             ldl.solve_in_place(&mut x_general, &mut Vec::new());
             let mut x: Vec<f64> = perm.iter().map(|&o| b[o]).collect();
+            let mut xc = x.clone();
             f.solve_in_place(&sym, &mut x);
+            f.compact(&sym);
+            f.solve_compact(&mut xc);
             for (new, &old) in perm.iter().enumerate() {
                 assert!((x[new] - x_general[old]).abs() <= 1e-12 * x_general[old].abs().max(1.0));
+                assert!((xc[new] - x_general[old]).abs() <= 1e-12 * x_general[old].abs().max(1.0));
             }
         }
     }
