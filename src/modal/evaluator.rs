@@ -150,6 +150,7 @@ impl Evaluator {
             }
         })?;
         debug_assert!(ck == plan.slots_k.len() && cm == plan.slots_m.len());
+        self.m_nz.set(&plan.cp, &plan.ri, &self.mx);
         Ok(())
     }
 
@@ -217,7 +218,6 @@ impl Evaluator {
         let start: Option<Vec<f64>> =
             warm.filter(|w| w.vector.len() == n).map(|w| plan.perm.iter().map(|&o| w.vector[o]).collect());
         let mass_pd = mass_positive_definite_by_elements(model, &map, &reduction);
-        self.m_nz.set(&plan.cp, &plan.ri, &self.mx);
         let mut pencil = PlanPencil {
             plan,
             kx: &self.kx,
@@ -253,10 +253,10 @@ impl Evaluator {
     }
 
     /// One factorization of `K + tau M` on the cached structure (after
-    /// [`Evaluator::reduce_stage`]); whether it is positive definite. For stage benchmarks.
+    /// [`Evaluator::reduce_stage`]) with the copy of L without its zeros that the solves use;
+    /// whether it is positive definite. For stage benchmarks.
     pub fn factor_stage(&mut self, tau: f64) -> bool {
         let plan = self.plan.as_ref().expect("reduce_stage first");
-        self.m_nz.set(&plan.cp, &plan.ri, &self.mx);
         let mut pencil = PlanPencil {
             plan,
             kx: &self.kx,
@@ -278,7 +278,6 @@ impl Evaluator {
     /// One product with `M_r` (the factor's order). For stage benchmarks.
     pub fn matvec_stage(&mut self, x: &[f64], y: &mut [f64]) {
         let plan = self.plan.as_ref().expect("reduce_stage first");
-        self.m_nz.set(&plan.cp, &plan.ri, &self.mx);
         let pencil = PlanPencil {
             plan,
             kx: &self.kx,
@@ -442,19 +441,21 @@ struct CompactM {
 
 impl CompactM {
     fn set(&mut self, cp: &[usize], ri: &[u32], v: &[f64]) {
-        self.cp.clear();
-        self.ri.clear();
-        self.v.clear();
-        self.cp.push(0);
-        for j in 0..cp.len() - 1 {
+        let n = cp.len() - 1;
+        self.cp.resize(n + 1, 0);
+        self.ri.resize(ri.len(), 0);
+        self.v.resize(v.len(), 0.0);
+        // branch-free: every entry is written, the count advances past the nonzero ones
+        let mut q = 0;
+        for j in 0..n {
+            self.cp[j] = q;
             for p in cp[j]..cp[j + 1] {
-                if v[p] != 0.0 {
-                    self.ri.push(ri[p]);
-                    self.v.push(v[p]);
-                }
+                self.ri[q] = ri[p];
+                self.v[q] = v[p];
+                q += (v[p] != 0.0) as usize;
             }
-            self.cp.push(self.ri.len());
         }
+        self.cp[n] = q;
     }
 }
 

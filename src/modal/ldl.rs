@@ -447,31 +447,33 @@ impl LdlFactor {
     /// a symmetric pose has many: an axis-aligned beam's rotated blocks are sparse).
     pub fn compact(&mut self, s: &LdlSymbolic) {
         let c = &mut self.compact;
-        let n = s.n;
-        for v in [&mut c.rp, &mut c.lp] {
-            v.clear();
-            v.push(0);
-        }
-        c.rj.clear();
-        c.rx.clear();
-        c.li.clear();
-        c.lx.clear();
+        let (n, nnz) = (s.n, s.nnz_l());
+        c.rp.resize(n + 1, 0);
+        c.lp.resize(n + 1, 0);
+        c.rj.resize(nnz, 0);
+        c.rx.resize(nnz, 0.0);
+        c.li.resize(nnz, 0);
+        c.lx.resize(nnz, 0.0);
+        // branch-free: every entry is written, the count advances past the nonzero ones
+        let (mut qr, mut ql) = (0usize, 0usize);
         for k in 0..n {
+            c.rp[k] = qr;
             for t in s.rp[k]..s.rp[k + 1] {
-                if self.rx[t] != 0.0 {
-                    c.rj.push(s.rcol[t]);
-                    c.rx.push(self.rx[t]);
-                }
+                let v = self.rx[t];
+                c.rj[qr] = s.rcol[t];
+                c.rx[qr] = v;
+                qr += (v != 0.0) as usize;
             }
-            c.rp.push(c.rj.len());
+            c.lp[k] = ql;
             for q in s.lp[k]..s.lp[k + 1] {
-                if self.lx[q] != 0.0 {
-                    c.li.push(s.li[q]);
-                    c.lx.push(self.lx[q]);
-                }
+                let v = self.lx[q];
+                c.li[ql] = s.li[q];
+                c.lx[ql] = v;
+                ql += (v != 0.0) as usize;
             }
-            c.lp.push(c.li.len());
         }
+        c.rp[n] = qr;
+        c.lp[n] = ql;
     }
 
     /// [`LdlFactor::solve_in_place`] on the copy made by [`LdlFactor::compact`] after the last
