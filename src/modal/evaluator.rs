@@ -526,3 +526,60 @@ impl Pencil for PlanPencil<'_> {
         count
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fe::{Beam, Material, NodalMass, Node, Section};
+
+    /// A cantilever of `n` elements along x, fixed at node 0.
+    fn cantilever(n: usize, rho: f64) -> FrameModel {
+        let mut m = FrameModel {
+            materials: vec![Material { name: "s".into(), e: 2.1e11, g: 8.1e10, rho }],
+            sections: vec![Section::solid_rectangle("r", 0.05, 0.03)],
+            ..Default::default()
+        };
+        for i in 0..=n {
+            m.nodes.push(Node { id: i, xyz: [0.2 * i as f64, 0.0, 0.0], frame: None });
+        }
+        for i in 0..n {
+            m.beams.push(Beam { id: i, nodes: [i, i + 1], section: 0, material: 0, vecxz: [0.0, 0.0, 1.0] });
+        }
+        m.fixed.extend((0..6).map(|d| (0, d)));
+        m
+    }
+
+    fn holds(m: &FrameModel) -> bool {
+        let map = DofMap::new(m).unwrap();
+        let red = Reduction::new(m, &map).unwrap();
+        mass_positive_definite_by_elements(m, &map, &red)
+    }
+
+    #[test]
+    fn the_element_criterion_for_a_positive_definite_mass_matrix() {
+        // every free node on a beam with mass: holds, and the factorization agrees
+        let m = cantilever(3, 7800.0);
+        assert!(holds(&m));
+        // no beam mass: fails; a lumped mass with inertia on every free node: holds again
+        let mut m = cantilever(3, 0.0);
+        assert!(!holds(&m));
+        for node in 1..=3 {
+            m.masses.push(NodalMass {
+                node,
+                mass: [1.0; 3],
+                inertia: [[0.1, 0.0, 0.0], [0.0, 0.2, 0.0], [0.0, 0.0, 0.3]],
+                offset: [0.0; 3],
+            });
+        }
+        assert!(holds(&m));
+        // a lumped mass without rotary inertia does not make its node's rotations massive
+        m.masses[1].inertia = [[0.0; 3]; 3];
+        assert!(!holds(&m));
+        let opts = ModalOptions { n_modes: 2, method: Method::ShiftInvert, ..Default::default() };
+        assert_eq!(Evaluator::new().solve(&m, &opts, None).unwrap_err(), ModalError::MassNotPositiveDefinite);
+        // a section without torsional inertia (Ip = 0) leaves the twist massless
+        let mut m = cantilever(2, 7800.0);
+        m.sections[0].ip = 0.0;
+        assert!(!holds(&m));
+    }
+}

@@ -345,11 +345,6 @@ impl LdlSymbolic {
     pub fn nnz_l(&self) -> usize {
         self.lp[self.n]
     }
-
-    /// Nonzeros below the diagonal of each column of L.
-    pub fn col_counts(&self) -> Vec<usize> {
-        self.lp.windows(2).map(|w| w[1] - w[0]).collect()
-    }
 }
 
 /// The numeric `L D L^T` on an [`LdlSymbolic`] structure (reusable buffers). The pivots'
