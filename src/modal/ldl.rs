@@ -415,6 +415,12 @@ impl LdlFactor {
                 let yi = y[i];
                 y[i] = 0.0;
                 let (p0, p2) = (lp[i], rpos[t] as usize);
+                if yi == 0.0 {
+                    // an exact zero of L (frequent at symmetric poses): its updates add zeros
+                    lx[p2] = 0.0;
+                    rx[t] = 0.0;
+                    continue;
+                }
                 for (&r, &l) in li[p0..p2].iter().zip(&lx[p0..p2]) {
                     y[r as usize] -= l * yi;
                 }
