@@ -162,7 +162,9 @@ fn resolve(
                     acc.push((p, t.coef * v));
                 }
             }
-            acc.sort_by_key(|e| e.0);
+            if !acc.is_sorted_by_key(|e| e.0) {
+                acc.sort_by_key(|e| e.0); // (a slave of free masters comes sorted already)
+            }
             let mut merged: Vec<(usize, f64)> = Vec::with_capacity(acc.len());
             for (p, v) in acc {
                 match merged.last_mut() {
