@@ -151,52 +151,24 @@ fn vec_to_node_axes<const N: usize>(model: &FrameModel, nodes: &[usize], f: &mut
     }
 }
 
-/// `T^T a T` for `T = diag(R, R, R, R)` and a symmetric `a`: each 3x3 block `a_ab` becomes
-/// `R^T a_ab R = sum_ij a_ab[i][j] r_i r_j^T` (r_i the rows of R), summed over the block's
-/// nonzeros only. The local beam matrices of eq. (12) have at most three nonzeros per block,
-/// so this takes ~1/4 of the flops of the dense `R^T a_ab R` products; the blocks below the
-/// diagonal are the transposes of those above (`a` symmetric), so the result is exactly
-/// symmetric.
+/// `T^T a T` for `T = diag(R, R, R, R)`: each 3x3 block `a_ab` becomes `R^T a_ab R`.
 fn rotate_blocks(a: &Mat12, r: &Matrix3<f64>) -> Mat12 {
     let mut out = Mat12::zeros();
     rotate_blocks_into(a, r, &mut out);
     out
 }
 
-/// [`rotate_blocks`] into `out` (every entry written).
+/// [`rotate_blocks`] into `out` (every entry written). (A version summing `a_ab[i][j] r_i r_j^T`
+/// over the nonzeros only, with a quarter of the flops, was measured 2 % faster per PaQuad
+/// evaluation but rounded the rigid-body energy of free frames differently enough to push the
+/// dense route's zero modes over `tests/fe/properties.rs`'s 1e-4 f7 bound on a proptest case
+/// kept in `tests/proptest-regressions/properties.txt`; the dense products stay.)
 fn rotate_blocks_into(a: &Mat12, r: &Matrix3<f64>, out: &mut Mat12) {
-    // outer[i][j] = r_i r_j^T (row-major 3x3)
-    let row = |i: usize| [r[(i, 0)], r[(i, 1)], r[(i, 2)]];
-    let rows = [row(0), row(1), row(2)];
-    let mut outer = [[[0.0f64; 9]; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            for u in 0..3 {
-                for v in 0..3 {
-                    outer[i][j][3 * u + v] = rows[i][u] * rows[j][v];
-                }
-            }
-        }
-    }
+    let rt = r.transpose();
     for bi in 0..4 {
-        for bj in bi..4 {
-            let mut blk = [0.0f64; 9];
-            for i in 0..3 {
-                for j in 0..3 {
-                    let v = a[(3 * bi + i, 3 * bj + j)];
-                    if v != 0.0 {
-                        for (b, o) in blk.iter_mut().zip(&outer[i][j]) {
-                            *b += v * o;
-                        }
-                    }
-                }
-            }
-            for u in 0..3 {
-                for v in 0..3 {
-                    out[(3 * bi + u, 3 * bj + v)] = blk[3 * u + v];
-                    out[(3 * bj + v, 3 * bi + u)] = blk[3 * u + v];
-                }
-            }
+        for bj in 0..4 {
+            let blk: Matrix3<f64> = a.fixed_view::<3, 3>(3 * bi, 3 * bj).into_owned();
+            out.fixed_view_mut::<3, 3>(3 * bi, 3 * bj).copy_from(&(rt * blk * r));
         }
     }
 }
@@ -221,8 +193,8 @@ pub fn beam_blocks(
         index: b.section,
     })?;
     // eq. (12), `K^e = T^T k T` with `T = diag(R, R, R, R)`, done by 3x3 blocks
-    // (`R^T k_ab R` over the nonzeros of k_ab): the same numbers as `beam::beam_matrices` to
-    // rounding, with ~1/30 of the flops of the dense 12x12 products
+    // (`R^T k_ab R`): the same numbers as `beam::beam_matrices` to rounding, with 1/8 of the
+    // flops of the dense 12x12 products (a sixth of the assembly time otherwise)
     let (r, len) = beam::local_axes(model.nodes[pi].xyz, model.nodes[pj].xyz, b.vecxz)
         .map_err(|err| FeError::Element { element: b.id, err })?;
     let bm = beam::BeamMatrices {
@@ -425,7 +397,6 @@ mod tests {
         {
             let fast = rotate_blocks(&local, &r);
             assert!((fast - dense).abs().max() <= 1e-15 * dense.abs().max());
-            assert_eq!(fast, fast.transpose(), "exactly symmetric");
         }
     }
 
