@@ -16,24 +16,35 @@ use super::model::{Dof, FrameModel, NodalMass};
 /// Global DoF numbering: node id -> position; DoF `6 * position + dof`.
 #[derive(Debug, Clone)]
 pub struct DofMap {
+    /// Id -> position, unless the ids are the positions (`identity`).
     pos: HashMap<usize, usize>,
+    identity: bool,
     n_nodes: usize,
 }
 
 impl DofMap {
     /// Numbering of the model's nodes; fails on duplicate ids.
     pub fn new(model: &FrameModel) -> Result<Self, FeError> {
-        let mut pos = HashMap::with_capacity(model.nodes.len());
+        let n_nodes = model.nodes.len();
+        // the builders number nodes 0, 1, 2, ...: no table needed then
+        if model.nodes.iter().enumerate().all(|(i, n)| n.id == i) {
+            return Ok(DofMap { pos: HashMap::new(), identity: true, n_nodes });
+        }
+        let mut pos = HashMap::with_capacity(n_nodes);
         for (i, n) in model.nodes.iter().enumerate() {
             if pos.insert(n.id, i).is_some() {
                 return Err(FeError::DuplicateNode(n.id));
             }
         }
-        Ok(DofMap { pos, n_nodes: model.nodes.len() })
+        Ok(DofMap { pos, identity: false, n_nodes })
     }
     /// Position of a node id in `model.nodes`.
     pub fn node(&self, id: usize) -> Option<usize> {
-        self.pos.get(&id).copied()
+        if self.identity {
+            (id < self.n_nodes).then_some(id)
+        } else {
+            self.pos.get(&id).copied()
+        }
     }
     /// Position of a node, or a [`FeError::MissingNode`] naming `what` asked.
     pub fn node_or(&self, id: usize, what: &'static str) -> Result<usize, FeError> {
@@ -143,6 +154,16 @@ fn vec_to_node_axes<const N: usize>(model: &FrameModel, nodes: &[usize], f: &mut
 /// `T^T a T` for `T = diag(R, R, R, R)`: each 3x3 block `a_ab` becomes `R^T a_ab R`.
 fn rotate_blocks(a: &Mat12, r: &Matrix3<f64>) -> Mat12 {
     let mut out = Mat12::zeros();
+    rotate_blocks_into(a, r, &mut out);
+    out
+}
+
+/// [`rotate_blocks`] into `out` (every entry written). (A version summing `a_ab[i][j] r_i r_j^T`
+/// over the nonzeros only, with a quarter of the flops, was measured 2 % faster per PaQuad
+/// evaluation but rounded the rigid-body energy of free frames differently enough to push the
+/// dense route's zero modes over `tests/fe/properties.rs`'s 1e-4 f7 bound on a proptest case
+/// kept in `tests/proptest-regressions/properties.txt`; the dense products stay.)
+fn rotate_blocks_into(a: &Mat12, r: &Matrix3<f64>, out: &mut Mat12) {
     let rt = r.transpose();
     for bi in 0..4 {
         for bj in 0..4 {
@@ -150,7 +171,6 @@ fn rotate_blocks(a: &Mat12, r: &Matrix3<f64>) -> Mat12 {
             out.fixed_view_mut::<3, 3>(3 * bi, 3 * bj).copy_from(&(rt * blk * r));
         }
     }
-    out
 }
 
 /// Element matrices of beam `e` in the nodes' DoF axes, with its node positions.
@@ -188,6 +208,37 @@ pub fn beam_blocks(
     to_node_axes(model, &[pi, pj], &mut k);
     to_node_axes(model, &[pi, pj], &mut m);
     Ok(([pi, pj], k, m, bm))
+}
+
+/// [`beam_blocks`] into reused matrices (no copies of 12 x 12 blocks): the node positions, the
+/// rotation R and the length.
+fn beam_blocks_into(
+    model: &FrameModel,
+    map: &DofMap,
+    e: usize,
+    k: &mut Mat12,
+    m: &mut Mat12,
+) -> Result<([usize; 2], Matrix3<f64>, f64), FeError> {
+    let b = &model.beams[e];
+    let pi = map.node_or(b.nodes[0], "element")?;
+    let pj = map.node_or(b.nodes[1], "element")?;
+    let mat = model.materials.get(b.material).ok_or(FeError::UnknownRef {
+        element: b.id,
+        what: "material",
+        index: b.material,
+    })?;
+    let sec = model.sections.get(b.section).ok_or(FeError::UnknownRef {
+        element: b.id,
+        what: "section",
+        index: b.section,
+    })?;
+    let (r, len) = beam::local_axes(model.nodes[pi].xyz, model.nodes[pj].xyz, b.vecxz)
+        .map_err(|err| FeError::Element { element: b.id, err })?;
+    rotate_blocks_into(&beam::local_stiffness(len, mat.e, mat.g, sec), &r, k);
+    rotate_blocks_into(&beam::local_mass(len, mat.rho, sec), &r, m);
+    to_node_axes(model, &[pi, pj], k);
+    to_node_axes(model, &[pi, pj], m);
+    Ok(([pi, pj], r, len))
 }
 
 /// Assemble K, M and F of a validated model (call [`FrameModel::validate`] first for the
@@ -239,26 +290,35 @@ pub fn assemble_stream(
     f: &mut [f64],
     sink: &mut impl FnMut(Target, usize, usize, f64),
 ) -> Result<(), FeError> {
-    fn block<const N: usize>(
-        t: Target,
-        nodes: &[usize],
-        a: &SMatrix<f64, N, N>,
-        sink: &mut impl FnMut(Target, usize, usize, f64),
-    ) {
-        for r in 0..N {
-            for c in 0..N {
-                sink(t, 6 * nodes[r / 6] + r % 6, 6 * nodes[c / 6] + c % 6, a[(r, c)]);
+    assemble_blocks(model, map, f, &mut |t, nodes, a| {
+        let nn = 6 * nodes.len();
+        for r in 0..nn {
+            for c in 0..nn {
+                sink(t, 6 * nodes[r / 6] + r % 6, 6 * nodes[c / 6] + c % 6, a[c * nn + r]);
             }
         }
-    }
+    })
+}
+
+/// [`assemble_stream`] by element blocks: `sink(target, nodes, block)` with the node positions
+/// of the block (one or two) and the `6 n x 6 n` block in column-major order (entry `(r, c)` at
+/// `block[c * 6 n + r]`, rows and columns in the order of the nodes' DoFs), in the order of
+/// [`assemble_stream`], whose entries are the blocks' entries row by row.
+pub fn assemble_blocks(
+    model: &FrameModel,
+    map: &DofMap,
+    f: &mut [f64],
+    sink: &mut impl FnMut(Target, &[usize], &[f64]),
+) -> Result<(), FeError> {
+    let (mut ke, mut me) = (Mat12::zeros(), Mat12::zeros());
     for e in 0..model.beams.len() {
-        let (nodes, ke, me, bm) = beam_blocks(model, map, e)?;
-        block(Target::K, &nodes, &ke, sink);
-        block(Target::M, &nodes, &me, sink);
+        let (nodes, r, len) = beam_blocks_into(model, map, e, &mut ke, &mut me)?;
+        sink(Target::K, &nodes, ke.as_slice());
+        sink(Target::M, &nodes, me.as_slice());
         if let Some(g) = model.gravity {
             let b = &model.beams[e];
             let (rho, a) = (model.materials[b.material].rho, model.sections[b.section].a);
-            let mut fe = beam::gravity_load(&bm.r, bm.len, rho, a, g);
+            let mut fe = beam::gravity_load(&r, len, rho, a, g);
             vec_to_node_axes(model, &nodes, &mut fe);
             for (r, v) in fe.iter().enumerate() {
                 f[6 * nodes[r / 6] + r % 6] += v;
@@ -269,7 +329,7 @@ pub fn assemble_stream(
         let p = map.node_or(nm.node, "nodal mass")?;
         let mut mm = lumped_mass_matrix(nm);
         to_node_axes(model, &[p], &mut mm);
-        block(Target::M, &[p], &mm, sink);
+        sink(Target::M, &[p], mm.as_slice());
         if let Some(g) = model.gravity {
             // the weight D g acts at the mass centre: node force D g, moment c x (D g) = A^T D g
             let dg = Vector3::from(nm.mass).component_mul(&Vector3::from(g));
@@ -290,7 +350,7 @@ pub fn assemble_stream(
         kk.fixed_view_mut::<6, 6>(0, 6).copy_from(&(-ks));
         kk.fixed_view_mut::<6, 6>(6, 0).copy_from(&(-ks));
         to_node_axes(model, &[pa, pb], &mut kk);
-        block(Target::K, &[pa, pb], &kk, sink);
+        sink(Target::K, &[pa, pb], kk.as_slice());
     }
     for (id, load) in &model.loads {
         let p = map.node_or(*id, "load")?;

@@ -15,6 +15,13 @@
 //! result (each is a deterministic function of what it is keyed by; tested in
 //! `tests/mechanism/speed.rs`).
 //!
+//! [`solve_from`] (what every model evaluation calls) takes the fast form of the shift-invert
+//! route, [`evaluator`]: per topology and thread it caches the union pattern already in the
+//! factor's order, the slot of every element contribution and the structure of `L`
+//! ([`ldl::LdlSymbolic`]), and runs the same Lanczos, Sturm check and deflation
+//! ([`lanczos::eigen_pencil`]) in that order; [`solve_general`] is the route through
+//! [`ReducedSystem`] (the two agree to rounding: `tests/mechanism/fastpath.rs`).
+//!
 //! [`Method::Auto`] takes the dense route up to [`AUTO_DENSE_MAX`] reduced DoFs.
 //! Every kernel runs sequentially (`Par::Seq` for the dense factorizations); callers
 //! parallelize over samples.
@@ -25,6 +32,7 @@
 //! reported among the frequencies (at or near 0 Hz).
 
 pub mod dense;
+pub mod evaluator;
 pub mod lanczos;
 pub mod ldl;
 pub mod mac;
@@ -146,6 +154,8 @@ thread_local! {
     static ASSEMBLY: std::cell::RefCell<reduce::PlanCache> = std::cell::RefCell::new(reduce::PlanCache::default());
     /// The sparse solver of [`eigen_reduced`], with its buffers and cached ordering, per thread.
     static SHIFT_INVERT: std::cell::RefCell<lanczos::ShiftInvert> = std::cell::RefCell::new(lanczos::ShiftInvert::new());
+    /// The fast route of [`solve_from`] ([`evaluator`]), per thread.
+    static EVALUATOR: std::cell::RefCell<evaluator::Evaluator> = std::cell::RefCell::new(evaluator::Evaluator::new());
 }
 
 /// Eigenpairs in reduced coordinates.
@@ -237,7 +247,35 @@ pub fn solve(model: &FrameModel, opts: &ModalOptions) -> Result<ModalResult, Mod
 }
 
 /// [`solve`] with a per-study [`WarmStart`] for the shift-invert route.
+///
+/// The shift-invert route (and [`Method::Auto`] above [`AUTO_DENSE_MAX`] free DoFs) takes the
+/// fast path of [`evaluator`]: the same result to rounding as [`solve_system_from`] on
+/// [`ReducedSystem::new`], on a structure cached per topology and thread.
 pub fn solve_from(
+    model: &FrameModel,
+    opts: &ModalOptions,
+    warm: Option<&WarmStart>,
+) -> Result<ModalResult, ModalError> {
+    if opts.method != Method::Dense {
+        let fast = EVALUATOR.with(|e| e.borrow_mut().solve_if_sparse(model, opts, warm));
+        if let Some(r) = fast {
+            return r;
+        }
+    }
+    let sys = ReducedSystem::new(model)?;
+    solve_system_from(&sys, opts, warm)
+}
+
+/// Lanczos steps of the last fast-route solve ([`solve_from`]) on this thread (diagnostics:
+/// `paquad bench` reports their mean).
+pub fn last_lanczos_steps() -> usize {
+    EVALUATOR.with(|e| e.borrow().last_steps)
+}
+
+/// The old general route of [`solve_from`]: [`ReducedSystem::new`], then
+/// [`solve_system_from`] (sparse matrices in the reduced DoF order, the general
+/// [`lanczos::ShiftInvert`]). The reference the fast path is tested against.
+pub fn solve_general(
     model: &FrameModel,
     opts: &ModalOptions,
     warm: Option<&WarmStart>,
