@@ -16,7 +16,7 @@ use super::assembly::{build, MechanismError, ZERO_MODE_HZ};
 use super::diagnostics::{classify_modes, ModeFamily};
 use super::file::Mechanism;
 use crate::kinematics::Pose;
-use crate::modal::{self, Method, ModalError, ReducedSystem, WarmStart};
+use crate::modal::{self, Method, ModalError, ModalOptions, ReducedSystem, WarmStart};
 
 /// The lowest modes of one design at one pose.
 #[derive(Debug, Clone)]
@@ -42,9 +42,17 @@ pub fn reduced_modes(
     reference: bool,
 ) -> Result<ReducedModes, MechanismError> {
     let built = build(mech, pose)?;
-    let sys = ReducedSystem::new(&built.model)?;
-    let nev = n_modes.min(sys.n());
-    let eig = modal::eigen_reduced_from(&sys.k, &sys.m, nev, true, Method::ShiftInvert, nev, warm)?;
+    // A sample (the per-sample path of a tracked study) takes the fast route; the reference
+    // design, once per study, the general one, which also gives M_r. Both return the
+    // eigenvectors in the reduced coordinates of `ReducedSystem::new`.
+    let (eig, sys) = if reference {
+        let sys = ReducedSystem::new(&built.model)?;
+        let nev = n_modes.min(sys.n());
+        (modal::eigen_reduced_from(&sys.k, &sys.m, nev, true, Method::ShiftInvert, nev, warm)?, Some(sys))
+    } else {
+        let opts = ModalOptions { n_modes, want_shapes: true, method: Method::ShiftInvert, max_rigid_modes: n_modes };
+        (modal::eigen_fast_from(&built.model, &opts, warm)?.0, None)
+    };
     let frequencies_hz: Vec<f64> =
         eig.values.iter().map(|&l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect();
     let zero = frequencies_hz.iter().filter(|f| **f < ZERO_MODE_HZ).count();
@@ -52,7 +60,7 @@ pub fn reduced_modes(
         return Err(MechanismError::Modal(ModalError::Mechanism { zero_modes: zero, allowed: 0 }));
     }
     let vectors = eig.vectors.ok_or(MechanismError::Modal(ModalError::NonFinite))?;
-    let (mass, families) = if reference {
+    let (mass, families) = if let Some(sys) = sys {
         let shapes: Vec<Vec<f64>> =
             (0..vectors.ncols()).map(|c| sys.reduction.expand(vectors.col_as_slice(c))).collect();
         let fam = classify_modes(&built, &frequencies_hz, &shapes, super::paper::CLUSTER_TOL)

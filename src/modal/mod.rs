@@ -266,6 +266,19 @@ pub fn solve_from(
     solve_system_from(&sys, opts, warm)
 }
 
+/// The lowest eigenpairs of a frame model's reduced pencil by shift-invert Lanczos on the fast
+/// route's cached structure (this thread's [`evaluator::Evaluator`]): the eigenpairs of
+/// [`eigen_reduced_from`] on [`ReducedSystem::new`]`(model)` (to the Lanczos tolerance, in the
+/// same reduced coordinates, vectors M_r-orthonormal when `opts.want_shapes`), with the
+/// reduction that expands them. Mode tracking calls this once per sample.
+pub fn eigen_fast_from(
+    model: &FrameModel,
+    opts: &ModalOptions,
+    warm: Option<&WarmStart>,
+) -> Result<(Eigen, Reduction), ModalError> {
+    EVALUATOR.with(|e| e.borrow_mut().eigen(model, opts, warm))
+}
+
 /// Lanczos steps of the last fast-route solve ([`solve_from`]) on this thread (diagnostics:
 /// `paquad bench` reports their mean).
 pub fn last_lanczos_steps() -> usize {

@@ -129,3 +129,45 @@ fn fast_route_results_do_not_depend_on_the_evaluators_history() {
     assert_eq!(run(&mut c, 3), forward[3]);
     assert_eq!(c.hits, 1, "the plan is reused within a pose");
 }
+
+/// Mode tracking's per-sample path (`mechanism::modes::reduced_modes` without `reference`: the
+/// fast route) against its reference path (the general route, which also gives M_r): the same
+/// ten frequencies to 1e-10 and the same shapes (mass-weighted MAC 1 to 1e-8, mode by mode; the
+/// spectrum here has no pair closer than the tolerance moves them), in the same reduced
+/// coordinates.
+#[test]
+fn tracking_samples_take_the_fast_route_in_the_reference_coordinates() {
+    use paquad::mechanism::modes::reduced_modes;
+    use paquad::modal::mac::{cross, mac_matrix, mass_times};
+    let mech = Mechanism::default();
+    let mut checked = 0;
+    for (i, d) in random_designs(&mech, 6, 17, 0.1).iter().enumerate() {
+        let names: Vec<(&str, f64)> = TABLE3.iter().zip(d).map(|(p, &v)| (p.name, v)).collect();
+        let m = mech.with_design(&names).unwrap();
+        let pose = poses()[i % 3];
+        let general = reduced_modes(&m, pose, 10, None, true).unwrap();
+        let fast = reduced_modes(&m, pose, 10, None, false).unwrap();
+        assert!(fast.mass.is_none() && fast.families.is_none());
+        for (a, b) in general.frequencies_hz.iter().zip(&fast.frequencies_hz) {
+            assert!((a - b).abs() <= 1e-10 * a, "design {i}: {a} vs {b}");
+        }
+        let mass = general.mass.as_ref().unwrap();
+        let (mg, mf) = (mass_times(mass, &general.vectors), mass_times(mass, &fast.vectors));
+        let norms = |v: &faer::Mat<f64>, mv: &faer::Mat<f64>| {
+            (0..v.ncols())
+                .map(|c| v.col_as_slice(c).iter().zip(mv.col_as_slice(c)).map(|(a, b)| a * b).sum())
+                .collect::<Vec<f64>>()
+        };
+        let mac = mac_matrix(&cross(&general.vectors, &mf), &norms(&general.vectors, &mg), &norms(&fast.vectors, &mf));
+        for k in 0..10 {
+            let gap =
+                |j: usize| (general.frequencies_hz[j] - general.frequencies_hz[k]).abs() / general.frequencies_hz[k];
+            let isolated = (0..10).filter(|&j| j != k).all(|j| gap(j) > 1e-6);
+            if isolated {
+                checked += 1;
+                assert!((mac[(k, k)] - 1.0).abs() < 1e-8, "design {i} mode {k}: MAC {}", mac[(k, k)]);
+            }
+        }
+    }
+    assert!(checked >= 40, "only {checked} isolated modes compared");
+}
