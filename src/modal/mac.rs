@@ -49,6 +49,23 @@ pub fn mass_times(m: &SparseColMat<usize, f64>, v: &Mat<f64>) -> Mat<f64> {
     Mat::from_fn(n, k, |r, c| y[r * k + c])
 }
 
+/// `m` without its stored exact zeros, for [`mass_times`] with a matrix used many times (the
+/// reference M_r of a tracked study: a PaQuad at a symmetric pose stores many zeros, from
+/// axis-aligned beams). The products are the same to the bit: a zero entry adds nothing, and
+/// each row still receives the columns' contributions in column order.
+pub fn without_zeros(m: &SparseColMat<usize, f64>) -> Result<SparseColMat<usize, f64>, String> {
+    let (cp, ri, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+    let mut t = Vec::with_capacity(val.len());
+    for j in 0..m.ncols() {
+        for p in cp[j]..cp[j + 1] {
+            if val[p] != 0.0 {
+                t.push(faer::sparse::Triplet::new(ri[p], j, val[p]));
+            }
+        }
+    }
+    SparseColMat::try_new_from_triplets(m.nrows(), m.ncols(), &t).map_err(|e| format!("mass matrix: {e:?}"))
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

@@ -384,6 +384,8 @@ impl PoseTracker {
         }
         let mut phi = m.vectors.clone();
         let mphi = mac::m_orthonormalize(&mass, &mut phi);
+        // Every sample multiplies by it: without its exact zeros (the same products).
+        let mass = mac::without_zeros(&mass)?;
         let n = phi.ncols();
         let mut units: Vec<Vec<usize>> = Vec::new();
         let mut unit_of = vec![0; n];

@@ -4,7 +4,7 @@
 
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Mat;
-use paquad::modal::mac::{assign_max, cross, m_orthonormalize, mac_matrix, mass_times, subspace_mac};
+use paquad::modal::mac::{assign_max, cross, m_orthonormalize, mac_matrix, mass_times, subspace_mac, without_zeros};
 use proptest::prelude::*;
 
 /// Best total weight over all permutations of the columns (rows <= columns).
@@ -148,4 +148,37 @@ fn a_rotated_degenerate_pair_keeps_a_subspace_mac_of_one() {
     let gb = cross(&psi, &mpsi);
     let gbm = nalgebra::DMatrix::from_fn(2, 2, |i, j| gb[(i, j)]);
     assert!((subspace_mac(&cab, &gbm) - t.cos().powi(2)).abs() < 1e-10);
+}
+
+/// The reference mass matrix of a tracked study is stored without its exact zeros: fewer
+/// entries, the same product with any block of vectors to the bit.
+#[test]
+fn a_mass_matrix_without_its_zeros_gives_the_same_products_bit_for_bit() {
+    let n = 30;
+    let mut t = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            if (i as i64 - j as i64).abs() <= 3 {
+                // a band with every third off-diagonal entry an exact zero
+                let v = if i == j {
+                    4.0 + j as f64 * 0.1
+                } else if (i + j) % 3 == 0 {
+                    0.0
+                } else {
+                    0.3 / (1 + i + j) as f64
+                };
+                t.push(Triplet::new(i, j, v));
+            }
+        }
+    }
+    let m = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &t).unwrap();
+    let z = without_zeros(&m).unwrap();
+    assert!(z.val().len() < m.val().len() && z.val().iter().all(|v| *v != 0.0));
+    let v = Mat::from_fn(n, 7, |i, j| ((i * 7 + j * 13) % 11) as f64 - 5.3);
+    let (a, b) = (mass_times(&m, &v), mass_times(&z, &v));
+    for j in 0..7 {
+        for i in 0..n {
+            assert_eq!(a[(i, j)].to_bits(), b[(i, j)].to_bits(), "({i}, {j})");
+        }
+    }
 }
