@@ -173,12 +173,13 @@ fn rotate_blocks_into(a: &Mat12, r: &Matrix3<f64>, out: &mut Mat12) {
     }
 }
 
-/// Element matrices of beam `e` in the nodes' DoF axes, with its node positions.
-pub fn beam_blocks(
-    model: &FrameModel,
+/// Beam `e` of `model` with its two node positions in `map`, its material and its section (an
+/// unknown reference is an error naming the element).
+fn beam_refs<'m>(
+    model: &'m FrameModel,
     map: &DofMap,
     e: usize,
-) -> Result<([usize; 2], Mat12, Mat12, beam::BeamMatrices), FeError> {
+) -> Result<(&'m super::Beam, usize, usize, &'m super::Material, &'m super::Section), FeError> {
     let b = &model.beams[e];
     let pi = map.node_or(b.nodes[0], "element")?;
     let pj = map.node_or(b.nodes[1], "element")?;
@@ -192,6 +193,16 @@ pub fn beam_blocks(
         what: "section",
         index: b.section,
     })?;
+    Ok((b, pi, pj, mat, sec))
+}
+
+/// Element matrices of beam `e` in the nodes' DoF axes, with its node positions.
+pub fn beam_blocks(
+    model: &FrameModel,
+    map: &DofMap,
+    e: usize,
+) -> Result<([usize; 2], Mat12, Mat12, beam::BeamMatrices), FeError> {
+    let (b, pi, pj, mat, sec) = beam_refs(model, map, e)?;
     // eq. (12), `K^e = T^T k T` with `T = diag(R, R, R, R)`, done by 3x3 blocks
     // (`R^T k_ab R`): the same numbers as `beam::beam_matrices` to rounding, with 1/8 of the
     // flops of the dense 12x12 products (a sixth of the assembly time otherwise)
@@ -219,19 +230,7 @@ fn beam_blocks_into(
     k: &mut Mat12,
     m: &mut Mat12,
 ) -> Result<([usize; 2], Matrix3<f64>, f64), FeError> {
-    let b = &model.beams[e];
-    let pi = map.node_or(b.nodes[0], "element")?;
-    let pj = map.node_or(b.nodes[1], "element")?;
-    let mat = model.materials.get(b.material).ok_or(FeError::UnknownRef {
-        element: b.id,
-        what: "material",
-        index: b.material,
-    })?;
-    let sec = model.sections.get(b.section).ok_or(FeError::UnknownRef {
-        element: b.id,
-        what: "section",
-        index: b.section,
-    })?;
+    let (b, pi, pj, mat, sec) = beam_refs(model, map, e)?;
     let (r, len) = beam::local_axes(model.nodes[pi].xyz, model.nodes[pj].xyz, b.vecxz)
         .map_err(|err| FeError::Element { element: b.id, err })?;
     rotate_blocks_into(&beam::local_stiffness(len, mat.e, mat.g, sec), &r, k);

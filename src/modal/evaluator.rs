@@ -21,7 +21,7 @@ use faer::Mat;
 use super::lanczos::{eigen_pencil, Pencil, WarmStart};
 use super::ldl::{amd, gather_dot, LdlFactor, LdlSymbolic};
 use super::{Eigen, Method, ModalError, ModalOptions, ModalResult, AUTO_DENSE_MAX};
-use crate::fe::assemble::{assemble_blocks, assemble_stream, topology_key, Target};
+use crate::fe::assemble::{assemble_blocks, topology_key, Target};
 use crate::fe::{DofMap, FeError, FrameModel, Reduction};
 
 /// The evaluation structure of one topology.
@@ -361,23 +361,7 @@ fn result(eig: Eigen, reduction: &Reduction) -> ModalResult {
 /// ordering, the permuted pattern, the slot of each contribution and the structure of L.
 fn plan(model: &FrameModel, map: &DofMap, reduction: &Reduction, key: Vec<usize>) -> Result<Plan, FeError> {
     let n = reduction.n_reduced;
-    let rows = &reduction.rows;
-    let (mut pk, mut pm): (Vec<(usize, usize)>, Vec<(usize, usize)>) = (Vec::new(), Vec::new());
-    let mut f = vec![0.0; map.n_dofs()];
-    assemble_stream(model, map, &mut f, &mut |t, i, j, _| {
-        let out = match t {
-            Target::K => &mut pk,
-            Target::M => &mut pm,
-        };
-        for &(p, _) in &rows[i] {
-            for &(q, _) in &rows[j] {
-                out.push((q, p)); // (col, row)
-            }
-        }
-    })?;
-    let mut all: Vec<(usize, usize)> = pk.iter().chain(&pm).copied().collect();
-    all.sort_unstable();
-    all.dedup();
+    let (pk, pm, all) = super::reduce::streamed_positions(model, map, reduction)?;
     // AMD of the union pattern (unpermuted), then the pattern in the new order
     let csc = |entries: &[(usize, usize)]| {
         let mut cp = vec![0usize; n + 1];

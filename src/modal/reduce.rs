@@ -78,10 +78,17 @@ pub fn reduce(
     Ok((k, m, reduction.reduce_vector(&f)))
 }
 
-/// Build the plan: the streamed `(p, q)` positions, their union pattern (sorted rows per
-/// column) and the slot of each.
-fn plan(model: &FrameModel, map: &DofMap, reduction: &Reduction, key: Vec<usize>) -> Result<Plan, FeError> {
-    let n = reduction.n_reduced;
+/// The reduced `(col, row)` position of every contribution the assembly streams, in stream
+/// order, for K and for M, and their union (sorted, without repeats): a topology's pattern.
+pub(crate) type Positions = (Vec<(usize, usize)>, Vec<(usize, usize)>, Vec<(usize, usize)>);
+
+/// [`Positions`] of a model's topology (each element entry (i, j) lands on every (q, p) of the
+/// reduction's rows of i and j).
+pub(crate) fn streamed_positions(
+    model: &FrameModel,
+    map: &DofMap,
+    reduction: &Reduction,
+) -> Result<Positions, FeError> {
     let rows = &reduction.rows;
     let (mut pk, mut pm): (Vec<(usize, usize)>, Vec<(usize, usize)>) = (Vec::new(), Vec::new());
     let mut f = vec![0.0; map.n_dofs()];
@@ -99,6 +106,14 @@ fn plan(model: &FrameModel, map: &DofMap, reduction: &Reduction, key: Vec<usize>
     let mut all: Vec<(usize, usize)> = pk.iter().chain(&pm).copied().collect();
     all.sort_unstable();
     all.dedup();
+    Ok((pk, pm, all))
+}
+
+/// Build the plan: the streamed `(p, q)` positions, their union pattern (sorted rows per
+/// column) and the slot of each.
+fn plan(model: &FrameModel, map: &DofMap, reduction: &Reduction, key: Vec<usize>) -> Result<Plan, FeError> {
+    let n = reduction.n_reduced;
+    let (pk, pm, all) = streamed_positions(model, map, reduction)?;
     let mut col_ptr = vec![0usize; n + 1];
     for &(c, _) in &all {
         col_ptr[c + 1] += 1;
