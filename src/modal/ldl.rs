@@ -155,21 +155,10 @@ impl Ldl {
             lnz[k] = 0;
             let kk = perm[k];
             for p in ap[kk]..ap[kk + 1] {
-                let mut i = pinv[ai[p]];
+                let i = pinv[ai[p]];
                 if i <= k && (kx[p] != 0.0 || mx[p] != 0.0) {
                     y[i] += alpha * kx[p] + beta * mx[p];
-                    let mut len = 0;
-                    while flag[i] != k {
-                        pattern[len] = i;
-                        len += 1;
-                        flag[i] = k;
-                        i = parent[i];
-                    }
-                    while len > 0 {
-                        top -= 1;
-                        len -= 1;
-                        pattern[top] = pattern[len];
-                    }
+                    top = ereach_path(i, k, parent, flag, pattern, top);
                 }
             }
             let mut dk = y[k];
@@ -307,22 +296,11 @@ impl LdlSymbolic {
             let mut top = n;
             flag[k] = k;
             for &r in &ri[cp[k]..cp[k + 1]] {
-                let mut i = r as usize;
+                let i = r as usize;
                 if i > k {
                     break;
                 }
-                let mut len = 0;
-                while flag[i] != k {
-                    pattern[len] = i;
-                    len += 1;
-                    flag[i] = k;
-                    i = parent[i];
-                }
-                while len > 0 {
-                    top -= 1;
-                    len -= 1;
-                    pattern[top] = pattern[len];
-                }
+                top = ereach_path(i, k, &parent, &mut flag, &mut pattern, top);
             }
             for &i in &pattern[top..n] {
                 let pos = lp[i] + cnt[i];
@@ -576,6 +554,33 @@ impl OrderingCache {
         }
         &self.cached.as_ref().expect("just set").2
     }
+}
+
+/// The path from node `i` up the elimination tree `parent` to the first node already flagged
+/// `k`, flagged and pushed onto the top of `pattern` (whose front is the scratch stack): one
+/// step of the row-pattern reach of L's row k (Davis, `cs_ereach`). Returns the new top.
+#[inline]
+fn ereach_path(
+    mut i: usize,
+    k: usize,
+    parent: &[usize],
+    flag: &mut [usize],
+    pattern: &mut [usize],
+    mut top: usize,
+) -> usize {
+    let mut len = 0;
+    while flag[i] != k {
+        pattern[len] = i;
+        len += 1;
+        flag[i] = k;
+        i = parent[i];
+    }
+    while len > 0 {
+        top -= 1;
+        len -= 1;
+        pattern[top] = pattern[len];
+    }
+    top
 }
 
 #[cfg(test)]
