@@ -70,7 +70,23 @@ pub fn lowest_by_inversion(
     let n = kd.nrows();
     let a = Mat::from_fn(n, n, |i, j| kd[(i, j)] + tau * md[(i, j)]);
     let l = cholesky_lower(&a).ok_or(ModalError::NonFinite)?;
-    let mut x = md.clone();
+    let c = congruence(&l, &md);
+    let mu = c.self_adjoint_eigenvalues(faer::Side::Lower).map_err(|_| ModalError::NoConvergence {
+        converged: 0,
+        wanted: nev,
+        steps: 0,
+    })?;
+    // ascending mu: the largest are the lowest lambda
+    let mut lambda: Vec<f64> = mu.iter().rev().take(nev.min(n)).map(|&v| 1.0 / v - tau).collect();
+    lambda.sort_by(f64::total_cmp);
+    Ok(lambda)
+}
+
+/// `C = L^-1 A L^-T` for a symmetric `A` and a lower-triangular `L` (`X = L^-1 A`, then
+/// `C = L^-1 X^T`), symmetrized `(C + C^T) / 2` against rounding.
+fn congruence(l: &Mat<f64>, a: &Mat<f64>) -> Mat<f64> {
+    let n = a.nrows();
+    let mut x = a.clone();
     solve_lower_triangular_in_place(l.as_ref(), x.as_mut(), Par::Seq);
     let mut c = x.transpose().to_owned();
     solve_lower_triangular_in_place(l.as_ref(), c.as_mut(), Par::Seq);
@@ -81,15 +97,7 @@ pub fn lowest_by_inversion(
             c[(j, i)] = s;
         }
     }
-    let mu = c.self_adjoint_eigenvalues(faer::Side::Lower).map_err(|_| ModalError::NoConvergence {
-        converged: 0,
-        wanted: nev,
-        steps: 0,
-    })?;
-    // ascending mu: the largest are the lowest lambda
-    let mut lambda: Vec<f64> = mu.iter().rev().take(nev.min(n)).map(|&v| 1.0 / v - tau).collect();
-    lambda.sort_by(f64::total_cmp);
-    Ok(lambda)
+    c
 }
 
 /// [`eigen`] on dense matrices; `scale` is the zero-mode scale (`max K_ii/M_ii`).
@@ -106,18 +114,7 @@ pub fn eigen_dense(
         return Ok(Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(0, 0)) });
     }
     let l = cholesky_lower(m).ok_or(ModalError::MassNotPositiveDefinite)?;
-    // X = L^-1 K, then C = L^-1 X^T = L^-1 K L^-T (K symmetric)
-    let mut x = k.clone();
-    solve_lower_triangular_in_place(l.as_ref(), x.as_mut(), Par::Seq);
-    let mut c = x.transpose().to_owned();
-    solve_lower_triangular_in_place(l.as_ref(), c.as_mut(), Par::Seq);
-    for j in 0..n {
-        for i in 0..j {
-            let s = 0.5 * (c[(i, j)] + c[(j, i)]);
-            c[(i, j)] = s;
-            c[(j, i)] = s;
-        }
-    }
+    let c = congruence(&l, k);
     if c.col_iter().flat_map(|col| col.iter().copied().collect::<Vec<_>>()).any(|v| !v.is_finite()) {
         return Err(ModalError::NonFinite);
     }

@@ -256,17 +256,7 @@ impl Evaluator {
     /// [`Evaluator::reduce_stage`]) with the copy of L without its zeros that the solves use;
     /// whether it is positive definite. For stage benchmarks.
     pub fn factor_stage(&mut self, tau: f64) -> bool {
-        let plan = self.plan.as_ref().expect("reduce_stage first");
-        let mut pencil = PlanPencil {
-            plan,
-            kx: &self.kx,
-            mx: &self.mx,
-            main: &mut self.main,
-            aux: &mut self.aux,
-            mass_pd: false,
-            m_nz: &self.m_nz,
-        };
-        pencil.factor_operator(tau)
+        self.stage_pencil().factor_operator(tau)
     }
 
     /// One solve with the factor of [`Evaluator::factor_stage`] (vectors in the factor's
@@ -277,17 +267,20 @@ impl Evaluator {
 
     /// One product with `M_r` (the factor's order). For stage benchmarks.
     pub fn matvec_stage(&mut self, x: &[f64], y: &mut [f64]) {
-        let plan = self.plan.as_ref().expect("reduce_stage first");
-        let pencil = PlanPencil {
-            plan,
+        self.stage_pencil().m_matvec(x, y);
+    }
+
+    /// The pencil of the last [`Evaluator::reduce_stage`], for the stage benchmarks.
+    fn stage_pencil(&mut self) -> PlanPencil<'_> {
+        PlanPencil {
+            plan: self.plan.as_ref().expect("reduce_stage first"),
             kx: &self.kx,
             mx: &self.mx,
             main: &mut self.main,
             aux: &mut self.aux,
             mass_pd: false,
             m_nz: &self.m_nz,
-        };
-        pencil.m_matvec(x, y);
+        }
     }
 
     /// Sizes of the cached structure: nonzeros of `K_r` (both triangles), of `L`, and the

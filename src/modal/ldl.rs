@@ -437,19 +437,9 @@ impl LdlFactor {
         let (mut qr, mut ql) = (0usize, 0usize);
         for k in 0..n {
             c.rp[k] = qr;
-            for t in s.rp[k]..s.rp[k + 1] {
-                let v = self.rx[t];
-                c.rj[qr] = s.rcol[t];
-                c.rx[qr] = v;
-                qr += (v != 0.0) as usize;
-            }
+            qr = copy_nonzeros(&s.rcol[s.rp[k]..s.rp[k + 1]], &self.rx[s.rp[k]..s.rp[k + 1]], &mut c.rj, &mut c.rx, qr);
             c.lp[k] = ql;
-            for q in s.lp[k]..s.lp[k + 1] {
-                let v = self.lx[q];
-                c.li[ql] = s.li[q];
-                c.lx[ql] = v;
-                ql += (v != 0.0) as usize;
-            }
+            ql = copy_nonzeros(&s.li[s.lp[k]..s.lp[k + 1]], &self.lx[s.lp[k]..s.lp[k + 1]], &mut c.li, &mut c.lx, ql);
         }
         c.rp[n] = qr;
         c.lp[n] = ql;
@@ -581,6 +571,19 @@ fn ereach_path(
         pattern[top] = pattern[len];
     }
     top
+}
+
+/// Append the entries of `(idx, val)` whose value is not zero to `(out_idx, out_val)` from
+/// position `at`, branch-free (every entry is written, the count advances past the nonzero
+/// ones; the outputs have room for all of them); returns the new count.
+#[inline]
+fn copy_nonzeros(idx: &[u32], val: &[f64], out_idx: &mut [u32], out_val: &mut [f64], mut at: usize) -> usize {
+    for (&i, &v) in idx.iter().zip(val) {
+        out_idx[at] = i;
+        out_val[at] = v;
+        at += (v != 0.0) as usize;
+    }
+    at
 }
 
 #[cfg(test)]
