@@ -355,11 +355,9 @@ pub fn analyze(
     let mut sensitivity = None;
     let mut warnings = Vec::new();
     if let Some(rel) = &cfg.reliability {
-        let order = selected[rel.response_index].1;
-        let k = order.and_then(|o| fits.iter().position(|f| f.response == rel.response && f.order == o));
-        match k.and_then(|k| surfaces[k].as_ref()) {
+        match selected_surface(&rel.response, &selected, &fits, &surfaces) {
             None => notes.push(format!("no surrogate of {} could be fitted: no sensitivity analysis", rel.response)),
-            Some(surface) => match sensitivity_of(cfg, space, surface, rel, order.unwrap_or(0)) {
+            Some((order, surface)) => match sensitivity_of(cfg, space, surface, rel, order) {
                 Ok(summary) => {
                     warnings.extend(super::warnings::of_sensitivity(&summary));
                     sensitivity = Some(summary)
@@ -389,6 +387,19 @@ pub fn analyze(
         },
         AnalysisDetail { surfaces, validation, fit_seconds, sensitivity_seconds: t1.elapsed().as_secs_f64() },
     ))
+}
+
+/// The selected order of `response` and its fitted surface (None when no order was selected or
+/// its fit failed); `fits` and `surfaces` side by side, as [`analyze`] makes them.
+pub(crate) fn selected_surface<'s>(
+    response: &str,
+    selected: &[(String, Option<u8>)],
+    fits: &[FitSummary],
+    surfaces: &'s [Option<ResponseSurface>],
+) -> Option<(u8, &'s ResponseSurface)> {
+    let order = selected.iter().find(|(r, _)| r == response)?.1?;
+    let k = fits.iter().position(|f| f.response == response && f.order == order)?;
+    surfaces[k].as_ref().map(|s| (order, s))
 }
 
 /// (De)serializes an optional [`Accuracy`] with NaN metrics as JSON null (serde_json writes NaN

@@ -229,10 +229,8 @@ fn series(
             continue;
         }
         seen.push(p.modes[0]);
-        let order = selected.iter().find(|(r, _)| *r == p.name).and_then(|(_, o)| *o);
-        let k = order.and_then(|o| fits.iter().position(|f| f.response == p.name && f.order == o));
-        match k.and_then(|k| surfaces[k].as_ref()) {
-            Some(s) => comps.push((p.name.clone(), order.unwrap_or(0), s)),
+        match super::analysis::selected_surface(&p.name, selected, fits, surfaces) {
+            Some((order, s)) => comps.push((p.name.clone(), order, s)),
             None => {
                 notes.push(format!("series system: no surface of {}; not computed", p.name));
                 return None;
