@@ -463,6 +463,24 @@ impl LdlFactor {
         }
     }
 
+    /// [`LdlFactor::solve_compact`] of `nrhs` right-hand sides at once, stored row-interleaved
+    /// (`x[i * nrhs + k]`: row i in the factor's order, right-hand side k); each right-hand side
+    /// gets exactly the arithmetic of a single solve.
+    pub fn solve_compact_block(&self, x: &mut [f64], nrhs: usize) {
+        let n = self.compact.rp.len() - 1;
+        assert_eq!(x.len(), n * nrhs, "x must hold n * nrhs values");
+        let mut v = vec![0.0; n];
+        for k in 0..nrhs {
+            for i in 0..n {
+                v[i] = x[i * nrhs + k];
+            }
+            self.solve_compact(&mut v);
+            for i in 0..n {
+                x[i * nrhs + k] = v[i];
+            }
+        }
+    }
+
     /// Solve `A x = b` in place (x in the factor's order): forward by rows, backward by
     /// columns, each a gathered dot product ([`gather_dot`]). (Measured here against a
     /// supernodal variant treating a node's six columns as a dense block, and against runs of
@@ -505,6 +523,57 @@ pub fn gather_dot(idx: &[u32], val: &[f64], x: &[f64]) -> f64 {
         s += v * x[i as usize];
     }
     s
+}
+
+/// A pencil `K`, `M` (one pattern, both triangles) in a symmetric order, as the inputs of
+/// [`LdlSymbolic::new`] and [`LdlFactor::factor`]: `P K P^T` and `P M P^T` by columns with
+/// sorted rows (`cp`, `ri`), the end of each column's entries with row <= column
+/// (`upper_end`), and the values (`kx`, `mx`). For tests and benchmarks; the evaluator builds
+/// its own ([`super::evaluator`]).
+#[derive(Debug, Clone, Default)]
+pub struct PermutedPencil {
+    /// Column pointers.
+    pub cp: Vec<usize>,
+    /// Row indices, sorted per column.
+    pub ri: Vec<u32>,
+    /// End of the entries with row <= column, per column.
+    pub upper_end: Vec<usize>,
+    /// Values of `P K P^T`.
+    pub kx: Vec<f64>,
+    /// Values of `P M P^T`.
+    pub mx: Vec<f64>,
+}
+
+impl PermutedPencil {
+    /// `P K P^T`, `P M P^T` for `perm[new] = old` (K and M must share one pattern).
+    pub fn new(k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>, perm: &[usize]) -> Self {
+        let n = perm.len();
+        assert!(k.symbolic().row_idx() == m.symbolic().row_idx(), "K and M must share one pattern");
+        let mut pinv = vec![0usize; n];
+        for (new, &old) in perm.iter().enumerate() {
+            pinv[old] = new;
+        }
+        let (cp0, ri0) = (k.symbolic().col_ptr(), k.symbolic().row_idx());
+        let mut e: Vec<(usize, usize, usize)> = Vec::with_capacity(ri0.len());
+        for j in 0..n {
+            for p in cp0[j]..cp0[j + 1] {
+                e.push((pinv[j], pinv[ri0[p]], p));
+            }
+        }
+        e.sort_unstable();
+        let mut cp = vec![0usize; n + 1];
+        for &(c, _, _) in &e {
+            cp[c + 1] += 1;
+        }
+        for c in 0..n {
+            cp[c + 1] += cp[c];
+        }
+        let ri: Vec<u32> = e.iter().map(|x| x.1 as u32).collect();
+        let upper_end = (0..n).map(|c| cp[c] + ri[cp[c]..cp[c + 1]].partition_point(|&r| r as usize <= c)).collect();
+        let kx = e.iter().map(|x| k.val()[x.2]).collect();
+        let mx = e.iter().map(|x| m.val()[x.2]).collect();
+        PermutedPencil { cp, ri, upper_end, kx, mx }
+    }
 }
 
 /// A fill-reducing ordering (`perm[new] = old`) of a symmetric pattern (both triangles,
