@@ -231,87 +231,197 @@ impl Ldl {
 }
 
 /// The structure of `L` in `A = L D L^T` for one symmetric pattern given in the factor's own
-/// order (a permuted pattern, both triangles, sorted rows): the elimination tree, the column
-/// pointers and row indices of L, and, per row k of L, the columns the up-looking algorithm
-/// visits (in its topological order) with the position of each entry in L's column storage.
-///
-/// Computed once per model topology from the structural pattern, so the numeric
-/// factorization ([`LdlFactor::factor`]) is the arithmetic of [`Ldl::factor_combination`]
-/// without its elimination-tree walks and zero tests: entries that happen to be exact zeros are
-/// carried (adding `+-0.0` products changes no sum), which is what lets one structure serve
-/// every design and pose of a study.
+/// order (a permuted pattern, both triangles, sorted rows), as supernodes: maximal runs of
+/// consecutive columns `f..l` where each column's pattern is the next one's plus that next
+/// column (a frame node's six DoFs are one), so that the run's part of L is one dense block
+/// (its rows: the run's own columns, then the rows below it). Per supernode it holds the
+/// block's rows and place in the value arrays, where each entry of A goes, and which earlier
+/// supernodes update it with the relative position of each of their rows; and the orders of
+/// the two triangular solves. Computed once per model topology from the structural pattern:
+/// entries that happen to be exact zeros are carried, so one structure serves every design and
+/// pose of a study.
 #[derive(Debug, Clone, Default)]
 pub struct LdlSymbolic {
     n: usize,
-    /// Column pointers of L (strictly lower part).
+    /// Column pointers of L (strictly lower part): the column counts.
     lp: Vec<usize>,
-    /// Row indices of L by columns, increasing.
-    li: Vec<u32>,
-    /// Row pointers into `rcol`/`rpos`.
-    rp: Vec<usize>,
-    /// Per row k, the columns i < k with `L[k, i]` structurally nonzero, in the up-looking order.
-    rcol: Vec<u32>,
-    /// Position of `L[k, rcol[t]]` in the column storage (`li`).
-    rpos: Vec<u32>,
+    /// Supernode boundaries: supernode s holds the columns `sn[s]..sn[s + 1]`.
+    sn: Vec<usize>,
+    /// Supernode of each column.
+    col_sn: Vec<u32>,
+    /// Start of each supernode's rows in `srow`.
+    srp: Vec<usize>,
+    /// Rows of each supernode's block, increasing: its columns, then the rows below.
+    srow: Vec<u32>,
+    /// Start of each supernode's block (rows x columns, row-major) in the value arrays.
+    bp: Vec<usize>,
+    /// Position in `kx`/`mx` of each entry of A with row <= column, and of its entry in the
+    /// blocks (the transposed position: row k of L, column i).
+    asrc: Vec<u32>,
+    adst: Vec<u32>,
+    /// Updates of each supernode (`upd[up[s]..up[s + 1]]`), by increasing descendant.
+    up: Vec<usize>,
+    upd: Vec<Update>,
+    /// Row of the updated block of each row of the updating block from the update's first.
+    rel: Vec<u32>,
+    /// The forward solve by rows and the backward solve by columns of L.
+    fwd: SolveOrder,
+    bwd: SolveOrder,
+}
+
+/// Supernode `d` updates a later supernode: its block rows `a..b` are columns of the later
+/// one, its rows `a..` rows of it (`rel[rel..]` says which).
+#[derive(Debug, Clone, Copy, Default)]
+struct Update {
+    d: u32,
+    a: u32,
+    b: u32,
+    rel: u32,
+}
+
+/// The strictly lower entries of L per row (forward solve) or per column (backward solve):
+/// first those of other supernodes ("old": increasing index), then those of the row's or
+/// column's own supernode ("new": in the order the solve finishes them, the latest last), with
+/// each entry's position in the blocks.
+#[derive(Debug, Clone, Default)]
+struct SolveOrder {
+    p: Vec<usize>,
+    split: Vec<usize>,
+    idx: Vec<u32>,
+    src: Vec<u32>,
 }
 
 impl LdlSymbolic {
     /// The structure of L for the pattern `cp`, `ri` (n x n, both triangles, rows sorted per
-    /// column; only the entries above the diagonal are read). Indices must fit in `u32`.
+    /// column; only the entries above the diagonal are read, and the diagonal). Indices must
+    /// fit in `u32`.
     pub fn new(n: usize, cp: &[usize], ri: &[u32]) -> Self {
-        let mut parent = vec![NONE; n];
-        let mut flag = vec![NONE; n];
-        let mut lnz = vec![0usize; n];
-        for k in 0..n {
-            flag[k] = k;
-            for &r in &ri[cp[k]..cp[k + 1]] {
-                let mut i = r as usize;
-                if i >= k {
-                    break;
-                }
-                while flag[i] != k {
-                    if parent[i] == NONE {
-                        parent[i] = k;
-                    }
-                    lnz[i] += 1;
-                    flag[i] = k;
-                    i = parent[i];
-                }
+        let (parent, lp, li) = elimination_tree_columns(n, cp, ri);
+        let cnt = |j: usize| lp[j + 1] - lp[j];
+        let mut sn = vec![0usize];
+        for j in 1..n {
+            if !(parent[j - 1] == j && cnt(j - 1) == cnt(j) + 1) {
+                sn.push(j);
             }
         }
-        let mut lp = Vec::with_capacity(n + 1);
-        lp.push(0);
-        for k in 0..n {
-            lp.push(lp[k] + lnz[k]);
+        if n > 0 {
+            sn.push(n);
         }
-        let nnz = lp[n];
-        let mut li = vec![0u32; nnz];
-        let (mut rp, mut rcol, mut rpos) =
-            (Vec::with_capacity(n + 1), Vec::with_capacity(nnz), Vec::with_capacity(nnz));
-        rp.push(0);
-        flag.iter_mut().for_each(|f| *f = NONE);
-        let mut cnt = vec![0usize; n];
-        let mut pattern = vec![0usize; n];
+        let ns = sn.len() - 1;
+        let (mut srp, mut srow, mut bp) = (vec![0usize], Vec::new(), vec![0usize]);
+        let mut col_sn = vec![0u32; n];
+        for s in 0..ns {
+            let (f, l) = (sn[s], sn[s + 1]);
+            col_sn[f..l].iter_mut().for_each(|c| *c = s as u32);
+            srow.extend((f..l).map(|j| j as u32));
+            srow.extend_from_slice(&li[lp[l - 1]..lp[l]]);
+            srp.push(srow.len());
+            bp.push(bp[s] + (srp[s + 1] - srp[s]) * (l - f));
+        }
+        assert!(bp[ns] <= u32::MAX as usize, "factor too large for u32 positions");
+        let mut sym = LdlSymbolic { n, lp, sn, col_sn, srp, srow, bp, ..Default::default() };
         for k in 0..n {
-            let mut top = n;
-            flag[k] = k;
-            for &r in &ri[cp[k]..cp[k + 1]] {
-                let i = r as usize;
+            for p in cp[k]..cp[k + 1] {
+                let i = ri[p] as usize;
                 if i > k {
                     break;
                 }
-                top = ereach_path(i, k, &parent, &mut flag, &mut pattern, top);
+                sym.asrc.push(p as u32);
+                sym.adst.push(sym.block_pos(k, i) as u32);
             }
-            for &i in &pattern[top..n] {
-                let pos = lp[i] + cnt[i];
-                cnt[i] += 1;
-                li[pos] = k as u32;
-                rcol.push(i as u32);
-                rpos.push(pos as u32);
-            }
-            rp.push(rcol.len());
         }
-        LdlSymbolic { n, lp, li, rp, rcol, rpos }
+        sym.updates();
+        sym.solve_orders();
+        sym
+    }
+
+    /// Position of `L[r, j]` (r in the rows of j's supernode) in the blocks.
+    fn block_pos(&self, r: usize, j: usize) -> usize {
+        let s = self.col_sn[j] as usize;
+        let (f, w) = (self.sn[s], self.sn[s + 1] - self.sn[s]);
+        let rows = &self.srow[self.srp[s]..self.srp[s + 1]];
+        let o = rows.binary_search(&(r as u32)).expect("in the supernode's rows");
+        self.bp[s] + o * w + (j - f)
+    }
+
+    /// The update lists: each supernode's rows below its columns, in runs by the supernode
+    /// they fall in (the rows of a run and all after it are rows of that supernode).
+    fn updates(&mut self) {
+        let ns = self.sn.len() - 1;
+        let mut lists: Vec<Vec<(u32, u32, u32, Vec<u32>)>> = vec![Vec::new(); ns];
+        for d in 0..ns {
+            let rows = &self.srow[self.srp[d]..self.srp[d + 1]];
+            let (wd, md) = (self.sn[d + 1] - self.sn[d], rows.len());
+            let mut t = wd;
+            while t < md {
+                let s = self.col_sn[rows[t] as usize] as usize;
+                let a = t;
+                while t < md && (rows[t] as usize) < self.sn[s + 1] {
+                    t += 1;
+                }
+                let target = &self.srow[self.srp[s]..self.srp[s + 1]];
+                let rel = rows[a..].iter().map(|r| target.binary_search(r).expect("rows nest") as u32).collect();
+                lists[s].push((d as u32, a as u32, t as u32, rel));
+            }
+        }
+        self.up = vec![0];
+        for list in lists {
+            for (d, a, b, rel) in list {
+                self.upd.push(Update { d, a, b, rel: self.rel.len() as u32 });
+                self.rel.extend(rel);
+            }
+            self.up.push(self.upd.len());
+        }
+    }
+
+    /// The forward (by rows) and backward (by columns) solve orders.
+    fn solve_orders(&mut self) {
+        let ns = self.sn.len() - 1;
+        let mut e: Vec<(u32, u32, u32)> = Vec::with_capacity(self.lp[self.n]);
+        for s in 0..ns {
+            let (f, w) = (self.sn[s], self.sn[s + 1] - self.sn[s]);
+            for (o, &r) in self.srow[self.srp[s]..self.srp[s + 1]].iter().enumerate() {
+                for j in f..(f + w).min(r as usize) {
+                    e.push((r, j as u32, (self.bp[s] + o * w + j - f) as u32));
+                }
+            }
+        }
+        debug_assert_eq!(e.len(), self.lp[self.n]);
+        // forward: row r, old = columns before r's supernode, new = its columns before r
+        e.sort_unstable();
+        self.fwd = self.order(&e, |sym, r| sym.sn[sym.col_sn[r] as usize], false);
+        // backward: column j, old = rows after j's supernode, new = its rows after j, latest
+        // (the nearest) last
+        let mut t: Vec<(u32, u32, u32)> = e.iter().map(|&(r, j, p)| (j, r, p)).collect();
+        t.sort_unstable();
+        self.bwd = self.order(&t, |sym, j| sym.sn[sym.col_sn[j] as usize + 1], true);
+    }
+
+    /// A solve order from (line, index, position) sorted by line then index; an index is old
+    /// if below `bound(line)` (forward) or at or above it (backward, whose new part is
+    /// reversed).
+    fn order(&self, e: &[(u32, u32, u32)], bound: impl Fn(&Self, usize) -> usize, backward: bool) -> SolveOrder {
+        let n = self.n;
+        let mut o = SolveOrder { p: vec![0; n + 1], split: vec![0; n], ..Default::default() };
+        let mut q = 0;
+        for line in 0..n {
+            let start = q;
+            while q < e.len() && e[q].0 as usize == line {
+                q += 1;
+            }
+            let seg = &e[start..q];
+            let b = bound(self, line) as u32;
+            let (old, new): (Vec<&(u32, u32, u32)>, Vec<_>) = seg.iter().partition(|x| (x.1 < b) != backward);
+            o.p[line] = o.idx.len();
+            o.idx.extend(old.iter().map(|x| x.1));
+            o.src.extend(old.iter().map(|x| x.2));
+            o.split[line] = o.idx.len();
+            let new: Vec<_> = if backward { new.into_iter().rev().collect() } else { new };
+            o.idx.extend(new.iter().map(|x| x.1));
+            o.src.extend(new.iter().map(|x| x.2));
+        }
+        o.p[n] = o.idx.len();
+        o
     }
 
     /// Order of the matrix.
@@ -323,42 +433,103 @@ impl LdlSymbolic {
     pub fn nnz_l(&self) -> usize {
         self.lp[self.n]
     }
+
+    /// Number of supernodes.
+    pub fn n_supernodes(&self) -> usize {
+        self.sn.len() - 1
+    }
 }
 
-/// The numeric `L D L^T` on an [`LdlSymbolic`] structure (reusable buffers). The pivots'
-/// reciprocals are kept and multiplied by (in the factorization and the solves) instead of
-/// dividing, which changes results by rounding only.
+/// The elimination tree (`parent`, `NONE` at a root) and the column patterns of L (pointers,
+/// increasing row indices) of a pattern (both triangles, sorted rows; the entries above the
+/// diagonal are read): Davis' `ldl_symbolic`, then the row patterns by the reach.
+fn elimination_tree_columns(n: usize, cp: &[usize], ri: &[u32]) -> (Vec<usize>, Vec<usize>, Vec<u32>) {
+    let mut parent = vec![NONE; n];
+    let mut flag = vec![NONE; n];
+    let mut lnz = vec![0usize; n];
+    for k in 0..n {
+        flag[k] = k;
+        for &r in &ri[cp[k]..cp[k + 1]] {
+            let mut i = r as usize;
+            if i >= k {
+                break;
+            }
+            while flag[i] != k {
+                if parent[i] == NONE {
+                    parent[i] = k;
+                }
+                lnz[i] += 1;
+                flag[i] = k;
+                i = parent[i];
+            }
+        }
+    }
+    let mut lp = Vec::with_capacity(n + 1);
+    lp.push(0);
+    for k in 0..n {
+        lp.push(lp[k] + lnz[k]);
+    }
+    let mut li = vec![0u32; lp[n]];
+    flag.iter_mut().for_each(|f| *f = NONE);
+    let mut cnt = vec![0usize; n];
+    let mut pattern = vec![0usize; n];
+    for k in 0..n {
+        let mut top = n;
+        flag[k] = k;
+        for &r in &ri[cp[k]..cp[k + 1]] {
+            let i = r as usize;
+            if i > k {
+                break;
+            }
+            top = ereach_path(i, k, &parent, &mut flag, &mut pattern, top);
+        }
+        for &i in &pattern[top..n] {
+            li[lp[i] + cnt[i]] = k as u32;
+            cnt[i] += 1;
+        }
+    }
+    (parent, lp, li)
+}
+
+/// The numeric `L D L^T` on an [`LdlSymbolic`] structure (reusable buffers): supernodal
+/// left-looking, each supernode's block gathered from A, updated by the blocks of the earlier
+/// supernodes that reach it (dense products, scattered by the precomputed relative rows) and
+/// factored densely. The pivots' reciprocals are kept and multiplied by (in the factorization
+/// and the solves) instead of dividing, which changes results by rounding only.
 #[derive(Debug, Clone, Default)]
 pub struct LdlFactor {
-    /// L by columns (as the symbolic `li`).
-    lx: Vec<f64>,
-    /// L by rows (as the symbolic `rcol`).
-    rx: Vec<f64>,
+    /// `L D` per block (row-major; the working block during the factorization).
+    ld: Vec<f64>,
+    /// `L` per block (strictly lower part of the diagonal block and the rows below).
+    l: Vec<f64>,
     d: Vec<f64>,
     /// `1 / d`.
     dinv: Vec<f64>,
-    y: Vec<f64>,
-    /// L without its exact zeros ([`LdlFactor::compact`]), by rows and by columns.
+    /// L without its exact zeros ([`LdlFactor::compact`]) in the solve orders.
     compact: Compact,
 }
 
-/// A lower triangle without its exact zeros, by rows (`rp`, `rj`, `rx`) and by columns (`lp`,
-/// `li`, `lx`), for the solves.
+/// The two solve orders of [`LdlSymbolic`] without L's exact zeros, with values.
 #[derive(Debug, Clone, Default)]
 struct Compact {
-    rp: Vec<usize>,
-    rj: Vec<u32>,
-    rx: Vec<f64>,
-    lp: Vec<usize>,
-    li: Vec<u32>,
-    lx: Vec<f64>,
+    fwd: Tri,
+    bwd: Tri,
+}
+
+/// Lines (rows or columns) of a triangle: pointers, end of the old part, indices, values.
+#[derive(Debug, Clone, Default)]
+struct Tri {
+    p: Vec<usize>,
+    split: Vec<usize>,
+    idx: Vec<u32>,
+    val: Vec<f64>,
 }
 
 impl LdlFactor {
     /// Factor `alpha K + beta M`, K and M given by their values on the pattern of `s` (`cp`,
-    /// `ri` as given to [`LdlSymbolic::new`]; `upper_end[k]` is the end of column k's entries
-    /// with row <= k). The up-looking algorithm of [`Ldl::factor_combination`]. Returns false
-    /// if a pivot is zero or not finite.
+    /// `ri`, `upper_end` as given to [`LdlSymbolic::new`], which precomputed where each entry
+    /// goes: they are not read again). Supernodal left-looking (the type's docs). Returns
+    /// false at the first pivot (in column order) that is zero or not finite.
     #[allow(clippy::too_many_arguments)]
     pub fn factor(
         &mut self,
@@ -371,48 +542,71 @@ impl LdlFactor {
         alpha: f64,
         beta: f64,
     ) -> bool {
-        let n = s.n;
-        let nnz = s.nnz_l();
-        self.lx.resize(nnz, 0.0);
-        self.rx.resize(nnz, 0.0);
+        debug_assert!(cp.len() == s.n + 1 && ri.len() == kx.len() && upper_end.len() == s.n);
+        assert!(kx.len() == mx.len() && kx.len() == cp[s.n], "values on the structure's pattern");
+        let (n, nb) = (s.n, s.bp[s.sn.len() - 1]);
+        self.ld.clear();
+        self.ld.resize(nb, 0.0);
+        self.l.resize(nb, 0.0);
         self.d.resize(n, 0.0);
         self.dinv.resize(n, 0.0);
-        self.y.clear();
-        self.y.resize(n, 0.0);
-        let (lp, li, rp, rcol, rpos) = (&s.lp[..], &s.li[..], &s.rp[..], &s.rcol[..], &s.rpos[..]);
-        let (lx, rx, d, dinv, y) =
-            (&mut self.lx[..], &mut self.rx[..], &mut self.d[..], &mut self.dinv[..], &mut self.y[..]);
-        for k in 0..n {
-            for p in cp[k]..upper_end[k] {
-                y[ri[p] as usize] += alpha * kx[p] + beta * mx[p];
+        for (&src, &dst) in s.asrc.iter().zip(&s.adst) {
+            let p = src as usize;
+            self.ld[dst as usize] = alpha * kx[p] + beta * mx[p];
+        }
+        (0..s.sn.len() - 1).all(|t| {
+            self.update_supernode(s, t);
+            self.factor_block(s, t)
+        })
+    }
+
+    /// Subtract from supernode t's block the products `(L D)[rows, :] L[cols, :]^T` of every
+    /// earlier supernode that reaches it.
+    fn update_supernode(&mut self, s: &LdlSymbolic, t: usize) {
+        let w = s.sn[t + 1] - s.sn[t];
+        let (done, cur) = self.ld.split_at_mut(s.bp[t]);
+        for u in &s.upd[s.up[t]..s.up[t + 1]] {
+            let d = u.d as usize;
+            let (wd, bd, md) = (s.sn[d + 1] - s.sn[d], s.bp[d], s.srp[d + 1] - s.srp[d]);
+            let (a, b) = (u.a as usize, u.b as usize);
+            let rel = &s.rel[u.rel as usize..][..md - a];
+            let (ldd, ld) = (&done[bd..bd + md * wd], &self.l[bd..bd + md * wd]);
+            match wd {
+                6 => apply_update::<6>(ldd, ld, rel, a, b, cur, w),
+                12 => apply_update::<12>(ldd, ld, rel, a, b, cur, w),
+                _ => apply_update_dyn(ldd, ld, wd, rel, a, b, cur, w),
             }
-            let mut dk = y[k];
-            y[k] = 0.0;
-            for t in rp[k]..rp[k + 1] {
-                let i = rcol[t] as usize;
-                let yi = y[i];
-                y[i] = 0.0;
-                let (p0, p2) = (lp[i], rpos[t] as usize);
-                if yi == 0.0 {
-                    // an exact zero of L (frequent at symmetric poses): its updates add zeros
-                    lx[p2] = 0.0;
-                    rx[t] = 0.0;
-                    continue;
-                }
-                for (&r, &l) in li[p0..p2].iter().zip(&lx[p0..p2]) {
-                    y[r as usize] -= l * yi;
-                }
-                let l_ki = yi * dinv[i];
-                dk -= l_ki * yi;
-                lx[p2] = l_ki;
-                rx[t] = l_ki;
+        }
+    }
+
+    /// Dense `L D L^T` of supernode t's updated block (column by column, left-looking inside
+    /// the block); false at a zero or non-finite pivot.
+    fn factor_block(&mut self, s: &LdlSymbolic, t: usize) -> bool {
+        let (f, w, base) = (s.sn[t], s.sn[t + 1] - s.sn[t], s.bp[t]);
+        let m = s.srp[t + 1] - s.srp[t];
+        let ld = &mut self.ld[base..base + m * w];
+        let lb = &mut self.l[base..base + m * w];
+        for j in 0..w {
+            let (head, tail) = lb.split_at_mut((j + 1) * w);
+            let lj = &head[j * w..j * w + j];
+            for row in ld[j * w..].chunks_exact_mut(w) {
+                let (done, rest) = row.split_at_mut(j);
+                rest[0] -= dot(done, lj);
             }
-            if dk == 0.0 || !dk.is_finite() {
-                y.iter_mut().for_each(|v| *v = 0.0);
+            let dj = ld[j * w + j];
+            if dj == 0.0 || !dj.is_finite() {
                 return false;
             }
-            d[k] = dk;
-            dinv[k] = 1.0 / dk;
+            let di = 1.0 / dj;
+            self.d[f + j] = dj;
+            self.dinv[f + j] = di;
+            let rows = ld[(j + 1) * w..].chunks_exact(w).zip(tail.chunks_exact_mut(w));
+            if di.is_finite() {
+                rows.for_each(|(a, l)| l[j] = a[j] * di);
+            } else {
+                // a subnormal pivot: exact zeros of L stay zeros (not 0 * inf)
+                rows.for_each(|(a, l)| l[j] = if a[j] == 0.0 { 0.0 } else { a[j] * di });
+            }
         }
         true
     }
@@ -422,86 +616,205 @@ impl LdlFactor {
         &self.d
     }
 
-    /// Keep a copy of L without its exact zeros for [`LdlFactor::solve_compact`] (the factor of
-    /// a symmetric pose has many: an axis-aligned beam's rotated blocks are sparse).
+    /// Keep a copy of L without its exact zeros for [`LdlFactor::solve_compact`] and
+    /// [`LdlFactor::solve_compact_block`] (the factor of a symmetric pose has many: an
+    /// axis-aligned beam's rotated blocks are sparse).
     pub fn compact(&mut self, s: &LdlSymbolic) {
-        let c = &mut self.compact;
-        let (n, nnz) = (s.n, s.nnz_l());
-        c.rp.resize(n + 1, 0);
-        c.lp.resize(n + 1, 0);
-        c.rj.resize(nnz, 0);
-        c.rx.resize(nnz, 0.0);
-        c.li.resize(nnz, 0);
-        c.lx.resize(nnz, 0.0);
-        // branch-free: every entry is written, the count advances past the nonzero ones
-        let (mut qr, mut ql) = (0usize, 0usize);
-        for k in 0..n {
-            c.rp[k] = qr;
-            qr = copy_nonzeros(&s.rcol[s.rp[k]..s.rp[k + 1]], &self.rx[s.rp[k]..s.rp[k + 1]], &mut c.rj, &mut c.rx, qr);
-            c.lp[k] = ql;
-            ql = copy_nonzeros(&s.li[s.lp[k]..s.lp[k + 1]], &self.lx[s.lp[k]..s.lp[k + 1]], &mut c.li, &mut c.lx, ql);
-        }
-        c.rp[n] = qr;
-        c.lp[n] = ql;
+        compact_order(&s.fwd, &self.l, &mut self.compact.fwd);
+        compact_order(&s.bwd, &self.l, &mut self.compact.bwd);
     }
 
-    /// [`LdlFactor::solve_in_place`] on the copy made by [`LdlFactor::compact`] after the last
-    /// factorization (the same sums without their `0 * x` terms).
+    /// Solve `A x = b` in place (x in the factor's order) on the copy made by
+    /// [`LdlFactor::compact`] after the last factorization: forward by rows, backward by
+    /// columns, each line's entries of other supernodes as a gathered dot product (two partial
+    /// sums) and then its own supernode's entries one by one, the latest last, so that the
+    /// chain of dependent operations from one unknown to the next is one product and one
+    /// subtraction.
     pub fn solve_compact(&self, x: &mut [f64]) {
-        let c = &self.compact;
-        let n = c.rp.len() - 1;
-        for k in 0..n {
-            let (p0, p1) = (c.rp[k], c.rp[k + 1]);
-            x[k] -= gather_dot(&c.rj[p0..p1], &c.rx[p0..p1], x);
-        }
-        for (v, di) in x.iter_mut().zip(&self.dinv) {
-            *v *= di;
-        }
-        for j in (0..n).rev() {
-            let (p0, p1) = (c.lp[j], c.lp[j + 1]);
-            x[j] -= gather_dot(&c.li[p0..p1], &c.lx[p0..p1], x);
-        }
+        self.solve_lanes::<1>(x, 1, 0);
     }
 
     /// [`LdlFactor::solve_compact`] of `nrhs` right-hand sides at once, stored row-interleaved
     /// (`x[i * nrhs + k]`: row i in the factor's order, right-hand side k); each right-hand side
-    /// gets exactly the arithmetic of a single solve.
+    /// gets exactly the arithmetic of a single solve (the same sums in the same order), in
+    /// groups of up to eight.
     pub fn solve_compact_block(&self, x: &mut [f64], nrhs: usize) {
-        let n = self.compact.rp.len() - 1;
+        let n = self.compact.fwd.split.len();
         assert_eq!(x.len(), n * nrhs, "x must hold n * nrhs values");
-        let mut v = vec![0.0; n];
-        for k in 0..nrhs {
-            for i in 0..n {
-                v[i] = x[i * nrhs + k];
+        let mut off = 0;
+        while off < nrhs {
+            let w = (nrhs - off).min(8);
+            match w {
+                8 => self.solve_lanes::<8>(x, nrhs, off),
+                7 => self.solve_lanes::<7>(x, nrhs, off),
+                6 => self.solve_lanes::<6>(x, nrhs, off),
+                5 => self.solve_lanes::<5>(x, nrhs, off),
+                4 => self.solve_lanes::<4>(x, nrhs, off),
+                3 => self.solve_lanes::<3>(x, nrhs, off),
+                2 => self.solve_lanes::<2>(x, nrhs, off),
+                _ => self.solve_lanes::<1>(x, nrhs, off),
             }
-            self.solve_compact(&mut v);
-            for i in 0..n {
-                x[i * nrhs + k] = v[i];
-            }
+            off += w;
         }
     }
 
-    /// Solve `A x = b` in place (x in the factor's order): forward by rows, backward by
-    /// columns, each a gathered dot product ([`gather_dot`]). (Measured here against a
-    /// supernodal variant treating a node's six columns as a dense block, and against runs of
-    /// consecutive indices instead of one index per entry: both were slower at these sizes,
-    /// whose blocks are 6 x 12.)
-    pub fn solve_in_place(&self, s: &LdlSymbolic, x: &mut [f64]) {
-        let n = s.n;
-        let (lp, li, rp, rcol) = (&s.lp[..], &s.li[..], &s.rp[..], &s.rcol[..]);
-        let (lx, rx, dinv) = (&self.lx[..], &self.rx[..], &self.dinv[..]);
+    /// The compact solve of the W right-hand sides `off..off + W` of x (row stride `stride`).
+    fn solve_lanes<const W: usize>(&self, x: &mut [f64], stride: usize, off: usize) {
+        let c = &self.compact;
+        let n = c.fwd.split.len();
         for k in 0..n {
-            let (p0, p1) = (rp[k], rp[k + 1]);
-            x[k] -= gather_dot(&rcol[p0..p1], &rx[p0..p1], x);
+            solve_line::<W>(&c.fwd, k, x, stride, off);
         }
-        for (v, di) in x.iter_mut().zip(dinv) {
-            *v *= di;
+        for (k, di) in self.dinv[..n].iter().enumerate() {
+            x[k * stride + off..][..W].iter_mut().for_each(|v| *v *= di);
         }
-        for j in (0..n).rev() {
-            let (p0, p1) = (lp[j], lp[j + 1]);
-            x[j] -= gather_dot(&li[p0..p1], &lx[p0..p1], x);
+        for k in (0..n).rev() {
+            solve_line::<W>(&c.bwd, k, x, stride, off);
         }
     }
+
+    /// Solve `A x = b` in place (x in the factor's order) on the blocks of the last
+    /// factorization (zeros included): forward by columns of each block, backward by their
+    /// dot products.
+    pub fn solve_in_place(&self, s: &LdlSymbolic, x: &mut [f64]) {
+        let ns = s.sn.len() - 1;
+        for t in 0..ns {
+            let (f, w, base) = (s.sn[t], s.sn[t + 1] - s.sn[t], s.bp[t]);
+            let rows = &s.srow[s.srp[t]..s.srp[t + 1]];
+            let lb = &self.l[base..base + rows.len() * w];
+            for j in 0..w {
+                let xj = x[f + j];
+                for (lr, &r) in lb.chunks_exact(w).zip(rows).skip(j + 1) {
+                    x[r as usize] -= lr[j] * xj;
+                }
+            }
+        }
+        for (v, di) in x.iter_mut().zip(&self.dinv) {
+            *v *= di;
+        }
+        for t in (0..ns).rev() {
+            let (f, w, base) = (s.sn[t], s.sn[t + 1] - s.sn[t], s.bp[t]);
+            let rows = &s.srow[s.srp[t]..s.srp[t + 1]];
+            let lb = &self.l[base..base + rows.len() * w];
+            for j in (0..w).rev() {
+                let sum: f64 = lb.chunks_exact(w).zip(rows).skip(j + 1).map(|(lr, &r)| lr[j] * x[r as usize]).sum();
+                x[f + j] -= sum;
+            }
+        }
+    }
+}
+
+/// `cur[rel[r] * w + rel[c]] -= (L D)_d[r, :] . L_d[c, :]` for the block rows `c in a..b`,
+/// `r in c..` of a descendant of width `WD` (rows of `ldd`, `ld`).
+#[inline]
+fn apply_update<const WD: usize>(ldd: &[f64], ld: &[f64], rel: &[u32], a: usize, b: usize, cur: &mut [f64], w: usize) {
+    for c in a..b {
+        let lc: &[f64; WD] = ld[c * WD..][..WD].try_into().expect("WD");
+        let tc = rel[c - a] as usize;
+        for (row, &tr) in ldd[c * WD..].chunks_exact(WD).zip(&rel[c - a..]) {
+            let row: &[f64; WD] = row.try_into().expect("WD");
+            cur[tr as usize * w + tc] -= dot(row, lc);
+        }
+    }
+}
+
+/// [`apply_update`] for any width.
+#[allow(clippy::too_many_arguments)]
+fn apply_update_dyn(ldd: &[f64], ld: &[f64], wd: usize, rel: &[u32], a: usize, b: usize, cur: &mut [f64], w: usize) {
+    for c in a..b {
+        let lc = &ld[c * wd..][..wd];
+        let tc = rel[c - a] as usize;
+        for (row, &tr) in ldd[c * wd..].chunks_exact(wd).zip(&rel[c - a..]) {
+            cur[tr as usize * w + tc] -= dot(row, lc);
+        }
+    }
+}
+
+/// `a . b` with four partial sums (a fixed order).
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+/// One line of a triangular solve for W right-hand sides: `x_k -= sum_old l x` (two partial
+/// sums, then the odd entry) and then `x_k -= l x` for each new entry in order.
+#[inline(always)]
+fn solve_line<const W: usize>(t: &Tri, k: usize, x: &mut [f64], stride: usize, off: usize) {
+    let (p0, ps, p1) = (t.p[k], t.split[k], t.p[k + 1]);
+    let (old_i, new_i) = t.idx[p0..p1].split_at(ps - p0);
+    let (old_v, new_v) = t.val[p0..p1].split_at(ps - p0);
+    let mut acc = [[0.0f64; W]; 2];
+    let (ci, cv) = (old_i.chunks_exact(2), old_v.chunks_exact(2));
+    let (ri, rv) = (ci.remainder(), cv.remainder());
+    for (i2, v2) in ci.zip(cv) {
+        for l in 0..2 {
+            let xi = &x[i2[l] as usize * stride + off..][..W];
+            for w in 0..W {
+                acc[l][w] += v2[l] * xi[w];
+            }
+        }
+    }
+    let mut s = [0.0f64; W];
+    for w in 0..W {
+        s[w] = acc[0][w] + acc[1][w];
+    }
+    for (&i, &v) in ri.iter().zip(rv) {
+        let xi = &x[i as usize * stride + off..][..W];
+        for w in 0..W {
+            s[w] += v * xi[w];
+        }
+    }
+    let xk = &x[k * stride + off..][..W];
+    for w in 0..W {
+        s[w] = xk[w] - s[w];
+    }
+    for (&i, &v) in new_i.iter().zip(new_v) {
+        let xi = &x[i as usize * stride + off..][..W];
+        for w in 0..W {
+            s[w] -= v * xi[w];
+        }
+    }
+    x[k * stride + off..][..W].copy_from_slice(&s);
+}
+
+/// The entries of a solve order whose value in the blocks `l` is not zero, branch-free (every
+/// entry is written, the count advances past the nonzero ones).
+fn compact_order(o: &SolveOrder, l: &[f64], t: &mut Tri) {
+    let n = o.split.len();
+    t.p.resize(n + 1, 0);
+    t.split.resize(n, 0);
+    t.idx.resize(o.idx.len(), 0);
+    t.val.resize(o.idx.len(), 0.0);
+    let mut q = 0usize;
+    let mut copy = |range: std::ops::Range<usize>, q: &mut usize| {
+        for (&i, &s) in o.idx[range.clone()].iter().zip(&o.src[range]) {
+            let v = l[s as usize];
+            t.idx[*q] = i;
+            t.val[*q] = v;
+            *q += (v != 0.0) as usize;
+        }
+    };
+    for k in 0..n {
+        let p = q;
+        copy(o.p[k]..o.split[k], &mut q);
+        let sp = q;
+        copy(o.split[k]..o.p[k + 1], &mut q);
+        t.p[k] = p;
+        t.split[k] = sp;
+    }
+    t.p[n] = q;
 }
 
 /// `sum_t val[t] * x[idx[t]]` with four independent partial sums (a fixed order: the result
@@ -640,19 +953,6 @@ fn ereach_path(
         pattern[top] = pattern[len];
     }
     top
-}
-
-/// Append the entries of `(idx, val)` whose value is not zero to `(out_idx, out_val)` from
-/// position `at`, branch-free (every entry is written, the count advances past the nonzero
-/// ones; the outputs have room for all of them); returns the new count.
-#[inline]
-fn copy_nonzeros(idx: &[u32], val: &[f64], out_idx: &mut [u32], out_val: &mut [f64], mut at: usize) -> usize {
-    for (&i, &v) in idx.iter().zip(val) {
-        out_idx[at] = i;
-        out_val[at] = v;
-        at += (v != 0.0) as usize;
-    }
-    at
 }
 
 #[cfg(test)]
