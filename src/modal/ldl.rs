@@ -253,7 +253,7 @@ pub struct LdlSymbolic {
     srp: Vec<usize>,
     /// Rows of each supernode's block, increasing: its columns, then the rows below.
     srow: Vec<u32>,
-    /// Start of each supernode's block (rows x columns, row-major) in the value arrays.
+    /// Start of each supernode's block (rows x columns, by columns) in the value arrays.
     bp: Vec<usize>,
     /// Position in `kx`/`mx` of each entry of A with row <= column, and of its entry in the
     /// blocks (the transposed position: row k of L, column i).
@@ -338,10 +338,11 @@ impl LdlSymbolic {
     /// Position of `L[r, j]` (r in the rows of j's supernode) in the blocks.
     fn block_pos(&self, r: usize, j: usize) -> usize {
         let s = self.col_sn[j] as usize;
-        let (f, w) = (self.sn[s], self.sn[s + 1] - self.sn[s]);
+        let f = self.sn[s];
         let rows = &self.srow[self.srp[s]..self.srp[s + 1]];
         let o = rows.binary_search(&(r as u32)).expect("in the supernode's rows");
-        self.bp[s] + o * w + (j - f)
+        let m = rows.len();
+        self.bp[s] + (j - f) * m + o
     }
 
     /// The update lists: each supernode's rows below its columns, in runs by the supernode
@@ -380,9 +381,10 @@ impl LdlSymbolic {
         let mut e: Vec<(u32, u32, u32)> = Vec::with_capacity(self.lp[self.n]);
         for s in 0..ns {
             let (f, w) = (self.sn[s], self.sn[s + 1] - self.sn[s]);
+            let m = self.srp[s + 1] - self.srp[s];
             for (o, &r) in self.srow[self.srp[s]..self.srp[s + 1]].iter().enumerate() {
                 for j in f..(f + w).min(r as usize) {
-                    e.push((r, j as u32, (self.bp[s] + o * w + j - f) as u32));
+                    e.push((r, j as u32, (self.bp[s] + (j - f) * m + o) as u32));
                 }
             }
         }
@@ -563,7 +565,7 @@ impl LdlFactor {
     /// Subtract from supernode t's block the products `(L D)[rows, :] L[cols, :]^T` of every
     /// earlier supernode that reaches it.
     fn update_supernode(&mut self, s: &LdlSymbolic, t: usize) {
-        let w = s.sn[t + 1] - s.sn[t];
+        let ms = s.srp[t + 1] - s.srp[t];
         let (done, cur) = self.ld.split_at_mut(s.bp[t]);
         for u in &s.upd[s.up[t]..s.up[t + 1]] {
             let d = u.d as usize;
@@ -571,44 +573,17 @@ impl LdlFactor {
             let (a, b) = (u.a as usize, u.b as usize);
             let rel = &s.rel[u.rel as usize..][..md - a];
             let (ldd, ld) = (&done[bd..bd + md * wd], &self.l[bd..bd + md * wd]);
-            match wd {
-                6 => apply_update::<6>(ldd, ld, rel, a, b, cur, w),
-                12 => apply_update::<12>(ldd, ld, rel, a, b, cur, w),
-                _ => apply_update_dyn(ldd, ld, wd, rel, a, b, cur, w),
-            }
+            apply_update(ldd, ld, md, rel, a, b, cur, ms);
         }
     }
 
-    /// Dense `L D L^T` of supernode t's updated block (column by column, left-looking inside
-    /// the block); false at a zero or non-finite pivot.
+    /// Dense `L D L^T` of supernode t's updated block; false at a zero or non-finite pivot.
     fn factor_block(&mut self, s: &LdlSymbolic, t: usize) -> bool {
         let (f, w, base) = (s.sn[t], s.sn[t + 1] - s.sn[t], s.bp[t]);
         let m = s.srp[t + 1] - s.srp[t];
         let ld = &mut self.ld[base..base + m * w];
         let lb = &mut self.l[base..base + m * w];
-        for j in 0..w {
-            let (head, tail) = lb.split_at_mut((j + 1) * w);
-            let lj = &head[j * w..j * w + j];
-            for row in ld[j * w..].chunks_exact_mut(w) {
-                let (done, rest) = row.split_at_mut(j);
-                rest[0] -= dot(done, lj);
-            }
-            let dj = ld[j * w + j];
-            if dj == 0.0 || !dj.is_finite() {
-                return false;
-            }
-            let di = 1.0 / dj;
-            self.d[f + j] = dj;
-            self.dinv[f + j] = di;
-            let rows = ld[(j + 1) * w..].chunks_exact(w).zip(tail.chunks_exact_mut(w));
-            if di.is_finite() {
-                rows.for_each(|(a, l)| l[j] = a[j] * di);
-            } else {
-                // a subnormal pivot: exact zeros of L stay zeros (not 0 * inf)
-                rows.for_each(|(a, l)| l[j] = if a[j] == 0.0 { 0.0 } else { a[j] * di });
-            }
-        }
-        true
+        factor_block(ld, lb, m, &mut self.d[f..f + w], &mut self.dinv[f..f + w])
     }
 
     /// The pivots D.
@@ -674,18 +649,18 @@ impl LdlFactor {
     }
 
     /// Solve `A x = b` in place (x in the factor's order) on the blocks of the last
-    /// factorization (zeros included): forward by columns of each block, backward by their
-    /// dot products.
+    /// factorization (zeros included): forward by the blocks' columns, backward by their dot
+    /// products.
     pub fn solve_in_place(&self, s: &LdlSymbolic, x: &mut [f64]) {
         let ns = s.sn.len() - 1;
         for t in 0..ns {
             let (f, w, base) = (s.sn[t], s.sn[t + 1] - s.sn[t], s.bp[t]);
             let rows = &s.srow[s.srp[t]..s.srp[t + 1]];
             let lb = &self.l[base..base + rows.len() * w];
-            for j in 0..w {
+            for (j, col) in lb.chunks_exact(rows.len()).enumerate() {
                 let xj = x[f + j];
-                for (lr, &r) in lb.chunks_exact(w).zip(rows).skip(j + 1) {
-                    x[r as usize] -= lr[j] * xj;
+                for (l, &r) in col.iter().zip(rows).skip(j + 1) {
+                    x[r as usize] -= l * xj;
                 }
             }
         }
@@ -696,56 +671,92 @@ impl LdlFactor {
             let (f, w, base) = (s.sn[t], s.sn[t + 1] - s.sn[t], s.bp[t]);
             let rows = &s.srow[s.srp[t]..s.srp[t + 1]];
             let lb = &self.l[base..base + rows.len() * w];
-            for j in (0..w).rev() {
-                let sum: f64 = lb.chunks_exact(w).zip(rows).skip(j + 1).map(|(lr, &r)| lr[j] * x[r as usize]).sum();
+            for (j, col) in lb.chunks_exact(rows.len()).enumerate().rev() {
+                let sum: f64 = col.iter().zip(rows).skip(j + 1).map(|(l, &r)| l * x[r as usize]).sum();
                 x[f + j] -= sum;
             }
         }
     }
 }
 
-/// `cur[rel[r] * w + rel[c]] -= (L D)_d[r, :] . L_d[c, :]` for the block rows `c in a..b`,
-/// `r in c..` of a descendant of width `WD` (rows of `ldd`, `ld`).
-#[inline]
-fn apply_update<const WD: usize>(ldd: &[f64], ld: &[f64], rel: &[u32], a: usize, b: usize, cur: &mut [f64], w: usize) {
-    for c in a..b {
-        let lc: &[f64; WD] = ld[c * WD..][..WD].try_into().expect("WD");
-        let tc = rel[c - a] as usize;
-        for (row, &tr) in ldd[c * WD..].chunks_exact(WD).zip(&rel[c - a..]) {
-            let row: &[f64; WD] = row.try_into().expect("WD");
-            cur[tr as usize * w + tc] -= dot(row, lc);
+/// Dense `L D L^T` of one supernode's block (`ld`: the updated block, m rows by columns,
+/// becomes `L D`; `lb` becomes L), left-looking by columns: column j (rows j..) minus
+/// `sum_t (L D)[:, t] L[j, t]` over the earlier columns, four rows at a time; its pivot checked
+/// at once; then `L[:, j] = (L D)[:, j] / d_j`.
+fn factor_block(ld: &mut [f64], lb: &mut [f64], m: usize, d: &mut [f64], dinv: &mut [f64]) -> bool {
+    for (j, (dj, dij)) in d.iter_mut().zip(dinv.iter_mut()).enumerate() {
+        let (prev, rest) = ld.split_at_mut(j * m);
+        let (lprev, lrest) = lb.split_at_mut(j * m);
+        let col = &mut rest[..m];
+        let mut r = j;
+        while r + 4 <= m {
+            let mut acc: [f64; 4] = col[r..r + 4].try_into().expect("4");
+            for (c, lc) in prev.chunks_exact(m).zip(lprev.chunks_exact(m)) {
+                let (x, l) = (&c[r..r + 4], lc[j]);
+                for q in 0..4 {
+                    acc[q] -= x[q] * l;
+                }
+            }
+            col[r..r + 4].copy_from_slice(&acc);
+            r += 4;
+        }
+        for r in r..m {
+            let mut v = col[r];
+            for (c, lc) in prev.chunks_exact(m).zip(lprev.chunks_exact(m)) {
+                v -= c[r] * lc[j];
+            }
+            col[r] = v;
+        }
+        let pivot = col[j];
+        if pivot == 0.0 || !pivot.is_finite() {
+            return false;
+        }
+        let di = 1.0 / pivot;
+        (*dj, *dij) = (pivot, di);
+        for (l, &v) in lrest[j + 1..m].iter_mut().zip(&col[j + 1..]) {
+            *l = l_entry(v, di);
         }
     }
+    true
 }
 
-/// [`apply_update`] for any width.
-#[allow(clippy::too_many_arguments)]
-fn apply_update_dyn(ldd: &[f64], ld: &[f64], wd: usize, rel: &[u32], a: usize, b: usize, cur: &mut [f64], w: usize) {
-    for c in a..b {
-        let lc = &ld[c * wd..][..wd];
-        let tc = rel[c - a] as usize;
-        for (row, &tr) in ldd[c * wd..].chunks_exact(wd).zip(&rel[c - a..]) {
-            cur[tr as usize * w + tc] -= dot(row, lc);
-        }
-    }
-}
-
-/// `a . b` with four partial sums (a fixed order).
+/// An entry of L from its `L D` value and the pivot's reciprocal: an exact zero stays zero
+/// (not `0 * inf` after a subnormal pivot), as the up-looking factorization skips it.
 #[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for l in 0..4 {
-            acc[l] += x[l] * y[l];
+fn l_entry(v: f64, dinv: f64) -> f64 {
+    if v == 0.0 {
+        0.0
+    } else {
+        v * dinv
+    }
+}
+
+/// `cur[rel[r] + ms rel[c]] -= sum_t (L D)_d[r, t] L_d[c, t]` for the block rows `c in a..b`,
+/// `r in c..` of a descendant (`ldd`, `ld`: md rows by columns), four rows at a time.
+#[allow(clippy::too_many_arguments)]
+fn apply_update(ldd: &[f64], ld: &[f64], md: usize, rel: &[u32], a: usize, b: usize, cur: &mut [f64], ms: usize) {
+    for c in a..b {
+        let tc = rel[c - a] as usize;
+        let target = &mut cur[tc * ms..(tc + 1) * ms];
+        let mut r = c;
+        while r + 4 <= md {
+            let mut acc = [0.0f64; 4];
+            for (x, l) in ldd.chunks_exact(md).zip(ld.chunks_exact(md)) {
+                let (x, lct) = (&x[r..r + 4], l[c]);
+                for q in 0..4 {
+                    acc[q] += x[q] * lct;
+                }
+            }
+            for (q, &tr) in rel[r - a..r - a + 4].iter().enumerate() {
+                target[tr as usize] -= acc[q];
+            }
+            r += 4;
+        }
+        for r in r..md {
+            let v: f64 = ldd.chunks_exact(md).zip(ld.chunks_exact(md)).map(|(x, l)| x[r] * l[c]).sum();
+            target[rel[r - a] as usize] -= v;
         }
     }
-    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        s += x * y;
-    }
-    s
 }
 
 /// One line of a triangular solve for W right-hand sides: `x_k -= sum_old l x` (two partial
@@ -797,24 +808,36 @@ fn compact_order(o: &SolveOrder, l: &[f64], t: &mut Tri) {
     t.split.resize(n, 0);
     t.idx.resize(o.idx.len(), 0);
     t.val.resize(o.idx.len(), 0.0);
+    let (idx, val) = (&mut t.idx[..], &mut t.val[..]);
     let mut q = 0usize;
-    let mut copy = |range: std::ops::Range<usize>, q: &mut usize| {
-        for (&i, &s) in o.idx[range.clone()].iter().zip(&o.src[range]) {
-            let v = l[s as usize];
-            t.idx[*q] = i;
-            t.val[*q] = v;
-            *q += (v != 0.0) as usize;
-        }
-    };
     for k in 0..n {
-        let p = q;
-        copy(o.p[k]..o.split[k], &mut q);
-        let sp = q;
-        copy(o.split[k]..o.p[k + 1], &mut q);
-        t.p[k] = p;
-        t.split[k] = sp;
+        t.p[k] = q;
+        q = copy_nonzeros(&o.idx[o.p[k]..o.split[k]], &o.src[o.p[k]..o.split[k]], l, idx, val, q);
+        t.split[k] = q;
+        q = copy_nonzeros(&o.idx[o.split[k]..o.p[k + 1]], &o.src[o.split[k]..o.p[k + 1]], l, idx, val, q);
     }
     t.p[n] = q;
+}
+
+/// Append the entries `(idx[t], l[src[t]])` whose value is not zero to `(out_idx, out_val)`
+/// from position `at` (every entry is written, the count advances past the nonzero ones; the
+/// outputs have room for all); returns the new count.
+#[inline]
+fn copy_nonzeros(
+    idx: &[u32],
+    src: &[u32],
+    l: &[f64],
+    out_idx: &mut [u32],
+    out_val: &mut [f64],
+    mut at: usize,
+) -> usize {
+    for (&i, &s) in idx.iter().zip(src) {
+        let v = l[s as usize];
+        out_idx[at] = i;
+        out_val[at] = v;
+        at += (v != 0.0) as usize;
+    }
+    at
 }
 
 /// `sum_t val[t] * x[idx[t]]` with four independent partial sums (a fixed order: the result

@@ -8,6 +8,7 @@ mod common;
 mod analytic;
 mod cli;
 mod joints;
+mod ldl;
 mod mac;
 mod properties;
 mod reference;
