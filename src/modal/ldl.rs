@@ -691,8 +691,8 @@ fn factor_block(ld: &mut [f64], lb: &mut [f64], m: usize, d: &mut [f64], dinv: &
         let mut r = j;
         while r + 4 <= m {
             let mut acc: [f64; 4] = col[r..r + 4].try_into().expect("4");
-            for (c, lc) in prev.chunks_exact(m).zip(lprev.chunks_exact(m)) {
-                let (x, l) = (&c[r..r + 4], lc[j]);
+            for t in 0..j {
+                let (x, l) = (&prev[t * m + r..t * m + r + 4], lprev[t * m + j]);
                 for q in 0..4 {
                     acc[q] -= x[q] * l;
                 }
@@ -702,8 +702,8 @@ fn factor_block(ld: &mut [f64], lb: &mut [f64], m: usize, d: &mut [f64], dinv: &
         }
         for r in r..m {
             let mut v = col[r];
-            for (c, lc) in prev.chunks_exact(m).zip(lprev.chunks_exact(m)) {
-                v -= c[r] * lc[j];
+            for t in 0..j {
+                v -= prev[t * m + r] * lprev[t * m + j];
             }
             col[r] = v;
         }
@@ -735,26 +735,40 @@ fn l_entry(v: f64, dinv: f64) -> f64 {
 /// `r in c..` of a descendant (`ldd`, `ld`: md rows by columns), four rows at a time.
 #[allow(clippy::too_many_arguments)]
 fn apply_update(ldd: &[f64], ld: &[f64], md: usize, rel: &[u32], a: usize, b: usize, cur: &mut [f64], ms: usize) {
+    let wd = ldd.len() / md;
+    let rows4 = |r: usize, c: usize| {
+        let mut acc = [0.0f64; 4];
+        for t in 0..wd {
+            let (x, lct) = (&ldd[t * md + r..t * md + r + 4], ld[t * md + c]);
+            for q in 0..4 {
+                acc[q] += x[q] * lct;
+            }
+        }
+        acc
+    };
     for c in a..b {
         let tc = rel[c - a] as usize;
         let target = &mut cur[tc * ms..(tc + 1) * ms];
         let mut r = c;
         while r + 4 <= md {
-            let mut acc = [0.0f64; 4];
-            for (x, l) in ldd.chunks_exact(md).zip(ld.chunks_exact(md)) {
-                let (x, lct) = (&x[r..r + 4], l[c]);
-                for q in 0..4 {
-                    acc[q] += x[q] * lct;
-                }
-            }
+            let acc = rows4(r, c);
             for (q, &tr) in rel[r - a..r - a + 4].iter().enumerate() {
                 target[tr as usize] -= acc[q];
             }
             r += 4;
         }
-        for r in r..md {
-            let v: f64 = ldd.chunks_exact(md).zip(ld.chunks_exact(md)).map(|(x, l)| x[r] * l[c]).sum();
-            target[rel[r - a] as usize] -= v;
+        if r < md && md >= 4 {
+            // the last rows: the four rows ending at md, those before r left out
+            let r0 = md - 4;
+            let acc = rows4(r0, c);
+            for q in r - r0..4 {
+                target[rel[r0 + q - a] as usize] -= acc[q];
+            }
+        } else {
+            for r in r..md {
+                let v: f64 = (0..wd).map(|t| ldd[t * md + r] * ld[t * md + c]).sum();
+                target[rel[r - a] as usize] -= v;
+            }
         }
     }
 }
