@@ -19,6 +19,10 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
 
 const NONE: usize = usize::MAX;
 
+/// Entries at the end of a line of the triangular solves subtracted one by one (the latest
+/// unknowns), after the dot product of the others.
+const TAIL: usize = 2;
+
 /// `P A P^T = L D L^T` of a symmetric matrix (both triangles stored, any row order).
 #[derive(Debug, Clone, Default)]
 pub struct Ldl {
@@ -417,10 +421,11 @@ impl LdlSymbolic {
             o.p[line] = o.idx.len();
             o.idx.extend(old.iter().map(|x| x.1));
             o.src.extend(old.iter().map(|x| x.2));
-            o.split[line] = o.idx.len();
             let new: Vec<_> = if backward { new.into_iter().rev().collect() } else { new };
             o.idx.extend(new.iter().map(|x| x.1));
             o.src.extend(new.iter().map(|x| x.2));
+            // the last two (the latest unknowns) one by one, the others as one dot product
+            o.split[line] = o.idx.len().saturating_sub(TAIL).max(o.p[line]);
         }
         o.p[n] = o.idx.len();
         o
@@ -634,6 +639,7 @@ impl LdlFactor {
     }
 
     /// The compact solve of the W right-hand sides `off..off + W` of x (row stride `stride`).
+    #[inline(always)]
     fn solve_lanes<const W: usize>(&self, x: &mut [f64], stride: usize, off: usize) {
         let c = &self.compact;
         let n = c.fwd.split.len();
