@@ -521,6 +521,8 @@ pub struct LdlFactor {
 struct Compact {
     fwd: Tri,
     bwd: Tri,
+    /// Scratch of the copy.
+    cum: Vec<u32>,
 }
 
 /// Lines (rows or columns) of a triangle: pointers, end of the old part, indices, values.
@@ -600,8 +602,9 @@ impl LdlFactor {
     /// [`LdlFactor::solve_compact_block`] (the factor of a symmetric pose has many: an
     /// axis-aligned beam's rotated blocks are sparse).
     pub fn compact(&mut self, s: &LdlSymbolic) {
-        compact_order(&s.fwd, &self.l, &mut self.compact.fwd);
-        compact_order(&s.bwd, &self.l, &mut self.compact.bwd);
+        let c = &mut self.compact;
+        compact_order(&s.fwd, &self.l, &mut c.fwd, &mut c.cum);
+        compact_order(&s.bwd, &self.l, &mut c.bwd, &mut c.cum);
     }
 
     /// Solve `A x = b` in place (x in the factor's order) on the copy made by
@@ -820,44 +823,31 @@ fn solve_line<const W: usize>(t: &Tri, k: usize, x: &mut [f64], stride: usize, o
     x[k * stride + off..][..W].copy_from_slice(&s);
 }
 
-/// The entries of a solve order whose value in the blocks `l` is not zero, branch-free (every
-/// entry is written, the count advances past the nonzero ones).
-fn compact_order(o: &SolveOrder, l: &[f64], t: &mut Tri) {
-    let n = o.split.len();
+/// The entries of a solve order whose value in the blocks `l` is not zero, in one branch-free
+/// pass over all lines (every entry is written, the count advances past the nonzero ones; a
+/// loop per line measured 35 % slower, its exits mispredicted), then the lines' bounds.
+fn compact_order(o: &SolveOrder, l: &[f64], t: &mut Tri, cum: &mut Vec<u32>) {
+    let (n, total) = (o.split.len(), o.idx.len());
     t.p.resize(n + 1, 0);
     t.split.resize(n, 0);
-    t.idx.resize(o.idx.len(), 0);
-    t.val.resize(o.idx.len(), 0.0);
-    let (idx, val) = (&mut t.idx[..], &mut t.val[..]);
+    t.idx.resize(total, 0);
+    t.val.resize(total, 0.0);
+    cum.resize(total + 1, 0);
+    // one pass over all lines; `cum[e]`: the entries kept before entry e
     let mut q = 0usize;
-    for k in 0..n {
-        t.p[k] = q;
-        q = copy_nonzeros(&o.idx[o.p[k]..o.split[k]], &o.src[o.p[k]..o.split[k]], l, idx, val, q);
-        t.split[k] = q;
-        q = copy_nonzeros(&o.idx[o.split[k]..o.p[k + 1]], &o.src[o.split[k]..o.p[k + 1]], l, idx, val, q);
+    for ((&i, &s), c) in o.idx.iter().zip(&o.src).zip(cum.iter_mut()) {
+        let v = l[s as usize];
+        *c = q as u32;
+        t.idx[q] = i;
+        t.val[q] = v;
+        q += (v != 0.0) as usize;
+    }
+    cum[total] = q as u32;
+    for ((p, sp), (&op, &os)) in t.p.iter_mut().zip(t.split.iter_mut()).zip(o.p.iter().zip(&o.split)) {
+        *p = cum[op] as usize;
+        *sp = cum[os] as usize;
     }
     t.p[n] = q;
-}
-
-/// Append the entries `(idx[t], l[src[t]])` whose value is not zero to `(out_idx, out_val)`
-/// from position `at` (every entry is written, the count advances past the nonzero ones; the
-/// outputs have room for all); returns the new count.
-#[inline]
-fn copy_nonzeros(
-    idx: &[u32],
-    src: &[u32],
-    l: &[f64],
-    out_idx: &mut [u32],
-    out_val: &mut [f64],
-    mut at: usize,
-) -> usize {
-    for (&i, &s) in idx.iter().zip(src) {
-        let v = l[s as usize];
-        out_idx[at] = i;
-        out_val[at] = v;
-        at += (v != 0.0) as usize;
-    }
-    at
 }
 
 /// `sum_t val[t] * x[idx[t]]` with four independent partial sums (a fixed order: the result
