@@ -9,6 +9,38 @@
 //! ([`OrderingCache`]); the factorization skips stored zeros, so a structural pattern (the same
 //! for every design) can be ordered once while each factor has the fill of its own nonzeros.
 //!
+//! The fast route of the evaluator ([`super::evaluator`]) factors on a structure cached per
+//! model topology instead ([`LdlSymbolic`], [`LdlFactor`]): the same `L D L^T`, supernodal.
+//!
+//! - Symbolic, once per topology ([`LdlSymbolic::new`]): the elimination tree and the column
+//!   patterns of L (Davis' `ldl_symbolic` and the row reach); the supernodes, maximal runs of
+//!   consecutive columns whose patterns nest (column j's pattern is column j+1 plus the
+//!   pattern of j+1; a frame node's six DoFs are one, the PaQuad PM's 315 columns make 47
+//!   supernodes of widths 1 to 19); per supernode a dense block, by columns, holding its
+//!   columns' entries on its rows (its own columns, then the rows below them); where each entry
+//!   of A goes in the blocks; per supernode, the list of earlier supernodes that update it,
+//!   with the block row of each of their rows; and the orders of the two triangular solves.
+//! - Numeric ([`LdlFactor::factor`]), supernodal left-looking: the blocks are set to A's entries
+//!   (`alpha K + beta M`, exact zeros carried: one structure serves every design and pose),
+//!   then, supernode by supernode in column order, every update `B -= (L D)_d[rows, :]
+//!   L_d[cols, :]^T` of an earlier supernode d is computed four rows at a time and scattered by
+//!   the precomputed rows, and the block is factored densely, left-looking by columns, each
+//!   pivot checked as soon as it is formed (zero or not finite: the factorization stops and
+//!   says false, as the up-looking one). An exact zero of L stays zero (as the up-looking
+//!   factorization, which skips it). No index search, no allocation after the first call.
+//! - Solves ([`LdlFactor::compact`], [`LdlFactor::solve_compact`]): L's exact zeros left out,
+//!   forward by rows and backward by columns, each line's entries but its last two as one
+//!   dot product with two partial sums and the last two (the latest unknowns, those of its own
+//!   supernode) one by one; the block solve ([`LdlFactor::solve_compact_block`]) runs the same
+//!   kernel for up to eight row-interleaved right-hand sides at once, the same sums in the same
+//!   order for each.
+//!
+//! On the PaQuad PM's reduced pencil (n 315, nnz(A) 6829, nnz(L) 3989; `cargo bench --bench
+//! ldl`) one factorization takes about 20 us against 36 us for the up-looking factorization on
+//! the same structure that this replaced, the block solve about 1.4 us per right-hand side for
+//! eight. A supernodal solve on the dense blocks (zeros included) measured twice as slow as
+//! the compact one at this size, whose time goes to the loops' variable lengths.
+//!
 //! Hand-written because faer's sparse Cholesky, on the 316-DoF PaQuad model whose factor has
 //! only ~3000 nonzeros, spent ~75 us in the symbolic analysis and ~35 us in the numeric
 //! factorization (fixed per-call costs), against a few microseconds of arithmetic; and because

@@ -7,6 +7,7 @@ mod common;
 
 mod calibration;
 mod cli;
+mod factor;
 mod fastpath;
 mod fidelity;
 mod hjoint;
