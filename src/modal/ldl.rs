@@ -35,11 +35,12 @@
 //!   kernel for up to eight row-interleaved right-hand sides at once, the same sums in the same
 //!   order for each.
 //!
-//! On the PaQuad PM's reduced pencil (n 315, nnz(A) 6829, nnz(L) 3989; `cargo bench --bench
-//! ldl`) one factorization takes about 20 us against 36 us for the up-looking factorization on
-//! the same structure that this replaced, the block solve about 1.4 us per right-hand side for
-//! eight. A supernodal solve on the dense blocks (zeros included) measured twice as slow as
-//! the compact one at this size, whose time goes to the loops' variable lengths.
+//! On the PaQuad PM's reduced pencil (n 315, nnz(A) 6829, nnz(L) 3989; best of batches,
+//! `cargo bench --bench ldl_min`, on a loaded 2-core machine) one factorization takes 20-22 us
+//! against 37-41 us for the up-looking factorization on the same structure that this
+//! replaced, one solve 5.0-5.5 us (5.2-5.8 before), the block solve 1.3-1.5 us per right-hand
+//! side for eight. A supernodal solve on the dense blocks (zeros included) measured twice as
+//! slow as the compact one at this size. The structure costs about 0.45 ms, once per topology.
 //!
 //! Hand-written because faer's sparse Cholesky, on the 316-DoF PaQuad model whose factor has
 //! only ~3000 nonzeros, spent ~75 us in the symbolic analysis and ~35 us in the numeric
