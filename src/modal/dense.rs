@@ -1,5 +1,6 @@
-//! Dense route: `M = L L^T` (faer Cholesky), `C = L^-1 K L^-T`, `C y = lambda y` (faer
-//! self-adjoint eigensolver), `phi = L^-T y`. All with `Par::Seq`.
+//! Dense route, through the inverted pencil: `K + tau M = L L^T` (faer Cholesky),
+//! `C = L^-1 M L^-T`, `C y = mu y` (faer self-adjoint eigensolver), `lambda = 1/mu - tau`,
+//! `phi = L^-T y / sqrt(mu)` ([`eigen_dense`]). All with `Par::Seq`.
 
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -101,6 +102,16 @@ fn congruence(l: &Mat<f64>, a: &Mat<f64>) -> Mat<f64> {
 }
 
 /// [`eigen`] on dense matrices; `scale` is the zero-mode scale (`max K_ii/M_ii`).
+///
+/// Eq. (35), `K phi = lambda M phi`, solved through the inverted pencil so that the lowest
+/// eigenvalues come out accurate on stiff models: M must be positive definite (its Cholesky
+/// factor, [`ModalError::MassNotPositiveDefinite`] otherwise); `K + tau M = L L^T` with
+/// `tau = 0` when no zero mode is allowed and K is positive definite, else `tau = 1e-8 scale`;
+/// the eigenpairs `(mu, y)` of `C = L^-1 M L^-T`; `lambda = 1 / mu - tau` for the largest `mu`,
+/// `phi = L^-T y / sqrt(mu)` (then `phi^T M phi = y^T C y / mu = 1`). The error in `lambda_i`
+/// is about `eps * (lambda_i + tau) / (lambda_1 + tau)` relative, where a reduction with the
+/// Cholesky factor of M has `eps * lambda_max / lambda_i`: on the PaQuad model
+/// (`lambda_max / lambda_1` ~ 1e8 and more) that route was up to 5 % off at some +-10 % designs.
 pub fn eigen_dense(
     k: &Mat<f64>,
     m: &Mat<f64>,
@@ -113,9 +124,20 @@ pub fn eigen_dense(
     if n == 0 {
         return Ok(Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(0, 0)) });
     }
-    let l = cholesky_lower(m).ok_or(ModalError::MassNotPositiveDefinite)?;
-    let c = congruence(&l, k);
-    if c.col_iter().flat_map(|col| col.iter().copied().collect::<Vec<_>>()).any(|v| !v.is_finite()) {
+    if k.col_iter().chain(m.col_iter()).any(|col| col.iter().any(|v| !v.is_finite())) {
+        return Err(ModalError::NonFinite);
+    }
+    cholesky_lower(m).ok_or(ModalError::MassNotPositiveDefinite)?;
+    let shifted = |tau: f64| cholesky_lower(&Mat::from_fn(n, n, |i, j| k[(i, j)] + tau * m[(i, j)]));
+    let (tau, l) = match (max_rigid_modes == 0).then(|| shifted(0.0)).flatten() {
+        Some(l) => (0.0, l),
+        None => {
+            let tau = 1e-8 * scale;
+            (tau, shifted(tau).ok_or(ModalError::NonFinite)?)
+        }
+    };
+    let c = congruence(&l, m);
+    if c.col_iter().any(|col| col.iter().any(|v| !v.is_finite())) {
         return Err(ModalError::NonFinite);
     }
     let mut s = Diag::<f64>::zeros(n);
@@ -124,13 +146,19 @@ pub fn eigen_dense(
         MemBuffer::new(self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, Par::Seq, Default::default()));
     self_adjoint_evd(c.as_ref(), s.as_mut(), Some(u.as_mut()), Par::Seq, MemStack::new(&mut buf), Default::default())
         .map_err(|_| ModalError::NoConvergence { converged: 0, wanted: nev, steps: 0 })?;
-    let all: Vec<f64> = (0..n).map(|i| s.column_vector()[i]).collect();
-    // ascending already; check zero modes over as many as could be zero
+    // ascending mu: the largest come first in lambda; mu > 0 since K + tau M and M are PD
+    let order: Vec<usize> = (0..n).rev().collect();
+    let mu = |i: usize| s.column_vector()[i];
+    if order.iter().any(|&i| !(mu(i) > 0.0) || !mu(i).is_finite()) {
+        return Err(ModalError::NonFinite);
+    }
+    let all: Vec<f64> = order.iter().map(|&i| 1.0 / mu(i) - tau).collect();
+    // check zero modes over as many as could be zero
     let look = (max_rigid_modes + 1).max(nev).min(n);
     check_zero_modes(&all[..look], scale, max_rigid_modes)?;
     let values = all[..nev].to_vec();
     let vectors = if want_vectors {
-        let mut y = u.subcols(0, nev).to_owned();
+        let mut y = Mat::from_fn(n, nev, |r, c| u[(r, order[c])] / mu(order[c]).sqrt());
         solve_upper_triangular_in_place(l.transpose(), y.as_mut(), Par::Seq);
         Some(y)
     } else {

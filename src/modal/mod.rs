@@ -3,8 +3,9 @@
 //! solve `K_r u_r = F_r`.
 //!
 //! Two routes, which agree (tested):
-//! * [`Method::Dense`]: Cholesky `M = L L^T`, `C = L^-1 K L^-T`, the symmetric eigensolver
-//!   of faer, back-transform `phi = L^-T y` ([`dense`]).
+//! * [`Method::Dense`]: Cholesky `K + tau M = L L^T`, `C = L^-1 M L^-T`, the symmetric
+//!   eigensolver of faer, `lambda = 1/mu - tau`, back-transform `phi = L^-T y / sqrt(mu)`
+//!   ([`dense`]: accurate for the lowest eigenvalues of stiff models).
 //! * [`Method::ShiftInvert`]: sparse `L D L^T` of `K - sigma M` ([`ldl`]) and Lanczos in the
 //!   M inner product with full reorthogonalization, checked by a Sturm count ([`lanczos`]);
 //!   the fastest route for FE matrices (RUST-NOTES.md).
