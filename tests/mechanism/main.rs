@@ -7,6 +7,7 @@ mod common;
 
 mod calibration;
 mod cli;
+mod dense_route;
 mod fastpath;
 mod fidelity;
 mod hjoint;
