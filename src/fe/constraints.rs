@@ -27,10 +27,92 @@ pub struct Reduction {
     pub n_full: usize,
     /// Number of reduced (free, independent) DoFs.
     pub n_reduced: usize,
-    /// `rows[i]`: the nonzeros `(reduced index, coef)` of row i of T.
-    pub rows: Vec<Vec<(usize, f64)>>,
+    /// `rows[i]`: the nonzeros `(reduced index, coef)` of row i of T, sorted by reduced index.
+    pub rows: TRows,
     /// Full DoF index of each reduced DoF.
     pub free: Vec<usize>,
+}
+
+/// The rows of T in one flat array (compressed rows): `rows[i]` is row i's slice of
+/// `(reduced index, coef)`. One allocation for the whole of T instead of one per row (the
+/// PaQuad model has 510 rows; building them one by one was a fifth of the fast route's reduce
+/// stage).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TRows {
+    ptr: Vec<usize>,
+    ent: Vec<(usize, f64)>,
+}
+
+impl TRows {
+    /// Number of rows (full DoFs).
+    pub fn len(&self) -> usize {
+        self.ptr.len().saturating_sub(1)
+    }
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The rows in order.
+    pub fn iter(&self) -> RowIter<'_> {
+        RowIter { rows: self, i: 0 }
+    }
+    /// Row pointers: row i is `entries()[ptr()[i]..ptr()[i + 1]]`.
+    pub fn ptr(&self) -> &[usize] {
+        &self.ptr
+    }
+    /// All nonzeros of T, row after row.
+    pub fn entries(&self) -> &[(usize, f64)] {
+        &self.ent
+    }
+}
+
+impl std::ops::Index<usize> for TRows {
+    type Output = [(usize, f64)];
+    fn index(&self, i: usize) -> &[(usize, f64)] {
+        &self.ent[self.ptr[i]..self.ptr[i + 1]]
+    }
+}
+
+/// Iterator over the rows of a [`TRows`].
+#[derive(Debug, Clone)]
+pub struct RowIter<'a> {
+    rows: &'a TRows,
+    i: usize,
+}
+
+impl<'a> Iterator for RowIter<'a> {
+    type Item = &'a [(usize, f64)];
+    fn next(&mut self) -> Option<Self::Item> {
+        (self.i < self.rows.len()).then(|| {
+            self.i += 1;
+            &self.rows[self.i - 1]
+        })
+    }
+}
+
+impl<'a> IntoIterator for &'a TRows {
+    type Item = &'a [(usize, f64)];
+    type IntoIter = RowIter<'a>;
+    fn into_iter(self) -> RowIter<'a> {
+        self.iter()
+    }
+}
+
+/// Rows of the slaves while T is resolved: `store[start[i]..start[i] + len[i]]` once resolved
+/// (`len[i] == u32::MAX` before), in resolution order; `acc` is the scratch of one row.
+struct Resolved {
+    start: Vec<u32>,
+    len: Vec<u32>,
+    store: Vec<(usize, f64)>,
+    acc: Vec<(usize, f64)>,
+    visiting: Vec<bool>,
+}
+
+impl Resolved {
+    fn row(&self, i: usize) -> &[(usize, f64)] {
+        let s = self.start[i] as usize;
+        &self.store[s..s + self.len[i] as usize]
+    }
 }
 
 impl Reduction {
@@ -58,7 +140,7 @@ impl Reduction {
                 }
             }
         }
-        let mut free = Vec::new();
+        let mut free = Vec::with_capacity(n);
         for (i, s) in status.iter_mut().enumerate() {
             if let Status::Free(_) = s {
                 *s = Status::Free(free.len());
@@ -68,17 +150,32 @@ impl Reduction {
         if free.is_empty() {
             return Err(FeError::NoFreeDof);
         }
-        let mut rows: Vec<Option<Vec<(usize, f64)>>> = vec![None; n];
-        let mut visiting = vec![false; n];
+        let n_slaves = model.constraints.len();
+        let mut res = Resolved {
+            start: vec![0; n],
+            len: vec![u32::MAX; n],
+            store: Vec::with_capacity(4 * n_slaves),
+            acc: Vec::new(),
+            visiting: vec![false; n],
+        };
         for i in 0..n {
-            resolve(i, model, map, &status, &mut rows, &mut visiting, 0)?;
+            if matches!(status[i], Status::Slave(_)) && res.len[i] == u32::MAX {
+                resolve(i, model, map, &status, &mut res, 0)?;
+            }
         }
-        Ok(Reduction {
-            n_full: n,
-            n_reduced: free.len(),
-            rows: rows.into_iter().map(|r| r.unwrap_or_default()).collect(),
-            free,
-        })
+        // the rows in DoF order, one array
+        let mut ptr = Vec::with_capacity(n + 1);
+        let mut ent = Vec::with_capacity(free.len() + res.store.len());
+        ptr.push(0);
+        for (i, s) in status.iter().enumerate() {
+            match *s {
+                Status::Free(r) => ent.push((r, 1.0)),
+                Status::Fixed => {}
+                Status::Slave(_) => ent.extend_from_slice(res.row(i)),
+            }
+            ptr.push(ent.len());
+        }
+        Ok(Reduction { n_full: n, n_reduced: free.len(), rows: TRows { ptr, ent }, free })
     }
 
     /// Triplets of `T^T A T` from the triplets of A (duplicates allowed, summed later).
@@ -130,53 +227,71 @@ fn bad(map: &DofMap, what: &'static str, node: usize, dof: usize) -> FeError {
 /// (Found with a 200000-link chain, which overflowed the main thread's stack.)
 pub(crate) const MAX_CHAIN: usize = 1000;
 
+/// Resolve row i of T (a slave: its terms' rows first, then the combination of them, merged
+/// by reduced index, exact zeros dropped). Free and fixed rows need no work.
 fn resolve(
     i: usize,
     model: &FrameModel,
     map: &DofMap,
     status: &[Status],
-    rows: &mut Vec<Option<Vec<(usize, f64)>>>,
-    visiting: &mut Vec<bool>,
+    res: &mut Resolved,
     depth: usize,
 ) -> Result<(), FeError> {
-    if rows[i].is_some() {
+    let Status::Slave(c) = status[i] else {
+        return Ok(());
+    };
+    if res.len[i] != u32::MAX {
         return Ok(());
     }
-    match status[i] {
-        Status::Free(r) => rows[i] = Some(vec![(r, 1.0)]),
-        Status::Fixed => rows[i] = Some(Vec::new()),
-        Status::Slave(c) => {
-            let con = &model.constraints[c];
-            if visiting[i] {
-                return Err(FeError::Cycle { node: con.slave_node, dof: con.slave_dof });
-            }
-            if depth >= MAX_CHAIN {
-                return Err(FeError::ChainTooLong { node: con.slave_node, dof: con.slave_dof, limit: MAX_CHAIN });
-            }
-            visiting[i] = true;
-            let mut acc: Vec<(usize, f64)> = Vec::new();
-            for t in &con.terms {
-                let j = map.dof(t.node, t.dof).expect("checked");
-                resolve(j, model, map, status, rows, visiting, depth + 1)?;
-                for &(p, v) in rows[j].as_ref().expect("resolved") {
-                    acc.push((p, t.coef * v));
-                }
-            }
-            if !acc.is_sorted_by_key(|e| e.0) {
-                acc.sort_by_key(|e| e.0); // (a slave of free masters comes sorted already)
-            }
-            let mut merged: Vec<(usize, f64)> = Vec::with_capacity(acc.len());
-            for (p, v) in acc {
-                match merged.last_mut() {
-                    Some(last) if last.0 == p => last.1 += v,
-                    _ => merged.push((p, v)),
-                }
-            }
-            merged.retain(|e| e.1 != 0.0);
-            visiting[i] = false;
-            rows[i] = Some(merged);
+    let con = &model.constraints[c];
+    if res.visiting[i] {
+        return Err(FeError::Cycle { node: con.slave_node, dof: con.slave_dof });
+    }
+    if depth >= MAX_CHAIN {
+        return Err(FeError::ChainTooLong { node: con.slave_node, dof: con.slave_dof, limit: MAX_CHAIN });
+    }
+    res.visiting[i] = true;
+    for t in &con.terms {
+        let j = map.dof(t.node, t.dof).expect("checked");
+        if matches!(status[j], Status::Slave(_)) && res.len[j] == u32::MAX {
+            resolve(j, model, map, status, res, depth + 1)?;
         }
     }
+    let mut acc = std::mem::take(&mut res.acc);
+    acc.clear();
+    for t in &con.terms {
+        let j = map.dof(t.node, t.dof).expect("checked");
+        match status[j] {
+            Status::Free(r) => acc.push((r, t.coef * 1.0)),
+            Status::Fixed => {}
+            Status::Slave(_) => acc.extend(res.row(j).iter().map(|&(p, v)| (p, t.coef * v))),
+        }
+    }
+    if !acc.is_sorted_by_key(|e| e.0) {
+        acc.sort_by_key(|e| e.0); // (a slave of free masters comes sorted already)
+    }
+    let s0 = res.store.len();
+    for &(p, v) in &acc {
+        let n = res.store.len();
+        if n > s0 && res.store[n - 1].0 == p {
+            res.store[n - 1].1 += v;
+        } else {
+            res.store.push((p, v));
+        }
+    }
+    // exact zeros dropped (after the merge)
+    let mut q = s0;
+    for k in s0..res.store.len() {
+        if res.store[k].1 != 0.0 {
+            res.store[q] = res.store[k];
+            q += 1;
+        }
+    }
+    res.store.truncate(q);
+    res.acc = acc;
+    res.visiting[i] = false;
+    res.start[i] = s0 as u32;
+    res.len[i] = (q - s0) as u32;
     Ok(())
 }
 
