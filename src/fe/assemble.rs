@@ -314,43 +314,71 @@ pub fn assemble_blocks(
         let (nodes, r, len) = beam_blocks_into(model, map, e, &mut ke, &mut me)?;
         sink(Target::K, &nodes, ke.as_slice());
         sink(Target::M, &nodes, me.as_slice());
-        if let Some(g) = model.gravity {
-            let b = &model.beams[e];
-            let (rho, a) = (model.materials[b.material].rho, model.sections[b.section].a);
-            let mut fe = beam::gravity_load(&r, len, rho, a, g);
-            vec_to_node_axes(model, &nodes, &mut fe);
-            for (r, v) in fe.iter().enumerate() {
-                f[6 * nodes[r / 6] + r % 6] += v;
-            }
-        }
+        beam_gravity(model, e, &nodes, &r, len, f);
     }
     for nm in &model.masses {
-        let p = map.node_or(nm.node, "nodal mass")?;
-        let mut mm = lumped_mass_matrix(nm);
-        to_node_axes(model, &[p], &mut mm);
+        let (p, mm) = mass_block(model, map, nm, f)?;
         sink(Target::M, &[p], mm.as_slice());
-        if let Some(g) = model.gravity {
-            // the weight D g acts at the mass centre: node force D g, moment c x (D g) = A^T D g
-            let dg = Vector3::from(nm.mass).component_mul(&Vector3::from(g));
-            let mut fe: SVector<f64, 6> = lumped_a(nm).transpose() * dg;
-            vec_to_node_axes(model, &[p], &mut fe);
-            for r in 0..6 {
-                f[6 * p + r] += fe[r];
-            }
-        }
     }
     for s in &model.springs {
-        let pa = map.node_or(s.nodes[0], "spring")?;
-        let pb = map.node_or(s.nodes[1], "spring")?;
-        let ks = SMatrix::<f64, 6, 6>::from_fn(|r, c| s.k[r][c]);
-        let mut kk = SMatrix::<f64, 12, 12>::zeros();
-        kk.fixed_view_mut::<6, 6>(0, 0).copy_from(&ks);
-        kk.fixed_view_mut::<6, 6>(6, 6).copy_from(&ks);
-        kk.fixed_view_mut::<6, 6>(0, 6).copy_from(&(-ks));
-        kk.fixed_view_mut::<6, 6>(6, 0).copy_from(&(-ks));
-        to_node_axes(model, &[pa, pb], &mut kk);
-        sink(Target::K, &[pa, pb], kk.as_slice());
+        let (nodes, kk) = spring_block(model, map, s)?;
+        sink(Target::K, &nodes, kk.as_slice());
     }
+    nodal_loads(model, map, f)
+}
+
+/// The consistent gravity load of beam `e` (eq. (12)) added to `f`.
+fn beam_gravity(model: &FrameModel, e: usize, nodes: &[usize; 2], r: &Matrix3<f64>, len: f64, f: &mut [f64]) {
+    if let Some(g) = model.gravity {
+        let b = &model.beams[e];
+        let (rho, a) = (model.materials[b.material].rho, model.sections[b.section].a);
+        let mut fe = beam::gravity_load(r, len, rho, a, g);
+        vec_to_node_axes(model, nodes, &mut fe);
+        for (r, v) in fe.iter().enumerate() {
+            f[6 * nodes[r / 6] + r % 6] += v;
+        }
+    }
+}
+
+/// A lumped mass's node position and 6 x 6 block in the node's DoF axes; its weight added to
+/// `f`.
+fn mass_block(
+    model: &FrameModel,
+    map: &DofMap,
+    nm: &NodalMass,
+    f: &mut [f64],
+) -> Result<(usize, SMatrix<f64, 6, 6>), FeError> {
+    let p = map.node_or(nm.node, "nodal mass")?;
+    let mut mm = lumped_mass_matrix(nm);
+    to_node_axes(model, &[p], &mut mm);
+    if let Some(g) = model.gravity {
+        // the weight D g acts at the mass centre: node force D g, moment c x (D g) = A^T D g
+        let dg = Vector3::from(nm.mass).component_mul(&Vector3::from(g));
+        let mut fe: SVector<f64, 6> = lumped_a(nm).transpose() * dg;
+        vec_to_node_axes(model, &[p], &mut fe);
+        for r in 0..6 {
+            f[6 * p + r] += fe[r];
+        }
+    }
+    Ok((p, mm))
+}
+
+/// A spring's node positions and 12 x 12 block `[[k, -k], [-k, k]]` in the nodes' DoF axes.
+fn spring_block(model: &FrameModel, map: &DofMap, s: &super::Spring) -> Result<([usize; 2], Mat12), FeError> {
+    let pa = map.node_or(s.nodes[0], "spring")?;
+    let pb = map.node_or(s.nodes[1], "spring")?;
+    let ks = SMatrix::<f64, 6, 6>::from_fn(|r, c| s.k[r][c]);
+    let mut kk = SMatrix::<f64, 12, 12>::zeros();
+    kk.fixed_view_mut::<6, 6>(0, 0).copy_from(&ks);
+    kk.fixed_view_mut::<6, 6>(6, 6).copy_from(&ks);
+    kk.fixed_view_mut::<6, 6>(0, 6).copy_from(&(-ks));
+    kk.fixed_view_mut::<6, 6>(6, 0).copy_from(&(-ks));
+    to_node_axes(model, &[pa, pb], &mut kk);
+    Ok(([pa, pb], kk))
+}
+
+/// The external nodal loads added to `f`.
+fn nodal_loads(model: &FrameModel, map: &DofMap, f: &mut [f64]) -> Result<(), FeError> {
     for (id, load) in &model.loads {
         let p = map.node_or(*id, "load")?;
         for d in 0..6 {
@@ -358,6 +386,88 @@ pub fn assemble_blocks(
         }
     }
     Ok(())
+}
+
+/// The upper triangle (`r <= c`, row by row) of a square column-major block appended to `out`.
+fn push_upper(a: &[f64], nn: usize, out: &mut Vec<f64>) {
+    for r in 0..nn {
+        out.extend((r..nn).map(|c| a[c * nn + r]));
+    }
+}
+
+/// The blocks of [`assemble_blocks`] by their upper triangles: every block's entries `(r, c)`
+/// with `r <= c` (row by row) appended, in the blocks' stream order, to `k` (stiffness blocks)
+/// or `m` (mass blocks); the loads added to `f` as there. A beam between nodes without a frame
+/// (all of them but a few in the PaQuad model) gets its global blocks from
+/// [`beam::global_upper`] (eq. (12) by the 3 x 3 block structure of k and m); the others, the
+/// lumped masses and the springs are the blocks of [`assemble_blocks`]. The block matrices are
+/// symmetric (to rounding), so the upper triangles carry them; [`upper_positions`] gives each
+/// entry's DoFs.
+pub fn assemble_upper(
+    model: &FrameModel,
+    map: &DofMap,
+    f: &mut [f64],
+    k: &mut Vec<f64>,
+    m: &mut Vec<f64>,
+) -> Result<(), FeError> {
+    let (mut ke, mut me) = (Mat12::zeros(), Mat12::zeros());
+    let (mut ku, mut mu) = ([0.0; beam::UPPER12], [0.0; beam::UPPER12]);
+    for e in 0..model.beams.len() {
+        let (b, pi, pj, mat, sec) = beam_refs(model, map, e)?;
+        let (nodes, r, len) = if model.nodes[pi].frame.is_none() && model.nodes[pj].frame.is_none() {
+            let (r, len) = beam::local_axes(model.nodes[pi].xyz, model.nodes[pj].xyz, b.vecxz)
+                .map_err(|err| FeError::Element { element: b.id, err })?;
+            beam::global_upper(&r, len, mat.e, mat.g, mat.rho, sec, &mut ku, &mut mu);
+            k.extend_from_slice(&ku);
+            m.extend_from_slice(&mu);
+            ([pi, pj], r, len)
+        } else {
+            let out = beam_blocks_into(model, map, e, &mut ke, &mut me)?;
+            push_upper(ke.as_slice(), 12, k);
+            push_upper(me.as_slice(), 12, m);
+            out
+        };
+        beam_gravity(model, e, &nodes, &r, len, f);
+    }
+    for nm in &model.masses {
+        let (_, mm) = mass_block(model, map, nm, f)?;
+        push_upper(mm.as_slice(), 6, m);
+    }
+    for s in &model.springs {
+        let (_, kk) = spring_block(model, map, s)?;
+        push_upper(kk.as_slice(), 12, k);
+    }
+    nodal_loads(model, map, f)
+}
+
+/// The DoFs of the entries [`assemble_upper`] writes, in its order: `(row, col, on the
+/// block's diagonal)` for the stiffness and the mass entries. They depend on the topology
+/// only ([`topology_key`]).
+pub type UpperPositions = (Vec<(usize, usize, bool)>, Vec<(usize, usize, bool)>);
+
+/// [`UpperPositions`] of a model.
+pub fn upper_positions(model: &FrameModel, map: &DofMap) -> Result<UpperPositions, FeError> {
+    let (mut k, mut m) = (Vec::new(), Vec::new());
+    let push = |out: &mut Vec<(usize, usize, bool)>, nodes: &[usize]| {
+        let nn = 6 * nodes.len();
+        for r in 0..nn {
+            for c in r..nn {
+                out.push((6 * nodes[r / 6] + r % 6, 6 * nodes[c / 6] + c % 6, r == c));
+            }
+        }
+    };
+    for b in &model.beams {
+        let nodes = [map.node_or(b.nodes[0], "element")?, map.node_or(b.nodes[1], "element")?];
+        push(&mut k, &nodes);
+        push(&mut m, &nodes);
+    }
+    for nm in &model.masses {
+        push(&mut m, &[map.node_or(nm.node, "nodal mass")?]);
+    }
+    for s in &model.springs {
+        push(&mut k, &[map.node_or(s.nodes[0], "spring")?, map.node_or(s.nodes[1], "spring")?]);
+    }
+    Ok((k, m))
 }
 
 /// The positions that [`assemble_stream`] visits, as a key: two models with equal keys produce

@@ -223,6 +223,111 @@ pub fn beam_matrices(
     Ok(BeamMatrices { k, m, r, len })
 }
 
+/// Number of entries of the upper triangle of a 12 x 12 element matrix.
+pub const UPPER12: usize = 78;
+
+/// `R^T diag(d) R` (eq. (12) for a diagonal 3x3 block of k or m), summed as the dense
+/// product `(R^T blk) R` sums it, so that the numbers are those of [`beam_matrices`]'s
+/// block rotation bit for bit.
+fn rdr(r: &Matrix3<f64>, d: [f64; 3]) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| {
+        (r[(0, i)] * d[0]) * r[(0, j)] + (r[(1, i)] * d[1]) * r[(1, j)] + (r[(2, i)] * d[2]) * r[(2, j)]
+    })
+}
+
+/// `R^T S R` for the block `S` with only `S[1][2] = a` and `S[2][1] = b` (the bending
+/// couplings of k and m between a translation and a rotation), summed as [`rdr`].
+fn rsr(r: &Matrix3<f64>, a: f64, b: f64) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| (r[(2, i)] * b) * r[(1, j)] + (r[(1, i)] * a) * r[(2, j)])
+}
+
+/// The upper triangles (entries `(r, c)` with `r <= c`, row by row) of the global `K^e` and
+/// `M^e` of eq. (12), `T^T k T` and `T^T m T`, from the 3 x 3 block structure of k (eq. (8),
+/// [`local_stiffness`]) and m (eq. (10), [`local_mass`]): with the blocks ordered (u_i, r_i,
+/// u_j, r_j), every block of k or m is either diagonal or holds only the two entries
+/// `[1][2]`, `[2][1]` (the couplings of v with rz and of w with ry), and several blocks are
+/// equal or opposite (k: `k_uu,ij = -k_uu,ii`, `k_ur,ij = k_ur,ii`, `k_ur,jj = -k_ur,ii`), so
+/// the rotation costs seven diagonal and three two-entry congruences instead of 32 dense 3 x 3
+/// products. The numbers equal [`beam_matrices`]'s to rounding (bit for bit when the dense
+/// products sum in index order, which `tests/fe` checks to 1e-15).
+#[allow(clippy::too_many_arguments)]
+pub fn global_upper(
+    r: &Matrix3<f64>,
+    len: f64,
+    e: f64,
+    g: f64,
+    rho: f64,
+    s: &Section,
+    k_out: &mut [f64; UPPER12],
+    m_out: &mut [f64; UPPER12],
+) {
+    let l = len;
+    let (l2, l3) = (l * l, l * l * l);
+    // k, eq. (8) (the expressions of local_stiffness)
+    let ea = e * s.a / l;
+    let gj = g * s.j / l;
+    let (eiz, eiy) = (e * s.iz, e * s.iy);
+    let kuu = rdr(r, [ea, 12.0 * eiz / l3, 12.0 * eiy / l3]);
+    let kur = rsr(r, 6.0 * eiz / l2, -6.0 * eiy / l2);
+    let krr = rdr(r, [gj, 4.0 * eiy / l, 4.0 * eiz / l]);
+    let krr_ij = rdr(r, [-gj, 2.0 * eiy / l, 2.0 * eiz / l]);
+    let kru_ij = rsr(r, 6.0 * eiy / l2, -6.0 * eiz / l2);
+    // the upper blocks, row-major in a 12 x 12 array
+    let mut kb = [0.0; 144];
+    for (bi, bj, b) in [(0, 0, kuu), (0, 1, kur), (0, 2, -kuu), (0, 3, kur), (1, 1, krr), (1, 2, kru_ij)] {
+        put_block(&mut kb, bi, bj, &b);
+    }
+    for (bi, bj, b) in [(1, 3, krr_ij), (2, 2, kuu), (2, 3, -kur), (3, 3, krr)] {
+        put_block(&mut kb, bi, bj, &b);
+    }
+    // m, eq. (10) (the expressions of local_mass)
+    let c = rho * s.a * l / 420.0;
+    let ct = rho * s.ip * l;
+    let muu = rdr(r, [140.0 * c, 156.0 * c, 156.0 * c]);
+    let muu_ij = rdr(r, [70.0 * c, 54.0 * c, 54.0 * c]);
+    let mrr = rdr(r, [ct / 3.0, 4.0 * l2 * c, 4.0 * l2 * c]);
+    let mrr_ij = rdr(r, [ct / 6.0, -3.0 * l2 * c, -3.0 * l2 * c]);
+    let mur = rsr(r, 22.0 * l * c, -22.0 * l * c);
+    let mur_ij = rsr(r, -13.0 * l * c, 13.0 * l * c);
+    let mjj = rsr(r, -22.0 * l * c, 22.0 * l * c);
+    let mut mb = [0.0; 144];
+    for (bi, bj, b) in [(0, 0, muu), (0, 1, mur), (0, 2, muu_ij), (0, 3, mur_ij), (1, 1, mrr), (1, 2, mur_ij)] {
+        put_block(&mut mb, bi, bj, &b);
+    }
+    for (bi, bj, b) in [(1, 3, mrr_ij), (2, 2, muu), (2, 3, mjj), (3, 3, mrr)] {
+        put_block(&mut mb, bi, bj, &b);
+    }
+    for (q, &at) in UPPER12_AT.iter().enumerate() {
+        k_out[q] = kb[at];
+        m_out[q] = mb[at];
+    }
+}
+
+/// Block `(bi, bj)` of a row-major 12 x 12 array.
+fn put_block(a: &mut [f64; 144], bi: usize, bj: usize, b: &Matrix3<f64>) {
+    for i in 0..3 {
+        for j in 0..3 {
+            a[(3 * bi + i) * 12 + 3 * bj + j] = b[(i, j)];
+        }
+    }
+}
+
+/// Row-major index of each upper-triangle entry of a 12 x 12 array, row by row.
+const UPPER12_AT: [usize; UPPER12] = {
+    let mut at = [0; UPPER12];
+    let (mut q, mut r) = (0, 0);
+    while r < 12 {
+        let mut c = r;
+        while c < 12 {
+            at[q] = r * 12 + c;
+            q += 1;
+            c += 1;
+        }
+        r += 1;
+    }
+    at
+};
+
 /// Global consistent gravity load of one element: `F = T^T int N^T rho A (R g) dx` (the
 /// gravity term of `Q^e` in eq. (12), with the sign of a load: it points along g).
 /// `gravity` in m/s^2, global.

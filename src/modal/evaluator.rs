@@ -21,7 +21,7 @@ use faer::Mat;
 use super::lanczos::{eigen_pencil, Pencil, WarmStart};
 use super::ldl::{amd, gather_dot, LdlFactor, LdlSymbolic};
 use super::{Eigen, Method, ModalError, ModalOptions, ModalResult, AUTO_DENSE_MAX};
-use crate::fe::assemble::{assemble_blocks, topology_key, Target};
+use crate::fe::assemble::{assemble_upper, topology_key, upper_positions};
 use crate::fe::{DofMap, FeError, FrameModel, Reduction};
 
 /// The evaluation structure of one topology.
@@ -38,10 +38,85 @@ struct Plan {
     upper_end: Vec<usize>,
     /// Position of each column's diagonal entry (`usize::MAX` if structurally absent).
     diag: Vec<usize>,
-    /// Slot of every streamed contribution, in stream order.
-    slots_k: Vec<u32>,
-    slots_m: Vec<u32>,
+    /// `(lower, upper)`: each strictly lower position and its transposed one.
+    mirror: Vec<(u32, u32)>,
+    /// How the upper entries of the element blocks ([`assemble_upper`]) make `K_r`, `M_r`.
+    ops_k: Ops,
+    ops_m: Ops,
     sym: LdlSymbolic,
+}
+
+/// The sums `K_r = T^T K T` on the upper triangle of the plan's pattern, from the upper
+/// triangles of the element blocks (`e`, [`assemble_upper`]): by symmetry, an entry
+/// `(r, c)`, `r < c`, of a block gives `t_rp v t_cq` to both `(p, q)` and `(q, p)`, i.e. once
+/// to the upper one of them (twice when `p = q`), and a diagonal entry gives `t_rp v t_rq` to
+/// the upper `(p, q)` only. Entries whose two rows of T are free DoFs (`t = 1`, most of
+/// them) are added as they are (`direct`: element entry, position); the others carry their
+/// two coefficients of T (`general`: element entry, index of `t_rp` and of `t_cq` in
+/// [`crate::fe::constraints::TRows::entries`], position). Both lists are in stream order and
+/// branch-free to apply (a gather per position, with its varying count, was twice as slow).
+#[derive(Debug, Clone, Default)]
+struct Ops {
+    direct: Vec<(u32, u32)>,
+    general: Vec<[u32; 4]>,
+    /// Number of element entries.
+    n_entries: usize,
+}
+
+impl Ops {
+    /// The values on the plan's pattern (every position written).
+    fn apply(&self, mirror: &[(u32, u32)], e: &[f64], t: &[(usize, f64)], vals: &mut [f64]) {
+        vals.fill(0.0);
+        for &(k, pos) in &self.direct {
+            vals[pos as usize] += e[k as usize];
+        }
+        for &[k, ta, tb, pos] in &self.general {
+            vals[pos as usize] += (t[ta as usize].1 * e[k as usize]) * t[tb as usize].1;
+        }
+        for &(lo, hi) in mirror {
+            vals[lo as usize] = vals[hi as usize];
+        }
+    }
+
+    /// The ops of one matrix's element entries (`(row, col, diagonal)`, full DoFs); `pos(a,
+    /// b)` is the position of reduced `(a, b)` in the upper triangle (`pinv[a] <= pinv[b]`
+    /// ordered inside).
+    fn new(
+        entries: &[(usize, usize, bool)],
+        reduction: &Reduction,
+        pinv: &[usize],
+        pos: &impl Fn(usize, usize) -> usize,
+    ) -> Ops {
+        let (tp, te) = (reduction.rows.ptr(), reduction.rows.entries());
+        // a free DoF's row of T is `[(p, 1.0)]` whatever the values: the direct entries
+        let free_row = |i: usize| tp[i + 1] == tp[i] + 1 && reduction.free[te[tp[i]].0] == i;
+        let (mut direct, mut general) = (Vec::new(), Vec::new());
+        for (k, &(i, j, diag)) in entries.iter().enumerate() {
+            if free_row(i) && free_row(j) {
+                let (p, q) = (te[tp[i]].0, te[tp[j]].0);
+                let op = (k as u32, pos(p, q) as u32);
+                direct.push(op);
+                if p == q && !diag {
+                    direct.push(op);
+                }
+                continue;
+            }
+            for a in tp[i]..tp[i + 1] {
+                for b in tp[j]..tp[j + 1] {
+                    let (p, q) = (te[a].0, te[b].0);
+                    if diag && pinv[p] > pinv[q] {
+                        continue; // its transpose (b, a) is this position's
+                    }
+                    let op = [k as u32, a as u32, b as u32, pos(p, q) as u32];
+                    general.push(op);
+                    if p == q && !diag {
+                        general.push(op);
+                    }
+                }
+            }
+        }
+        Ops { direct, general, n_entries: entries.len() }
+    }
 }
 
 /// Per-thread state of the fast route: the plan of the last topology and reusable buffers.
@@ -52,8 +127,8 @@ pub struct Evaluator {
     kx: Vec<f64>,
     mx: Vec<f64>,
     f: Vec<f64>,
-    t_ptr: Vec<u32>,
-    t_coef: Vec<f64>,
+    ek: Vec<f64>,
+    em: Vec<f64>,
     m_nz: CompactM,
     main: LdlFactor,
     aux: LdlFactor,
@@ -86,70 +161,17 @@ impl Evaluator {
         }
         let plan = self.plan.as_ref().expect("just set");
         let nnz = plan.ri.len();
-        let (kx, mx) = (&mut self.kx, &mut self.mx);
-        kx.clear();
-        kx.resize(nnz, 0.0);
-        mx.clear();
-        mx.resize(nnz, 0.0);
+        self.kx.resize(nnz, 0.0);
+        self.mx.resize(nnz, 0.0);
         self.f.clear();
         self.f.resize(map.n_dofs(), 0.0);
-        // the rows of T flattened (pointers, coefficients)
-        let (tp, tc) = (&mut self.t_ptr, &mut self.t_coef);
-        tp.clear();
-        tc.clear();
-        tp.push(0u32);
-        for row in &reduction.rows {
-            tc.extend(row.iter().map(|e| e.1));
-            tp.push(tc.len() as u32);
-        }
-        let (tp, tc) = (&tp[..], &tc[..]);
-        let (mut ck, mut cm) = (0usize, 0usize);
-        // the entries of each block in stream order (row by row), each through the rows of T:
-        // `val[slot] += (t_p v) t_q`, as `reduce::reduce` does entry by entry
-        assemble_blocks(model, map, &mut self.f, &mut |t, nodes, a| {
-            let (slots, vals, c) = match t {
-                Target::K => (&plan.slots_k[..], &mut kx[..], &mut ck),
-                Target::M => (&plan.slots_m[..], &mut mx[..], &mut cm),
-            };
-            let nn = 6 * nodes.len();
-            // the rows of T of the block's DoFs; a row `[(p, 1.0)]` (a free DoF) passes
-            // `(1 v) 1 = v` exactly, so a block of such rows only adds its entries
-            let mut range = [(0usize, 0usize); 12];
-            let mut unit = true;
-            for (r, rg) in range.iter_mut().enumerate().take(nn) {
-                let i = 6 * nodes[r / 6] + r % 6;
-                *rg = (tp[i] as usize, tp[i + 1] as usize);
-                unit &= rg.1 == rg.0 + 1 && tc[rg.0] == 1.0;
-            }
-            if unit {
-                let s = &slots[*c..*c + nn * nn];
-                for r in 0..nn {
-                    for cc in 0..nn {
-                        vals[s[r * nn + cc] as usize] += a[cc * nn + r];
-                    }
-                }
-                *c += nn * nn;
-                return;
-            }
-            for r in 0..nn {
-                let (a0, a1) = range[r];
-                if a0 == a1 {
-                    continue; // a fixed DoF: no contribution
-                }
-                for cc in 0..nn {
-                    let (b0, b1) = range[cc];
-                    let v = a[cc * nn + r];
-                    for &ta in &tc[a0..a1] {
-                        let tav = ta * v;
-                        for &tb in &tc[b0..b1] {
-                            vals[slots[*c] as usize] += tav * tb;
-                            *c += 1;
-                        }
-                    }
-                }
-            }
-        })?;
-        debug_assert!(ck == plan.slots_k.len() && cm == plan.slots_m.len());
+        self.ek.clear();
+        self.em.clear();
+        assemble_upper(model, map, &mut self.f, &mut self.ek, &mut self.em)?;
+        debug_assert!(self.ek.len() == plan.ops_k.n_entries && self.em.len() == plan.ops_m.n_entries);
+        let t = reduction.rows.entries();
+        plan.ops_k.apply(&plan.mirror, &self.ek, t, &mut self.kx);
+        plan.ops_m.apply(&plan.mirror, &self.em, t, &mut self.mx);
         self.m_nz.set(&plan.cp, &plan.ri, &self.mx);
         Ok(())
     }
@@ -286,7 +308,10 @@ impl Evaluator {
     /// Sizes of the cached structure: nonzeros of `K_r` (both triangles), of `L`, and the
     /// number of contributions `t_p v t_q` an evaluation adds up.
     pub fn nnz(&self) -> (usize, usize, usize) {
-        self.plan.as_ref().map_or((0, 0, 0), |p| (p.ri.len(), p.sym.nnz_l(), p.slots_k.len() + p.slots_m.len()))
+        self.plan.as_ref().map_or((0, 0, 0), |p| {
+            let ops = |o: &Ops| o.direct.len() + o.general.len();
+            (p.ri.len(), p.sym.nnz_l(), ops(&p.ops_k) + ops(&p.ops_m))
+        })
     }
 }
 
@@ -354,7 +379,7 @@ fn result(eig: Eigen, reduction: &Reduction) -> ModalResult {
 /// ordering, the permuted pattern, the slot of each contribution and the structure of L.
 fn plan(model: &FrameModel, map: &DofMap, reduction: &Reduction, key: Vec<usize>) -> Result<Plan, FeError> {
     let n = reduction.n_reduced;
-    let (pk, pm, all) = super::reduce::streamed_positions(model, map, reduction)?;
+    let (_, _, all) = super::reduce::streamed_positions(model, map, reduction)?;
     // AMD of the union pattern (unpermuted), then the pattern in the new order
     let csc = |entries: &[(usize, usize)]| {
         let mut cp = vec![0usize; n + 1];
@@ -385,14 +410,24 @@ fn plan(model: &FrameModel, map: &DofMap, reduction: &Reduction, key: Vec<usize>
             diag[c] = cp[c] + p;
         }
     }
-    let slot = |&(c, r): &(usize, usize)| {
-        let (c, r) = (pinv[c], pinv[r] as u32);
-        (cp[c] + ri[cp[c]..cp[c + 1]].binary_search(&r).expect("in the union")) as u32
+    // the position of permuted (row r, column c)
+    let at = |r: usize, c: usize| cp[c] + ri[cp[c]..cp[c + 1]].binary_search(&(r as u32)).expect("in the union");
+    let mut mirror = Vec::new();
+    for c in 0..n {
+        for p in upper_end[c]..cp[c + 1] {
+            mirror.push((p as u32, at(c, ri[p] as usize) as u32));
+        }
+    }
+    // reduced (a, b) -> its upper position (the pattern is symmetric: every block is square)
+    let pos = |a: usize, b: usize| {
+        let (x, y) = (pinv[a], pinv[b]);
+        at(x.min(y), x.max(y))
     };
-    let slots_k = pk.iter().map(slot).collect();
-    let slots_m = pm.iter().map(slot).collect();
+    let (ek, em) = upper_positions(model, map)?;
+    let ops_k = Ops::new(&ek, reduction, &pinv, &pos);
+    let ops_m = Ops::new(&em, reduction, &pinv, &pos);
     let sym = LdlSymbolic::new(n, &cp, &ri);
-    Ok(Plan { key, n, perm, cp, ri, upper_end, diag, slots_k, slots_m, sym })
+    Ok(Plan { key, n, perm, cp, ri, upper_end, diag, mirror, ops_k, ops_m, sym })
 }
 
 /// [`Pencil`] on the value arrays of a [`Plan`] (the factor's ordering).
@@ -422,17 +457,19 @@ impl CompactM {
         self.cp.resize(n + 1, 0);
         self.ri.resize(ri.len(), 0);
         self.v.resize(v.len(), 0.0);
-        // branch-free: every entry is written, the count advances past the nonzero ones
+        // branch-free: every entry is written, the count advances past the nonzero ones (on
+        // local slices: through the fields, every store reloaded the vectors' pointers)
+        let (cpo, rio, vo) = (&mut self.cp[..], &mut self.ri[..], &mut self.v[..]);
         let mut q = 0;
         for j in 0..n {
-            self.cp[j] = q;
-            for p in cp[j]..cp[j + 1] {
-                self.ri[q] = ri[p];
-                self.v[q] = v[p];
-                q += (v[p] != 0.0) as usize;
+            cpo[j] = q;
+            for (&r, &x) in ri[cp[j]..cp[j + 1]].iter().zip(&v[cp[j]..cp[j + 1]]) {
+                rio[q] = r;
+                vo[q] = x;
+                q += (x != 0.0) as usize;
             }
         }
-        self.cp[n] = q;
+        cpo[n] = q;
     }
 }
 
