@@ -149,7 +149,10 @@ impl Evaluator {
     fn reduce(&mut self, model: &FrameModel, map: &DofMap, reduction: &Reduction) -> Result<(), FeError> {
         self.key.clear();
         topology_key(model, map, &mut self.key)?;
+        // the free DoFs too: which rows of T are unit rows decides the plan's direct adds (two
+        // models can share T's pattern with another DoF free, `tests/fe/joints.rs`)
         self.key.push(reduction.n_reduced);
+        self.key.extend_from_slice(&reduction.free);
         for row in &reduction.rows {
             self.key.push(row.len());
             self.key.extend(row.iter().map(|e| e.0));
@@ -272,6 +275,22 @@ impl Evaluator {
         let (map, reduction) = prepare(model)?;
         self.reduce(model, &map, &reduction)?;
         Ok(reduction.n_reduced)
+    }
+
+    /// `K_r` and `M_r` of the last [`Evaluator::reduce_stage`] as dense matrices in the order
+    /// of [`Reduction::free`] (the plan's permutation undone), to test the fast reduce against
+    /// [`super::ReducedSystem::new`].
+    pub fn reduced_dense(&self) -> (Mat<f64>, Mat<f64>) {
+        let p = self.plan.as_ref().expect("reduce_stage first");
+        let (mut k, mut m) = (Mat::<f64>::zeros(p.n, p.n), Mat::<f64>::zeros(p.n, p.n));
+        for c in 0..p.n {
+            for q in p.cp[c]..p.cp[c + 1] {
+                let (i, j) = (p.perm[p.ri[q] as usize], p.perm[c]);
+                k[(i, j)] = self.kx[q];
+                m[(i, j)] = self.mx[q];
+            }
+        }
+        (k, m)
     }
 
     /// One factorization of `K + tau M` on the cached structure (after

@@ -6,6 +6,7 @@
 mod common;
 
 mod analytic;
+mod blocks;
 mod cli;
 mod joints;
 mod mac;

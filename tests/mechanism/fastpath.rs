@@ -171,3 +171,119 @@ fn tracking_samples_take_the_fast_route_in_the_reference_coordinates() {
     }
     assert!(checked >= 40, "only {checked} isolated modes compared");
 }
+
+/// Max |a - b| over the entries and the largest |b|.
+fn max_diff(a: &faer::Mat<f64>, b: &faer::Mat<f64>) -> (f64, f64) {
+    let (mut d, mut s) = (0.0f64, 0.0f64);
+    for j in 0..b.ncols() {
+        for i in 0..b.nrows() {
+            d = d.max((a[(i, j)] - b[(i, j)]).abs());
+            s = s.max(b[(i, j)].abs());
+        }
+    }
+    (d, s)
+}
+
+#[test]
+fn fast_reduce_equals_the_general_reduction_entry_by_entry() {
+    // K_r, M_r of the fast route (upper triangles of the element blocks, mirrored) against
+    // ReducedSystem::new (every entry of every block through T), random designs and poses
+    let mut ev = Evaluator::new();
+    let mut worst = 0.0f64;
+    for (pose, model) in models(18, 77) {
+        ev.reduce_stage(&model).unwrap();
+        let (k, m) = ev.reduced_dense();
+        let sys = ReducedSystem::new(&model).unwrap();
+        for (fast, general) in [(&k, dense::to_dense(&sys.k)), (&m, dense::to_dense(&sys.m))] {
+            let (d, scale) = max_diff(fast, &general);
+            worst = worst.max(d / scale);
+            // only the summation order and the block rotation's rounding differ
+            assert!(d <= 1e-15 * scale, "{pose:?}: {d:e} of {scale:e}");
+            // exactly symmetric (the lower triangle is the upper one)
+            assert_eq!(max_diff(fast, &fast.transpose().to_owned()).0, 0.0);
+        }
+    }
+    eprintln!("fast reduce vs ReducedSystem::new: worst {worst:.1e} of the largest entry");
+}
+
+#[test]
+fn a_changed_topology_never_reuses_a_stale_plan() {
+    let base = build(&Mechanism::default(), poses()[1]).unwrap().model;
+    // variants with the same numbers of nodes, elements, fixed DoFs and constraints but
+    // another pattern of K_r, M_r or T
+    let mut variants = Vec::new();
+    let mut v = base.clone();
+    let free_node = (0..v.nodes.len()).find(|&n| !v.fixed.iter().any(|f| f.0 == n)).unwrap();
+    let f0 = v.fixed[0];
+    v.fixed[0] = (free_node, (f0.1 + 1) % 6);
+    variants.push(("a fixed DoF moved", v));
+    // a constraint term's coefficient exactly zero: the entry drops out of T's row
+    let c = base.constraints.iter().position(|c| c.terms.len() >= 2).expect("a two-term constraint");
+    let mut v = base.clone();
+    v.constraints[c].terms[1].coef = 0.0;
+    variants.push(("a constraint coefficient zero", v));
+    // a spring between other nodes
+    let mut v = base.clone();
+    let s = v.springs[0].nodes;
+    v.springs[0].nodes = [s[0], v.springs[1].nodes[1]];
+    variants.push(("a spring reconnected", v));
+    // a lumped mass on another node
+    let mut v = base.clone();
+    v.masses[0].node = free_node;
+    variants.push(("a mass moved", v));
+    // the same pattern of T with another DoF free: a slave of node 1 and node 2's first
+    // rotation, or the reverse (T's rows `[(0, t)]` either way)
+    let pair = |slave: usize| {
+        let mut m = paquad::fe::FrameModel {
+            nodes: (0..3).map(|i| paquad::fe::Node { id: i, xyz: [0.3 * i as f64, 0.0, 0.0], frame: None }).collect(),
+            materials: base.materials.clone(),
+            sections: base.sections.clone(),
+            beams: (0..2)
+                .map(|i| paquad::fe::Beam { id: i, nodes: [i, i + 1], section: 0, material: 0, vecxz: [0.0, 0.0, 1.0] })
+                .collect(),
+            ..Default::default()
+        };
+        m.fixed = (0..18).filter(|&d| d != 9 && d != 15).map(|d| (d / 6, d % 6)).collect();
+        let (s, f) = if slave == 0 { (9, 15) } else { (15, 9) };
+        m.fixed.retain(|&(n, d)| 6 * n + d != s && 6 * n + d != f);
+        m.constraints.push(paquad::fe::Constraint {
+            slave_node: s / 6,
+            slave_dof: s % 6,
+            terms: vec![paquad::fe::Term { node: f / 6, dof: f % 6, coef: 0.5 }],
+        });
+        m
+    };
+    let mut ev = Evaluator::new();
+    ev.reduce_stage(&pair(0)).unwrap();
+    let hits = ev.hits;
+    ev.reduce_stage(&pair(1)).unwrap();
+    assert_eq!(ev.hits, hits, "another free DoF: the cached plan was reused");
+    let mut fresh = Evaluator::new();
+    fresh.reduce_stage(&pair(1)).unwrap();
+    assert!(ev.reduced_dense() == fresh.reduced_dense());
+    ev.reduce_stage(&base).unwrap();
+    let (kb, mb) = ev.reduced_dense();
+    for (what, model) in &variants {
+        let hits = ev.hits;
+        ev.reduce_stage(model).unwrap();
+        assert_eq!(ev.hits, hits, "{what}: the cached plan was reused");
+        let (k, m) = ev.reduced_dense();
+        let mut fresh = Evaluator::new();
+        fresh.reduce_stage(model).unwrap();
+        let (kf, mf) = fresh.reduced_dense();
+        assert!(k == kf && m == mf, "{what}: not what a new evaluator gives");
+        let sys = ReducedSystem::new(model).unwrap();
+        for (fast, general) in [(&k, dense::to_dense(&sys.k)), (&m, dense::to_dense(&sys.m))] {
+            let (d, scale) = max_diff(fast, &general);
+            assert!(d <= 1e-15 * scale, "{what}: {d:e} of {scale:e}");
+        }
+        // and back: the base model's plan again, the same matrices bit for bit
+        ev.reduce_stage(&base).unwrap();
+        let (k, m) = ev.reduced_dense();
+        assert!(k == kb && m == mb, "{what}: the base model changed after it");
+    }
+    // the same model again: a hit
+    let hits = ev.hits;
+    ev.reduce_stage(&base).unwrap();
+    assert_eq!(ev.hits, hits + 1);
+}
