@@ -48,6 +48,8 @@ impl Builder {
             sections: Vec::with_capacity(24),
             constraints: Vec::with_capacity(128),
             springs: Vec::with_capacity(20),
+            masses: Vec::with_capacity(4),
+            fixed: Vec::with_capacity(128),
             ..Default::default()
         };
         Builder { model, mesh: mesh.max(1) }
@@ -73,11 +75,12 @@ impl Builder {
     }
 
     /// A part beam from node `a` to node `b`, split into `self.mesh` elements (new interior
-    /// nodes on the straight line). Returns the element ids.
-    pub fn beam(&mut self, a: usize, b: usize, section: usize, vecxz: Vector3<f64>) -> Vec<usize> {
+    /// nodes on the straight line). Returns the element ids (consecutive; a range, not a
+    /// vector: no allocation per part beam).
+    pub fn beam(&mut self, a: usize, b: usize, section: usize, vecxz: Vector3<f64>) -> std::ops::Range<usize> {
         let (pa, pb) = (self.pos(a), self.pos(b));
         let mut prev = a;
-        let mut ids = Vec::new();
+        let first = self.model.beams.len();
         for s in 1..=self.mesh {
             let next = if s == self.mesh {
                 b
@@ -93,10 +96,9 @@ impl Builder {
                 material: 0,
                 vecxz: [vecxz.x, vecxz.y, vecxz.z],
             });
-            ids.push(id);
             prev = next;
         }
-        ids
+        first..self.model.beams.len()
     }
 
     /// A rigid-body lumped mass at a node, principal inertias `inertia` about the axes `axes`
@@ -163,10 +165,13 @@ impl Builder {
             if free.contains(&s) {
                 continue;
             }
-            let terms = (0..6)
-                .filter(|&m| c[s][m].abs() > 1e-15)
-                .map(|m| Term { node: master, dof: m, coef: c[s][m] })
-                .collect();
+            // room for the helical lead terms (H joint): the vector is not grown afterwards
+            let mut terms = Vec::with_capacity(8);
+            terms.extend((0..6).filter(|&m| c[s][m].abs() > 1e-15).map(|m| Term {
+                node: master,
+                dof: m,
+                coef: c[s][m],
+            }));
             self.model.constraints.push(Constraint { slave_node: slave, slave_dof: s, terms });
         }
     }
