@@ -434,8 +434,16 @@ pub fn assemble_upper(
         push_upper(mm.as_slice(), 6, m);
     }
     for s in &model.springs {
-        let (_, kk) = spring_block(model, map, s)?;
-        push_upper(kk.as_slice(), 12, k);
+        let (pa, pb) = (map.node_or(s.nodes[0], "spring")?, map.node_or(s.nodes[1], "spring")?);
+        if model.nodes[pa].frame.is_none() && model.nodes[pb].frame.is_none() {
+            // `[[k, -k], [-k, k]]` read off k (the numbers of spring_block, which only copies
+            // and negates without frames)
+            for r in 0..12 {
+                k.extend((r..12).map(|c| if (r < 6) == (c < 6) { s.k[r % 6][c % 6] } else { -s.k[r % 6][c % 6] }));
+            }
+        } else {
+            push_upper(spring_block(model, map, s)?.1.as_slice(), 12, k);
+        }
     }
     nodal_loads(model, map, f)
 }

@@ -272,14 +272,17 @@ pub fn global_upper(
     let krr = rdr(r, [gj, 4.0 * eiy / l, 4.0 * eiz / l]);
     let krr_ij = rdr(r, [-gj, 2.0 * eiy / l, 2.0 * eiz / l]);
     let kru_ij = rsr(r, 6.0 * eiy / l2, -6.0 * eiz / l2);
-    // the upper blocks, row-major in a 12 x 12 array
-    let mut kb = [0.0; 144];
-    for (bi, bj, b) in [(0, 0, kuu), (0, 1, kur), (0, 2, -kuu), (0, 3, kur), (1, 1, krr), (1, 2, kru_ij)] {
-        put_block(&mut kb, bi, bj, &b);
-    }
-    for (bi, bj, b) in [(1, 3, krr_ij), (2, 2, kuu), (2, 3, -kur), (3, 3, krr)] {
-        put_block(&mut kb, bi, bj, &b);
-    }
+    // the upper blocks straight into the upper triangle
+    put::<0, 0>(k_out, &kuu);
+    put::<0, 1>(k_out, &kur);
+    put::<0, 2>(k_out, &-kuu);
+    put::<0, 3>(k_out, &kur);
+    put::<1, 1>(k_out, &krr);
+    put::<1, 2>(k_out, &kru_ij);
+    put::<1, 3>(k_out, &krr_ij);
+    put::<2, 2>(k_out, &kuu);
+    put::<2, 3>(k_out, &-kur);
+    put::<3, 3>(k_out, &krr);
     // m, eq. (10) (the expressions of local_mass)
     let c = rho * s.a * l / 420.0;
     let ct = rho * s.ip * l;
@@ -290,43 +293,32 @@ pub fn global_upper(
     let mur = rsr(r, 22.0 * l * c, -22.0 * l * c);
     let mur_ij = rsr(r, -13.0 * l * c, 13.0 * l * c);
     let mjj = rsr(r, -22.0 * l * c, 22.0 * l * c);
-    let mut mb = [0.0; 144];
-    for (bi, bj, b) in [(0, 0, muu), (0, 1, mur), (0, 2, muu_ij), (0, 3, mur_ij), (1, 1, mrr), (1, 2, mur_ij)] {
-        put_block(&mut mb, bi, bj, &b);
-    }
-    for (bi, bj, b) in [(1, 3, mrr_ij), (2, 2, muu), (2, 3, mjj), (3, 3, mrr)] {
-        put_block(&mut mb, bi, bj, &b);
-    }
-    for (q, &at) in UPPER12_AT.iter().enumerate() {
-        k_out[q] = kb[at];
-        m_out[q] = mb[at];
-    }
+    put::<0, 0>(m_out, &muu);
+    put::<0, 1>(m_out, &mur);
+    put::<0, 2>(m_out, &muu_ij);
+    put::<0, 3>(m_out, &mur_ij);
+    put::<1, 1>(m_out, &mrr);
+    put::<1, 2>(m_out, &mur_ij);
+    put::<1, 3>(m_out, &mrr_ij);
+    put::<2, 2>(m_out, &muu);
+    put::<2, 3>(m_out, &mjj);
+    put::<3, 3>(m_out, &mrr);
 }
 
-/// Block `(bi, bj)` of a row-major 12 x 12 array.
-fn put_block(a: &mut [f64; 144], bi: usize, bj: usize, b: &Matrix3<f64>) {
+/// Block `(BI, BJ)`, `BI <= BJ`, of a 12 x 12 matrix into its upper triangle stored row by
+/// row (entries below the diagonal of a diagonal block left out).
+#[inline(always)]
+fn put<const BI: usize, const BJ: usize>(out: &mut [f64; UPPER12], b: &Matrix3<f64>) {
     for i in 0..3 {
         for j in 0..3 {
-            a[(3 * bi + i) * 12 + 3 * bj + j] = b[(i, j)];
+            let (row, col) = (3 * BI + i, 3 * BJ + j);
+            if row <= col {
+                // row `row` starts after 12 + 11 + ... + (13 - row) entries
+                out[row * 12 - row * (row.max(1) - 1) / 2 + col - row] = b[(i, j)];
+            }
         }
     }
 }
-
-/// Row-major index of each upper-triangle entry of a 12 x 12 array, row by row.
-const UPPER12_AT: [usize; UPPER12] = {
-    let mut at = [0; UPPER12];
-    let (mut q, mut r) = (0, 0);
-    while r < 12 {
-        let mut c = r;
-        while c < 12 {
-            at[q] = r * 12 + c;
-            q += 1;
-            c += 1;
-        }
-        r += 1;
-    }
-    at
-};
 
 /// Global consistent gravity load of one element: `F = T^T int N^T rho A (R g) dx` (the
 /// gravity term of `Q^e` in eq. (12), with the sign of a load: it points along g).
