@@ -98,12 +98,26 @@ fn fast_route(c: &mut Criterion, mech: &Mechanism, pose: Pose, model: &paquad::f
     c.bench_function("fast: reduce stage (T, plan cached, K_r and M_r)", |b| {
         b.iter(|| ev.reduce_stage(black_box(model)).unwrap())
     });
+    // the reduce stage's parts: validation, T, the element blocks' upper triangles
+    let map = paquad::fe::DofMap::new(model).unwrap();
+    c.bench_function("fast: reduce sub-stage: validate", |b| b.iter(|| black_box(model).validate().unwrap()));
+    c.bench_function("fast: reduce sub-stage: T (Reduction::new)", |b| {
+        b.iter(|| paquad::fe::Reduction::new(black_box(model), &map).unwrap())
+    });
+    let (mut f, mut ek, mut em) = (vec![0.0; map.n_dofs()], Vec::new(), Vec::new());
+    c.bench_function("fast: reduce sub-stage: element blocks (assemble_upper)", |b| {
+        b.iter(|| {
+            ek.clear();
+            em.clear();
+            paquad::fe::assemble::assemble_upper(black_box(model), &map, &mut f, &mut ek, &mut em).unwrap();
+        })
+    });
     c.bench_function("fast: reduce stage, plan built (new evaluator)", |b| {
         b.iter(|| Evaluator::new().reduce_stage(black_box(model)).unwrap())
     });
     let n = ev.reduce_stage(model).unwrap();
     let (nnz_a, nnz_l, pushes) = ev.nnz();
-    eprintln!("fast route: {pushes} contributions t_p v t_q per evaluation");
+    eprintln!("fast route: {pushes} additions into K_r, M_r per evaluation");
     c.bench_function(&format!("fast: one LDL^T factorization (n {n}, nnz(A) {nnz_a}, nnz(L) {nnz_l})"), |b| {
         b.iter(|| assert!(ev.factor_stage(black_box(1e-3))))
     });

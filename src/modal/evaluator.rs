@@ -1,13 +1,15 @@
 //! The fast route of [`super::solve_from`] for the shift-invert solver: one structure per model
 //! topology, cached per thread, holding everything about an evaluation that does not depend on
 //! the numbers (the union pattern of `K_r` and `M_r` already in the AMD order of the factor,
-//! the slot of every streamed element entry in it, and the structure of `L`), so that an
-//! evaluation only streams its element entries into two value arrays ([`super::reduce`]'s plan,
-//! eqs. (13)-(14), (17), (30), (34)), factors on the cached structure ([`LdlSymbolic`]) and runs
-//! the shift-invert Lanczos of [`super::lanczos`] (eq. (35)) in the factor's ordering.
+//! where each upper-triangle element entry adds into it, and the structure of `L`), so that an
+//! evaluation only adds the upper triangles of its element blocks ([`assemble_upper`]) into two
+//! value arrays (eqs. (13)-(14), (17), (30), (34); the lower triangle is the mirror), factors on
+//! the cached structure ([`LdlSymbolic`]) and runs the shift-invert Lanczos of
+//! [`super::lanczos`] (eq. (35)) in the factor's ordering.
 //!
 //! The arithmetic is the one of [`super::ReducedSystem::new`] followed by
-//! [`super::lanczos::ShiftInvert::eigen_from`]: the same sums (contributions added in stream
+//! [`super::lanczos::ShiftInvert::eigen_from`] to rounding: the same contributions `t_p v t_q`
+//! (those of the upper triangles, each standing for its transpose too, summed in another
 //! order), the same up-looking factorization, the same Lanczos, Sturm check and deflation
 //! ([`super::lanczos::eigen_pencil`]). What differs is the order of the unknowns (the Lanczos
 //! vectors are permuted) and that exact zeros are carried through the factorization, so the
@@ -395,7 +397,7 @@ fn result(eig: Eigen, reduction: &Reduction) -> ModalResult {
 }
 
 /// Build the plan of a topology: the streamed `(p, q)` positions, their union pattern, its AMD
-/// ordering, the permuted pattern, the slot of each contribution and the structure of L.
+/// ordering, the permuted pattern, the additions of the element entries ([`Ops`]) and the structure of L.
 fn plan(model: &FrameModel, map: &DofMap, reduction: &Reduction, key: Vec<usize>) -> Result<Plan, FeError> {
     let n = reduction.n_reduced;
     let (_, _, all) = super::reduce::streamed_positions(model, map, reduction)?;
