@@ -36,4 +36,4 @@ pub use sampling::{sample, stream_seed, Criterion, Design, Sampler, SamplerKind}
 pub use scaled::{scaled_sensitivities, Scaled, ScaledSensitivities};
 pub use sobol::{sobol_indices, SobolIndices};
 pub use space::{DesignSpace, Distribution, Parameter};
-pub use surrogate::{fit, PolynomialBasis, ResponseSurface};
+pub use surrogate::{fit, fit_responses, PolynomialBasis, ResponseSurface, SliceRows, TrainingRows};

@@ -5,6 +5,7 @@
 mod common;
 
 mod metrics;
+mod multi_fit;
 mod reliability;
 mod sampling;
 mod scaled;
