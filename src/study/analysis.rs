@@ -10,7 +10,8 @@ use crate::doe::{
     InputMoments, MomentMethod, MonteCarlo, OrderSelection, PolynomialBasis, RankedVariable, Reliability,
     ResponseSurface, Selection, SelectionRule, Thresholds,
 };
-use crate::doe::{sobol_indices, SobolIndices};
+use crate::doe::{fit_responses, sobol_indices, SobolIndices, TrainingRows};
+use rayon::prelude::*;
 
 use super::config::{MomentsSource, StudyConfig};
 use super::design::StudyDesign;
@@ -254,6 +255,125 @@ fn summary(method: &str, r: &Reliability) -> ReliabilitySummary {
     ReliabilitySummary { method: method.into(), mu_g: r.mu_g, sigma_g: r.sigma_g, beta: r.beta, rp: r.rp }
 }
 
+/// The fits of one order, per response: its summary, its surface (None when skipped) and the
+/// validation (actual, predicted) pairs.
+struct OrderFits {
+    fits: Vec<(FitSummary, Option<ResponseSurface>, Vec<(f64, f64)>)>,
+}
+
+/// The training rows of one order: the ok points of its training set, coded, with every response.
+struct StudyRows<'a> {
+    index: Vec<usize>,
+    coded: &'a [Option<Vec<f64>>],
+    records: &'a [Record],
+    responses: usize,
+}
+
+impl TrainingRows for StudyRows<'_> {
+    fn len(&self) -> usize {
+        self.index.len()
+    }
+    fn responses(&self) -> usize {
+        self.responses
+    }
+    fn row(&self, i: usize, x: &mut [f64], y: &mut [f64]) {
+        let k = self.index[i];
+        x.copy_from_slice(self.coded[k].as_deref().expect("an ok point"));
+        y.copy_from_slice(&self.records[k].y);
+    }
+}
+
+/// Fits every response on the training set of `order` (one QR, [`crate::doe::fit_responses`])
+/// and predicts its validation set (each point's basis evaluated once for all responses, in
+/// parallel; the same sums as [`ResponseSurface::predict`]).
+fn fit_order(
+    cfg: &StudyConfig,
+    design: &StudyDesign,
+    records: &[Record],
+    coded: &[Option<Vec<f64>>],
+    order: u8,
+) -> Result<OrderFits, String> {
+    let dim = design.space.dim();
+    let (train, val) = match (design.set(&format!("train_{order}")), design.set(&format!("val_{order}"))) {
+        (Some(t), Some(v)) => (t, v),
+        _ => return Err(format!("order {order} has no design sets in this results directory")),
+    };
+    let ok = |set: &super::design::DesignSet| {
+        (set.first_index..set.first_index + set.spec.size).filter(|i| coded[*i].is_some()).collect::<Vec<usize>>()
+    };
+    let rows = StudyRows { index: ok(train), coded, records, responses: cfg.responses.len() };
+    let val_index = ok(val);
+    let n_terms = PolynomialBasis::n_terms_for(order, dim);
+    let basis = PolynomialBasis::new(order, dim).map_err(|e| e.to_string())?;
+    let m = cfg.responses.len();
+    let results = if rows.index.is_empty() {
+        (0..m).map(|_| Err(crate::doe::DoeError::TooFewPoints { points: 0, terms: n_terms })).collect()
+    } else {
+        fit_responses(&basis, &rows)
+    };
+    // Validation predictions: row v, response j.
+    let predicted: Vec<Vec<Option<f64>>> = val_index
+        .par_iter()
+        .with_min_len(256)
+        .map(|&i| {
+            let mut phi = vec![0.0; basis.n_terms()];
+            basis.eval(coded[i].as_deref().expect("an ok point"), &mut phi);
+            results
+                .iter()
+                .map(|r| r.as_ref().ok().map(|s| phi.iter().zip(&s.coefficients).map(|(a, b)| a * b).sum()))
+                .collect()
+        })
+        .collect();
+    let mut fits = Vec::with_capacity(m);
+    for (ri, (response, res)) in cfg.responses.iter().zip(results).enumerate() {
+        let mut f = FitSummary {
+            response: response.clone(),
+            order,
+            n_terms,
+            n_train: rows.index.len(),
+            n_validation: val_index.len(),
+            failed_train: train.spec.size - rows.index.len(),
+            failed_validation: val.spec.size - val_index.len(),
+            accuracy: None,
+            condition_number: None,
+            press: None,
+            q2: None,
+            train_rmse: None,
+            selected: false,
+            skipped: None,
+        };
+        match res {
+            Ok(s) => {
+                let pairs: Vec<(f64, f64)> = val_index
+                    .iter()
+                    .zip(&predicted)
+                    .map(|(&i, p)| (records[i].y[ri], p[ri].expect("fitted")))
+                    .collect();
+                if !pairs.is_empty() {
+                    let (a, b): (Vec<f64>, Vec<f64>) = pairs.iter().copied().unzip();
+                    f.accuracy = Some(accuracy(&a, &b));
+                }
+                f.condition_number = Some(s.condition_number);
+                f.press = Some(s.press);
+                f.q2 = Some(s.q2);
+                f.train_rmse = Some(s.train_rmse);
+                fits.push((f, Some(s), pairs));
+            }
+            Err(e) => {
+                let msg = format!(
+                    "order {order} skipped for {response}: {e} ({} of {} training points usable, {} failed)",
+                    rows.index.len(),
+                    train.spec.size,
+                    train.spec.size - rows.index.len()
+                );
+                f.skipped = Some(msg);
+                fits.push((f, None, Vec::new()));
+            }
+        }
+    }
+    Ok(OrderFits { fits })
+}
+
 /// Run the analysis. `records[i]` is the record of design point `i`.
 pub fn analyze(
     cfg: &StudyConfig,
@@ -262,7 +382,6 @@ pub fn analyze(
 ) -> Result<(Analysis, AnalysisDetail), String> {
     let t0 = std::time::Instant::now();
     let space = &design.space;
-    let dim = space.dim();
     let mut fits = Vec::new();
     let mut surfaces = Vec::new();
     let mut validation = Vec::new();
@@ -270,75 +389,26 @@ pub fn analyze(
     let mut selected = Vec::new();
     // Coded points of every ok sample, computed once.
     let coded: Vec<Option<Vec<f64>>> = records
-        .iter()
+        .par_iter()
         .map(|r| if r.status == Status::Ok { design.point(r.index).map(|(_, x)| space.code(x)) } else { None })
         .collect();
+    // One streamed QR per order (all responses at once), the orders in parallel.
+    let per_order: Vec<OrderFits> = cfg
+        .surrogate
+        .orders
+        .par_iter()
+        .map(|&order| fit_order(cfg, design, records, &coded, order))
+        .collect::<Result<_, _>>()?;
     for (ri, response) in cfg.responses.iter().enumerate() {
         let first_fit = fits.len();
-        for &order in &cfg.surrogate.orders {
-            let (train, val) = match (design.set(&format!("train_{order}")), design.set(&format!("val_{order}"))) {
-                (Some(t), Some(v)) => (t, v),
-                _ => return Err(format!("order {order} has no design sets in this results directory")),
-            };
-            let pick = |set: &super::design::DesignSet| {
-                let mut xs = Vec::new();
-                let mut ys = Vec::new();
-                for i in set.first_index..set.first_index + set.spec.size {
-                    if let Some(c) = &coded[i] {
-                        xs.push(c.clone());
-                        ys.push(records[i].y[ri]);
-                    }
-                }
-                (xs, ys)
-            };
-            let (xt, yt) = pick(train);
-            let (xv, yv) = pick(val);
-            let n_terms = PolynomialBasis::n_terms_for(order, dim);
-            let mut f = FitSummary {
-                response: response.clone(),
-                order,
-                n_terms,
-                n_train: xt.len(),
-                n_validation: xv.len(),
-                failed_train: train.spec.size - xt.len(),
-                failed_validation: val.spec.size - xv.len(),
-                accuracy: None,
-                condition_number: None,
-                press: None,
-                q2: None,
-                train_rmse: None,
-                selected: false,
-                skipped: None,
-            };
-            let basis = PolynomialBasis::new(order, dim).map_err(|e| e.to_string())?;
-            match crate::doe::fit(basis, &xt, &yt) {
-                Ok(s) => {
-                    let pairs: Vec<(f64, f64)> = xv.iter().zip(&yv).map(|(x, &y)| (y, s.predict(x))).collect();
-                    if !pairs.is_empty() {
-                        let (a, b): (Vec<f64>, Vec<f64>) = pairs.iter().copied().unzip();
-                        f.accuracy = Some(accuracy(&a, &b));
-                    }
-                    f.condition_number = Some(s.condition_number);
-                    f.press = Some(s.press);
-                    f.q2 = Some(s.q2);
-                    f.train_rmse = Some(s.train_rmse);
-                    surfaces.push(Some(s));
-                    validation.push(pairs);
-                }
-                Err(e) => {
-                    let msg = format!(
-                        "order {order} skipped for {response}: {e} ({} of {} training points usable, {} failed)",
-                        xt.len(),
-                        train.spec.size,
-                        train.spec.size - xt.len()
-                    );
-                    notes.push(msg.clone());
-                    f.skipped = Some(msg);
-                    surfaces.push(None);
-                    validation.push(Vec::new());
-                }
+        for of in &per_order {
+            let (f, s, pairs) = &of.fits[ri];
+            if let Some(msg) = &f.skipped {
+                notes.push(msg.clone());
             }
-            fits.push(f);
+            fits.push(f.clone());
+            surfaces.push(s.clone());
+            validation.push(pairs.clone());
         }
         let choice = choose_order(cfg, response, &fits[first_fit..], &mut notes);
         if let Some(o) = choice {
