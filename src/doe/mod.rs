@@ -31,7 +31,9 @@ pub use metrics::{
     accuracy, select_order, smallest_rmse, Accuracy, AccuracyFlags, OrderSelection, SelectionRule, Thresholds,
 };
 pub use rank::{rank, select, RankBy, RankedVariable, Selection};
-pub use reliability::{monte_carlo, reliability, InputMoments, MomentMethod, MonteCarlo, Reliability};
+pub use reliability::{
+    monte_carlo, reliability, sampled_responses, InputMoments, MomentMethod, MonteCarlo, Reliability,
+};
 pub use sampling::{sample, stream_seed, Criterion, Design, Sampler, SamplerKind};
 pub use scaled::{scaled_sensitivities, Scaled, ScaledSensitivities};
 pub use sobol::{sobol_indices, SobolIndices};

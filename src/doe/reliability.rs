@@ -407,13 +407,72 @@ pub fn monte_carlo(
             hits += 1;
         }
     });
-    let p = hits as f64 / n as f64;
-    let z = 1.959_963_984_540_054_f64;
-    let nf = n as f64;
-    let den = 1.0 + z * z / nf;
-    let centre = (p + z * z / (2.0 * nf)) / den;
-    let half = z * (p * (1.0 - p) / nf + z * z / (4.0 * nf * nf)).sqrt() / den;
-    MonteCarlo { rp: p, ci_low: (centre - half).max(0.0), ci_high: (centre + half).min(1.0), n }
+    MonteCarlo::of_hits(hits, n)
+}
+
+impl MonteCarlo {
+    /// The estimate from `hits` of `n` samples with g > 0, with the 95 % Wilson score interval.
+    pub fn of_hits(hits: usize, n: usize) -> MonteCarlo {
+        let p = hits as f64 / n as f64;
+        let z = 1.959_963_984_540_054_f64;
+        let nf = n as f64;
+        let den = 1.0 + z * z / nf;
+        let centre = (p + z * z / (2.0 * nf)) / den;
+        let half = z * (p * (1.0 - p) / nf + z * z / (4.0 * nf * nf)).sqrt() / den;
+        MonteCarlo { rp: p, ci_low: (centre - half).max(0.0), ci_high: (centre + half).min(1.0), n }
+    }
+
+    /// [`monte_carlo`] from the responses of its draws ([`sampled_responses`]): the same value.
+    pub fn of_responses(responses: &[f64], allowable: f64) -> MonteCarlo {
+        if responses.is_empty() {
+            return MonteCarlo { rp: f64::NAN, ci_low: f64::NAN, ci_high: f64::NAN, n: 0 };
+        }
+        MonteCarlo::of_hits(responses.iter().filter(|f| *f - allowable > 0.0).count(), responses.len())
+    }
+}
+
+/// The surrogate responses of the `n` draws of [`sample_responses`], in draw order, equal to
+/// them bit for bit: the draws are made sequentially from the one seeded stream, in blocks, and
+/// each block's responses are evaluated in parallel in the caller's rayon pool (so the result
+/// does not depend on the thread count). Empty when the moments do not fit the surface.
+pub fn sampled_responses(
+    surface: &ResponseSurface,
+    space: &DesignSpace,
+    moments: &InputMoments,
+    n: usize,
+    seed: u64,
+) -> Vec<f64> {
+    use rand::SeedableRng;
+    use rayon::prelude::*;
+    const BLOCK: usize = 16_384;
+    if check(surface, space, moments).is_err() {
+        return Vec::new();
+    }
+    let d = space.dim();
+    let p = surface.basis.n_terms();
+    let mut rng = super::sampling::DoeRng::seed_from_u64(seed);
+    let draw = CodedDraw::new(space, moments);
+    let mut out = Vec::with_capacity(n);
+    let mut xs = vec![0.0; BLOCK * d];
+    while out.len() < n {
+        let b = BLOCK.min(n - out.len());
+        for x in xs[..b * d].chunks_mut(d) {
+            draw.draw(&mut rng, x);
+        }
+        let part: Vec<f64> = xs[..b * d]
+            .par_chunks(d)
+            .with_min_len(1024)
+            .map_init(
+                || vec![0.0; p],
+                |row, x| {
+                    surface.basis.eval(x, row);
+                    row.iter().zip(&surface.coefficients).map(|(a, b)| a * b).sum()
+                },
+            )
+            .collect();
+        out.extend(part);
+    }
+    out
 }
 
 /// Draws `n` inputs as in [`monte_carlo`] and passes each surrogate response f(x) to `each`.

@@ -6,8 +6,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::doe::{
-    accuracy, monte_carlo, rank, reliability, select, select_order, smallest_rmse, stream_seed, Accuracy, DesignSpace,
-    InputMoments, MomentMethod, MonteCarlo, OrderSelection, PolynomialBasis, RankedVariable, Reliability,
+    accuracy, rank, reliability, sampled_responses, select, select_order, smallest_rmse, stream_seed, Accuracy,
+    DesignSpace, InputMoments, MomentMethod, MonteCarlo, OrderSelection, PolynomialBasis, RankedVariable, Reliability,
     ResponseSurface, Selection, SelectionRule, Thresholds,
 };
 use crate::doe::{fit_responses, sobol_indices, SobolIndices, TrainingRows};
@@ -234,6 +234,9 @@ pub struct AnalysisDetail {
     pub surfaces: Vec<Option<ResponseSurface>>,
     /// Validation (actual, predicted) pairs, parallel to `Analysis::fits`.
     pub validation: Vec<Vec<(f64, f64)>>,
+    /// The surrogate responses of the Monte Carlo check's draws, in draw order (empty without
+    /// a check); the reliability figure shows them.
+    pub reliability_samples: Vec<f64>,
     /// Wall time of the fits, accuracy and selection, s (for the manifest only).
     pub fit_seconds: f64,
     /// Wall time of reliability, sensitivity and Monte Carlo, s (for the manifest only).
@@ -423,14 +426,16 @@ pub fn analyze(
     let fit_seconds = t0.elapsed().as_secs_f64();
     let t1 = std::time::Instant::now();
     let mut sensitivity = None;
+    let mut reliability_samples = Vec::new();
     let mut warnings = Vec::new();
     if let Some(rel) = &cfg.reliability {
         match selected_surface(&rel.response, &selected, &fits, &surfaces) {
             None => notes.push(format!("no surrogate of {} could be fitted: no sensitivity analysis", rel.response)),
             Some((order, surface)) => match sensitivity_of(cfg, space, surface, rel, order) {
-                Ok(summary) => {
+                Ok((summary, samples)) => {
                     warnings.extend(super::warnings::of_sensitivity(&summary));
-                    sensitivity = Some(summary)
+                    sensitivity = Some(summary);
+                    reliability_samples = samples;
                 }
                 Err(e) => notes.push(format!("reliability of {}: {e}", rel.response)),
             },
@@ -455,7 +460,13 @@ pub fn analyze(
             settings_from: None,
             tracking,
         },
-        AnalysisDetail { surfaces, validation, fit_seconds, sensitivity_seconds: t1.elapsed().as_secs_f64() },
+        AnalysisDetail {
+            surfaces,
+            validation,
+            reliability_samples,
+            fit_seconds,
+            sensitivity_seconds: t1.elapsed().as_secs_f64(),
+        },
     ))
 }
 
@@ -556,7 +567,7 @@ fn sensitivity_of(
     surface: &ResponseSurface,
     rel: &super::config::ReliabilitySpec,
     order: u8,
-) -> Result<SensitivitySummary, crate::doe::DoeError> {
+) -> Result<(SensitivitySummary, Vec<f64>), crate::doe::DoeError> {
     let dim = space.dim();
     let moments = input_moments(cfg, space);
     let exact = reliability(surface, space, rel.allowable, &moments, MomentMethod::Exact)?;
@@ -581,8 +592,15 @@ fn sensitivity_of(
         .map(|r| r.name)
         .collect()
     };
-    let mc = (rel.monte_carlo > 0).then(|| {
-        monte_carlo(surface, space, rel.allowable, &moments, rel.monte_carlo, stream_seed(cfg.seed, MONTE_CARLO_STREAM))
+    // The draws' responses are kept for the reliability figure (the same seeded sample).
+    let samples = if rel.monte_carlo > 0 {
+        sampled_responses(surface, space, &moments, rel.monte_carlo, stream_seed(cfg.seed, MONTE_CARLO_STREAM))
+    } else {
+        Vec::new()
+    };
+    let mc = (rel.monte_carlo > 0).then(|| match samples.is_empty() {
+        true => MonteCarlo { rp: f64::NAN, ci_low: f64::NAN, ci_high: f64::NAN, n: rel.monte_carlo },
+        false => MonteCarlo::of_responses(&samples, rel.allowable),
     });
     let rows = (0..dim)
         .map(|j| SensitivityRow {
@@ -613,7 +631,7 @@ fn sensitivity_of(
             epsilon_global_scaled_mean: chosen.scaled.by_mean.global[j],
         })
         .collect();
-    Ok(SensitivitySummary {
+    let summary = SensitivitySummary {
         response: rel.response.clone(),
         order,
         allowable: rel.allowable,
@@ -626,5 +644,6 @@ fn sensitivity_of(
         rows,
         ranked,
         exported,
-    })
+    };
+    Ok((summary, samples))
 }

@@ -5,7 +5,7 @@ use std::fmt::Write;
 
 use std::path::Path;
 
-use crate::doe::{stream_seed, Accuracy, Thresholds};
+use crate::doe::{sampled_responses, stream_seed, Accuracy, Thresholds};
 use crate::io::plots::{
     accuracy_by_order, file_name, marked_heat_map, predicted_vs_actual, reliability_histogram, sensitivity_panels,
     Accept, MetricPanel, SensitivityPanel,
@@ -507,16 +507,14 @@ fn write_sensitivity_plots(
     let Some(k) = a.fits.iter().position(|f| f.response == s.response && f.order == s.order) else { return Ok(()) };
     let Some(surface) = d.surfaces[k].as_ref() else { return Ok(()) };
     let n = if rel.monte_carlo > 0 { rel.monte_carlo } else { 20_000 };
-    let mut samples = Vec::with_capacity(n);
     let moments = input_moments(cfg, &design.space);
-    crate::doe::reliability::sample_responses(
-        surface,
-        &design.space,
-        &moments,
-        n,
-        stream_seed(cfg.seed, MONTE_CARLO_STREAM),
-        |f| samples.push(f),
-    );
+    let own;
+    let samples = if d.reliability_samples.len() == n {
+        &d.reliability_samples
+    } else {
+        own = sampled_responses(surface, &design.space, &moments, n, stream_seed(cfg.seed, MONTE_CARLO_STREAM));
+        &own
+    };
     let chosen = if s.method == "fosm" { &s.fosm } else { &s.exact };
     let unit = cfg.model.response_unit(&s.response).map(|u| format!(" {u}")).unwrap_or_default();
     let mc = match s.monte_carlo {
@@ -541,7 +539,7 @@ fn write_sensitivity_plots(
         &dir.join(format!("reliability_{name}.svg")),
         &format!("Reliability of {}: R_p = {} ({} moments)", s.response, g(Some(chosen.rp)), s.method),
         &with_unit(cfg, &s.response),
-        &samples,
+        samples,
         s.allowable,
         Some((chosen.mu_g + s.allowable, chosen.sigma_g)),
         &legend,

@@ -1,7 +1,7 @@
 //! Reliability and sensitivities (eqs. (43)-(46)): the OpenTURNS FORM oracle, exact moments
 //! against closed forms, Monte Carlo and finite differences.
 
-use paquad::doe::reliability::{exact_moments, sample_responses};
+use paquad::doe::reliability::{exact_moments, sample_responses, sampled_responses, MonteCarlo};
 use paquad::doe::{
     fit, monte_carlo, rank, reliability, sample, select, DesignSpace, Distribution, InputMoments, MomentMethod,
     Parameter, PolynomialBasis, RankBy, ResponseSurface, Sampler, Selection,
@@ -285,4 +285,24 @@ fn indices_survive_a_vanishing_density_at_large_beta() {
         let ranked = rank(&space, &r, RankBy::Mean);
         assert_eq!(ranked.iter().find(|v| v.rank == 1).unwrap().name, "x2");
     }
+}
+
+#[test]
+fn parallel_sampled_responses_equal_the_sequential_draws_for_any_thread_count() {
+    // A mixed uniform/normal space (the normal draws take a variable count of random numbers):
+    // the block-parallel responses are those of the sequential stream, bit for bit, and the
+    // Monte Carlo estimate from them is monte_carlo's.
+    let space = mixed_space();
+    let s = surface_of(&space, 4, cubic_quartic, 21);
+    let m = space.moments();
+    let n = 40_000;
+    let mut seq = Vec::new();
+    sample_responses(&s, &space, &m, n, 77, |f| seq.push(f));
+    for threads in [1, 2, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let par = pool.install(|| sampled_responses(&s, &space, &m, n, 77));
+        assert_eq!(par, seq, "{threads} threads");
+    }
+    let mean = seq.iter().sum::<f64>() / n as f64;
+    assert_eq!(MonteCarlo::of_responses(&seq, mean), monte_carlo(&s, &space, mean, &m, n, 77));
 }
