@@ -5,6 +5,8 @@ use std::fmt::Write;
 
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use crate::doe::{sampled_responses, stream_seed, Accuracy, Thresholds};
 use crate::io::plots::{
     accuracy_by_order, file_name, marked_heat_map, predicted_vs_actual, reliability_histogram, sensitivity_panels,
@@ -383,6 +385,8 @@ fn training_pairs(
     let ri = cfg.responses.iter().position(|r| r == &fit.response).unwrap_or(0);
     let Some(set) = design.set(&format!("train_{}", fit.order)) else { return Vec::new() };
     (set.first_index..set.first_index + set.spec.size)
+        .into_par_iter()
+        .with_min_len(1024)
         .filter(|&i| recs[i].status == Status::Ok)
         .filter_map(|i| design.point(i).map(|(_, x)| (recs[i].y[ri], surface.predict(&design.space.code(x)))))
         .collect()
@@ -401,52 +405,77 @@ pub fn write_plots(
     d: &AnalysisDetail,
 ) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    for (resp, sel) in &a.selected {
-        let fits: Vec<&FitSummary> = a.fits.iter().filter(|f| &f.response == resp).collect();
-        let orders: Vec<u8> = fits.iter().map(|f| f.order).collect();
-        let name = file_name(resp);
-        let paper = reference_for(cfg).filter(|r| r.response == resp);
-        accuracy_by_order(
-            &dir.join(format!("accuracy_{name}.svg")),
-            resp,
-            &orders,
-            &accuracy_panels(&fits, paper.as_ref()),
-            "paper (Table 4)",
-        )?;
-        let Some(o) = sel else { continue };
-        let Some(k) = a.fits.iter().position(|f| &f.response == resp && f.order == *o) else { continue };
-        let f = &a.fits[k];
-        let training = d.surfaces[k].as_ref().map(|s| training_pairs(cfg, design, recs, f, s)).unwrap_or_default();
-        let note = match &f.accuracy {
-            Some(x) => format!("order {o}: RS = {}, RAAE = {} (validation set)", g(Some(x.rs)), g(Some(x.raae))),
-            None => format!("order {o} (no validation points)"),
-        };
-        predicted_vs_actual(
-            &dir.join(format!("predicted_{name}.svg")),
-            &format!("{resp}: order-{o} surface against the model"),
-            &with_unit(cfg, resp),
-            &note,
-            &training,
-            &d.validation[k],
-        )?;
-    }
-    if let Some(s) = &a.sensitivity {
-        write_sensitivity_plots(dir, cfg, design, a, d, s)?;
-    }
-    if let Some(map) = cfg.model.workspace_map(&cfg.nominal_parameters(), WORKSPACE_GRID) {
-        marked_heat_map(
-            &dir.join("workspace.svg"),
-            &map.title,
-            &map.x_label,
-            &map.y_label,
-            &map.unit,
-            &map.x,
-            &map.y,
-            &map.values,
-            &map.marks,
-        )?;
-    }
-    Ok(())
+    // The figures are independent: drawn side by side (rayon, in the caller's pool).
+    let (responses, (sensitivity, workspace)) = rayon::join(
+        || a.selected.par_iter().map(|(resp, sel)| response_plots(dir, cfg, design, recs, a, d, resp, *sel)).collect(),
+        || {
+            rayon::join(
+                || match &a.sensitivity {
+                    Some(s) => write_sensitivity_plots(dir, cfg, design, a, d, s),
+                    None => Ok(()),
+                },
+                || match cfg.model.workspace_map(&cfg.nominal_parameters(), WORKSPACE_GRID) {
+                    Some(map) => marked_heat_map(
+                        &dir.join("workspace.svg"),
+                        &map.title,
+                        &map.x_label,
+                        &map.y_label,
+                        &map.unit,
+                        &map.x,
+                        &map.y,
+                        &map.values,
+                        &map.marks,
+                    ),
+                    None => Ok(()),
+                },
+            )
+        },
+    );
+    let responses: Result<Vec<()>, String> = responses;
+    responses?;
+    sensitivity?;
+    workspace
+}
+
+/// `accuracy_<response>.svg` and, for a selected order, `predicted_<response>.svg`.
+#[allow(clippy::too_many_arguments)]
+fn response_plots(
+    dir: &Path,
+    cfg: &StudyConfig,
+    design: &StudyDesign,
+    recs: &[Record],
+    a: &Analysis,
+    d: &AnalysisDetail,
+    resp: &str,
+    sel: Option<u8>,
+) -> Result<(), String> {
+    let fits: Vec<&FitSummary> = a.fits.iter().filter(|f| f.response == resp).collect();
+    let orders: Vec<u8> = fits.iter().map(|f| f.order).collect();
+    let name = file_name(resp);
+    let paper = reference_for(cfg).filter(|r| r.response == resp);
+    accuracy_by_order(
+        &dir.join(format!("accuracy_{name}.svg")),
+        resp,
+        &orders,
+        &accuracy_panels(&fits, paper.as_ref()),
+        "paper (Table 4)",
+    )?;
+    let Some(o) = sel else { return Ok(()) };
+    let Some(k) = a.fits.iter().position(|f| f.response == resp && f.order == o) else { return Ok(()) };
+    let f = &a.fits[k];
+    let training = d.surfaces[k].as_ref().map(|s| training_pairs(cfg, design, recs, f, s)).unwrap_or_default();
+    let note = match &f.accuracy {
+        Some(x) => format!("order {o}: RS = {}, RAAE = {} (validation set)", g(Some(x.rs)), g(Some(x.raae))),
+        None => format!("order {o} (no validation points)"),
+    };
+    predicted_vs_actual(
+        &dir.join(format!("predicted_{name}.svg")),
+        &format!("{resp}: order-{o} surface against the model"),
+        &with_unit(cfg, resp),
+        &note,
+        &training,
+        &d.validation[k],
+    )
 }
 
 /// The sensitivity bars (Fig. 9; the paper's beside ours for the paper's study) and the

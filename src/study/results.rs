@@ -576,22 +576,41 @@ pub fn run(
     let todo = PartWork { design: &design, model: model.as_ref(), recs: &recs, k, n, part: &part };
     timings.evaluation = todo.evaluate("evaluating", &resume, opts.threads, progress, stop)?;
 
-    let (recs, dropped) = collect_records(dir, &design, cfg.responses.len())?;
+    // Reading the records back, the analysis and the outputs run in a pool of the run's threads.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads.max(1))
+        .build()
+        .map_err(|e| StudyError::Evaluation(format!("cannot start {} threads: {e}", opts.threads)))?;
+    pool.install(|| after_evaluation(cfg, &design, dir, opts.threads, n, timings, t_all))
+}
+
+/// The end of [`run`] once this invocation's samples are recorded: analyze and write when every
+/// sample has a record.
+fn after_evaluation(
+    cfg: &StudyConfig,
+    design: &StudyDesign,
+    dir: &Path,
+    threads: usize,
+    n: usize,
+    timings: Timings,
+    t_all: Instant,
+) -> Result<Manifest, StudyError> {
+    let (recs, dropped) = collect_records(dir, design, cfg.responses.len())?;
     let missing = recs.iter().filter(|r| r.is_none()).count();
     if missing > 0 {
         // A shard: the others are not done (analyze combines them).
-        let mut m = manifest_for(cfg, &design, &recs, opts.threads, n, dropped, timings.clone(), false);
+        let mut m = manifest_for(cfg, design, &recs, threads, n, dropped, timings.clone(), false);
         m.timings.total = t_all.elapsed().as_secs_f64();
         write_manifest(dir, &m)?;
         return Ok(m);
     }
     let recs: Vec<Record> = recs.into_iter().map(|r| r.expect("complete")).collect();
-    let m = finish(cfg, &design, &recs, dir, opts.threads, n, dropped, timings, t_all, None)?;
+    let m = finish(cfg, design, &recs, dir, threads, n, dropped, timings, t_all, None)?;
     if m.n_ok == 0 && m.n_points > 0 {
         return Err(StudyError::AllFailed {
             n: m.n_points,
             first_error: m.failed_samples.first().map(|f| f.error.clone()).unwrap_or_else(|| "?".into()),
-            dir: dir.clone(),
+            dir: dir.to_path_buf(),
         });
     }
     Ok(m)
@@ -927,7 +946,10 @@ fn tw(e: crate::io::tables::TableError) -> StudyError {
     StudyError::Output(e.to_string())
 }
 
-/// Write the tables, the analysis, the report and the plots.
+/// Write the tables, the analysis, the report and the plots: the samples tables, the other
+/// tables with the report, and the figures side by side (rayon, in the caller's pool); each
+/// file's content does not depend on the order they are written in. Of several failures, the
+/// first in that order is reported.
 pub(crate) fn write_outputs(
     cfg: &StudyConfig,
     design: &StudyDesign,
@@ -936,7 +958,31 @@ pub(crate) fn write_outputs(
     detail: &AnalysisDetail,
     dir: &Path,
 ) -> Result<(), StudyError> {
-    // samples
+    let (samples, (tables, plots)) = rayon::join(
+        || write_samples(cfg, design, recs, analysis, dir),
+        || {
+            rayon::join(
+                || write_tables(cfg, design, recs, analysis, detail, dir),
+                || {
+                    super::report::write_plots(&dir.join("plots"), cfg, design, recs, analysis, detail)
+                        .map_err(StudyError::Output)
+                },
+            )
+        },
+    );
+    samples?;
+    tables?;
+    plots
+}
+
+/// `samples.parquet` and `samples.csv` (side by side).
+fn write_samples(
+    cfg: &StudyConfig,
+    design: &StudyDesign,
+    recs: &[Record],
+    analysis: &Analysis,
+    dir: &Path,
+) -> Result<(), StudyError> {
     let mut t = Table::new("samples")
         .u64("index", recs.iter().map(|r| r.index as u64).collect())
         .str("set", recs.iter().map(|r| r.set.clone()).collect());
@@ -953,9 +999,22 @@ pub(crate) fn write_outputs(
             recs.iter().map(|r| if r.status == Status::Ok { "ok".to_string() } else { "failed".to_string() }).collect(),
         )
         .opt_str("error", recs.iter().map(|r| r.error.clone()).collect());
-    t.write_parquet(&dir.join("samples.parquet")).map_err(tw)?;
-    t.write_csv(&dir.join("samples.csv")).map_err(tw)?;
+    let (parquet, csv) =
+        rayon::join(|| t.write_parquet(&dir.join("samples.parquet")), || t.write_csv(&dir.join("samples.csv")));
+    parquet.map_err(tw)?;
+    csv.map_err(tw)
+}
 
+/// The coefficient, accuracy, sensitivity, Sobol' and tracking tables, `analysis.json`,
+/// `report.md` and `compare.csv`.
+fn write_tables(
+    cfg: &StudyConfig,
+    design: &StudyDesign,
+    recs: &[Record],
+    analysis: &Analysis,
+    detail: &AnalysisDetail,
+    dir: &Path,
+) -> Result<(), StudyError> {
     // coefficients
     let names: Vec<&str> = cfg.parameters.iter().map(|p| p.name.as_str()).collect();
     let (mut cr, mut co, mut ct, mut cc) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -1016,13 +1075,12 @@ pub(crate) fn write_outputs(
     write_sobol(analysis, dir)?;
     super::tracking::write_tables(analysis, dir).map_err(StudyError::Output)?;
 
-    // analysis.json, report, plots
+    // analysis.json, report
     let mut json = serde_json::to_string_pretty(analysis).map_err(|e| StudyError::Output(e.to_string()))?;
     json.push('\n');
     atomic_write_bytes(&dir.join("analysis.json"), json.as_bytes()).map_err(tw)?;
     let report = super::report::report(cfg, design, recs, analysis);
     atomic_write_bytes(&dir.join("report.md"), report.as_bytes()).map_err(tw)?;
-    super::report::write_plots(&dir.join("plots"), cfg, design, recs, analysis, detail).map_err(StudyError::Output)?;
     // The order comparison of this directory, as `paquad compare DIR` writes it.
     super::compare::write_compare_csv(&super::compare::compare_rows(".", analysis), &dir.join("compare.csv"))
         .map_err(tw)?;
