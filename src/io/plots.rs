@@ -329,7 +329,8 @@ fn accuracy_panel<DB: DrawingBackend>(
 /// Predicted against actual values of one response: the training points (sky-blue circles)
 /// and the validation points (vermillion triangles) of one surface, the line y = x, and a note
 /// (the order and its accuracy) in the upper left. `label` names the response with its unit
-/// (`f1 (Hz)`).
+/// (`f1 (Hz)`). A series of more than [`MAX_MARKERS`] points is thinned to that many, evenly
+/// spaced in its order (the legend gives both counts).
 pub fn predicted_vs_actual(
     path: &Path,
     title: &str,
@@ -350,14 +351,14 @@ pub fn predicted_vs_actual(
     }
     let pad = ((hi - lo) * 0.06).max(1e-9 * hi.abs().max(1.0));
     let (lo, hi) = (lo - pad, hi + pad);
+    let training = thinned(training.iter().copied().filter(|p| finite(&p)).collect());
+    let validation = thinned(validation.iter().copied().filter(|p| finite(&p)).collect());
     let legend = vec![
-        (Mark::Circle(style::TRAINING), format!("training points ({})", training.iter().filter(finite).count())),
-        (
-            Mark::Triangle(style::VALIDATION),
-            format!("validation points ({})", validation.iter().filter(finite).count()),
-        ),
+        (Mark::Circle(style::TRAINING), format!("training points ({})", training.1)),
+        (Mark::Triangle(style::VALIDATION), format!("validation points ({})", validation.1)),
         (Mark::Line(style::BLACK), "y = x".to_string()),
     ];
+    let (training, validation) = (training.0, validation.0);
     let (w, ph) = (600u32, 560u32);
     let lh = legend_height(w, &legend);
     let mut svg = String::new();
@@ -383,16 +384,9 @@ pub fn predicted_vs_actual(
             .draw()
             .map_err(err)?;
         chart.draw_series(LineSeries::new(vec![(lo, lo), (hi, hi)], style::BLACK.stroke_width(1))).map_err(err)?;
+        chart.draw_series(training.iter().map(|&p| Circle::new(p, 3, style::TRAINING.stroke_width(1)))).map_err(err)?;
         chart
-            .draw_series(training.iter().filter(finite).map(|&p| Circle::new(p, 3, style::TRAINING.stroke_width(1))))
-            .map_err(err)?;
-        chart
-            .draw_series(
-                validation
-                    .iter()
-                    .filter(finite)
-                    .map(|&p| TriangleMarker::new(p, 4, style::VALIDATION.mix(0.85).filled())),
-            )
+            .draw_series(validation.iter().map(|&p| TriangleMarker::new(p, 4, style::VALIDATION.mix(0.85).filled())))
             .map_err(err)?;
         let (x0, y0) = chart.backend_coord(&(lo, hi));
         for (i, line) in note.lines().enumerate() {
@@ -403,6 +397,20 @@ pub fn predicted_vs_actual(
         root.present().map_err(err)?;
     }
     save(path, svg)
+}
+
+/// Most markers of one series drawn in [`predicted_vs_actual`]: a larger series is thinned.
+pub const MAX_MARKERS: usize = 5000;
+
+/// The points to draw of a series and its legend count: all of up to [`MAX_MARKERS`] points, or
+/// [`MAX_MARKERS`] of them evenly spaced in their order (point j n / MAX_MARKERS), so that a
+/// figure's size does not grow with the number of samples; the axes still span every point.
+fn thinned(points: Vec<(f64, f64)>) -> (Vec<(f64, f64)>, String) {
+    let n = points.len();
+    if n <= MAX_MARKERS {
+        return (points, n.to_string());
+    }
+    ((0..MAX_MARKERS).map(|j| points[j * n / MAX_MARKERS]).collect(), format!("{n}, {MAX_MARKERS} drawn"))
 }
 
 /// One panel of [`sensitivity_panels`]: a title, the index axis label (what the index is and

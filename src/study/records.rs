@@ -11,10 +11,11 @@
 //! shards never write the same file.
 
 use std::fs::{File, OpenOptions};
-use std::io::{Read, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -93,35 +94,49 @@ pub struct ReadReport {
     pub complete_len: u64,
 }
 
-/// Read a records file (a missing file reads as empty).
+/// Read a records file (a missing file reads as empty). The file is read in blocks of lines,
+/// each block decoded in parallel (in the caller's rayon pool) and kept in file order, so that
+/// only one block of text is held at a time.
 pub fn read(path: &Path) -> std::io::Result<ReadReport> {
-    let mut bytes = Vec::new();
-    match File::open(path) {
-        Ok(mut f) => {
-            f.read_to_end(&mut bytes)?;
-        }
+    use std::io::BufRead;
+    const BLOCK: usize = 4096;
+    let file = match File::open(path) {
+        Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(ReadReport::default()),
         Err(e) => return Err(e),
-    }
+    };
+    let mut reader = std::io::BufReader::with_capacity(1 << 20, file);
     let mut rep = ReadReport::default();
-    let mut start = 0;
-    while start < bytes.len() {
-        match bytes[start..].iter().position(|&b| b == b'\n') {
-            Some(len) => {
-                let line = &bytes[start..start + len];
-                match std::str::from_utf8(line).ok().and_then(decode) {
-                    Some(r) => rep.records.push(r),
-                    None => rep.corrupt_lines += 1,
-                }
-                start += len + 1;
-                rep.complete_len = start as u64;
-            }
-            None => {
-                rep.torn_tail = true;
-                break;
+    let mut block: Vec<Vec<u8>> = Vec::with_capacity(BLOCK);
+    let decode_block = |block: &mut Vec<Vec<u8>>, rep: &mut ReadReport| {
+        let decoded: Vec<Option<Record>> =
+            block.par_iter().with_min_len(256).map(|line| std::str::from_utf8(line).ok().and_then(decode)).collect();
+        for r in decoded {
+            match r {
+                Some(r) => rep.records.push(r),
+                None => rep.corrupt_lines += 1,
             }
         }
+        block.clear();
+    };
+    loop {
+        let mut line = Vec::new();
+        let len = reader.read_until(b'\n', &mut line)?;
+        if len == 0 {
+            break;
+        }
+        if line.last() != Some(&b'\n') {
+            rep.torn_tail = true;
+            break;
+        }
+        rep.complete_len += len as u64;
+        line.pop();
+        block.push(line);
+        if block.len() == BLOCK {
+            decode_block(&mut block, &mut rep);
+        }
     }
+    decode_block(&mut block, &mut rep);
     Ok(rep)
 }
 

@@ -149,3 +149,19 @@ fn figures_of_an_expression_study_have_no_unit_and_no_workspace() {
     }
     assert!(!plots.join("workspace.svg").exists());
 }
+
+#[test]
+fn a_large_predicted_figure_draws_at_most_max_markers_per_series_and_says_so() {
+    use paquad::io::plots::{predicted_vs_actual, MAX_MARKERS};
+    // 12 000 training and 3 000 validation points: the training series is thinned to
+    // MAX_MARKERS evenly spaced points, the validation series is drawn whole.
+    let training: Vec<(f64, f64)> = (0..12_000).map(|i| (i as f64, i as f64 + 0.5)).collect();
+    let validation: Vec<(f64, f64)> = (0..3_000).map(|i| (i as f64 * 4.0, i as f64 * 4.0 - 0.5)).collect();
+    let path = fresh("figures-thinned").with_extension("svg");
+    predicted_vs_actual(&path, "many points", "y (Hz)", "note", &training, &validation).unwrap();
+    let s = Svg::read(&path);
+    assert_eq!(s.count("circle"), MAX_MARKERS + 1, "training circles (and the legend's)");
+    assert_eq!(s.count("polygon"), 3_000 + 1, "validation triangles (and the legend's)");
+    assert!(s.has_text(&format!("training points (12000, {MAX_MARKERS} drawn)")), "{:?}", s.texts());
+    assert!(s.has_text("validation points (3000)"));
+}
