@@ -15,5 +15,6 @@ mod plan;
 mod rankings;
 mod records;
 mod report;
+mod streamed;
 mod tracking;
 mod warnings;
