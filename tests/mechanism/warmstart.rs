@@ -81,3 +81,55 @@ fn study_model_results_are_bit_identical_across_threads_and_order() {
     both.sort();
     assert_eq!(forward, both);
 }
+
+/// The workspace map of a study (f1 over the alpha x beta grid, drawn on the samples' route:
+/// the eigen-solver started from the nominal mode) agrees with the cold
+/// `mechanism::evaluate` at every grid point to 1e-10 relative, for a varied design and a
+/// pose off the centre, and is the same drawn in a pool of 1 or 3 threads.
+#[test]
+fn workspace_map_agrees_with_cold_evaluations() {
+    let text = r#"
+[study]
+name = "map"
+seed = 1
+[model]
+kind = "paquad"
+poses = [[0.95, 0.1, -0.05, 0.2]]
+responses = ["f1"]
+[parameters]
+relative_range = 0.1
+[design]
+sampler = "lhs"
+train_size = [30]
+validation_size = [5]
+[surrogate]
+orders = [1]
+"#;
+    let cfg = paquad::study::config::StudyConfig::parse(std::path::Path::new("map.toml"), text).unwrap();
+    // a design off the nominal one: every varied parameter +4 %
+    let params: Vec<(String, f64)> = cfg.nominal_parameters().into_iter().map(|(n, v)| (n, 1.04 * v)).collect();
+    let n = 7;
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+    let map = one.install(|| cfg.model.workspace_map(&params, n)).expect("a paquad study has a map");
+    let map3 = three.install(|| cfg.model.workspace_map(&params, n)).unwrap();
+    assert_eq!(map.values, map3.values);
+    let names: Vec<(&str, f64)> = params.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+    let mech = Mechanism::default().with_design(&names).unwrap();
+    let mut compared = 0;
+    for (i, &a) in map.x.iter().enumerate() {
+        for (j, &b) in map.y.iter().enumerate() {
+            let pose = Pose { z: 0.95, alpha: a.to_radians(), beta: b.to_radians(), gamma: 0.2 };
+            let cold = paquad::mechanism::evaluate(&mech, &[], pose, 1).ok().map(|e| e.frequencies_hz[0]);
+            match (cold, map.values[i][j]) {
+                (Some(c), Some(f)) => {
+                    assert!(((c - f) / c).abs() <= 1e-10, "alpha {a}, beta {b}: cold {c} vs map {f}");
+                    compared += 1;
+                }
+                (None, None) => {}
+                (c, f) => panic!("alpha {a}, beta {b}: cold {c:?} vs map {f:?}"),
+            }
+        }
+    }
+    assert!(compared >= n * n / 2, "only {compared} points evaluable");
+}
