@@ -107,6 +107,44 @@ impl Table {
     }
 }
 
+/// Write a table given in batches of rows (`batch(b)` for `b` in `0..n_batches`, each with the
+/// same columns) to `parquet` and `csv` at once, atomically: only one batch is held at a time.
+/// Each batch becomes one Parquet row group (a table of one batch gives the file
+/// [`Table::write_parquet`] writes, byte for byte); the CSV text is [`Table::write_csv`]'s.
+pub fn write_batched(
+    parquet: &Path,
+    csv: &Path,
+    n_batches: usize,
+    batch: impl Fn(usize) -> Table,
+) -> Result<(), TableError> {
+    use polars::io::parquet::write::BatchedWriter as ParquetBatched;
+    let first = batch(0).frame()?;
+    let schema = first.schema().as_ref().clone();
+    atomic_write(parquet, |fp| {
+        let mut pw: ParquetBatched<&mut std::fs::File> = ParquetWriter::new(fp)
+            .with_compression(ParquetCompression::Zstd(None))
+            .set_parallel(false)
+            .batched(&schema)
+            .map_err(|e| e.to_string())?;
+        let csv_res = atomic_write(csv, |fc| {
+            let mut cw = CsvWriter::new(fc).include_header(true).batched(&schema).map_err(|e| e.to_string())?;
+            let mut df = Some(first);
+            for b in 0..n_batches.max(1) {
+                let df = match df.take() {
+                    Some(d) => d,
+                    None => batch(b).frame().map_err(|e| e.to_string())?,
+                };
+                let (p, c) = rayon::join(|| pw.write_batch(&df), || cw.write_batch(&df));
+                p.map_err(|e| format!("{}: {e}", parquet.display()))?;
+                c.map_err(|e| e.to_string())?;
+            }
+            cw.finish().map_err(|e| e.to_string())
+        });
+        csv_res.map_err(|e| e.to_string())?;
+        pw.finish().map(|_| ()).map_err(|e| e.to_string())
+    })
+}
+
 /// Temporary name used while writing `path`.
 pub(crate) fn temp_path(path: &Path) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();

@@ -264,12 +264,18 @@ struct OrderFits {
     fits: Vec<(FitSummary, Option<ResponseSurface>, Vec<(f64, f64)>)>,
 }
 
-/// The training rows of one order: the ok points of its training set, coded, with every response.
+/// The training rows of one order: the ok points of its training set, coded when a chunk
+/// asks for them (no coded copy of the design is kept), with every response.
 struct StudyRows<'a> {
     index: Vec<usize>,
-    coded: &'a [Option<Vec<f64>>],
+    design: &'a StudyDesign,
     records: &'a [Record],
     responses: usize,
+}
+
+/// The coded point of design point `i` (`DesignSpace::code`).
+fn coded_point(design: &StudyDesign, i: usize) -> Vec<f64> {
+    design.space.code(design.point(i).expect("in the design").1)
 }
 
 impl TrainingRows for StudyRows<'_> {
@@ -281,7 +287,7 @@ impl TrainingRows for StudyRows<'_> {
     }
     fn row(&self, i: usize, x: &mut [f64], y: &mut [f64]) {
         let k = self.index[i];
-        x.copy_from_slice(self.coded[k].as_deref().expect("an ok point"));
+        x.copy_from_slice(&coded_point(self.design, k));
         y.copy_from_slice(&self.records[k].y);
     }
 }
@@ -289,22 +295,18 @@ impl TrainingRows for StudyRows<'_> {
 /// Fits every response on the training set of `order` (one QR, [`crate::doe::fit_responses`])
 /// and predicts its validation set (each point's basis evaluated once for all responses, in
 /// parallel; the same sums as [`ResponseSurface::predict`]).
-fn fit_order(
-    cfg: &StudyConfig,
-    design: &StudyDesign,
-    records: &[Record],
-    coded: &[Option<Vec<f64>>],
-    order: u8,
-) -> Result<OrderFits, String> {
+fn fit_order(cfg: &StudyConfig, design: &StudyDesign, records: &[Record], order: u8) -> Result<OrderFits, String> {
     let dim = design.space.dim();
     let (train, val) = match (design.set(&format!("train_{order}")), design.set(&format!("val_{order}"))) {
         (Some(t), Some(v)) => (t, v),
         _ => return Err(format!("order {order} has no design sets in this results directory")),
     };
     let ok = |set: &super::design::DesignSet| {
-        (set.first_index..set.first_index + set.spec.size).filter(|i| coded[*i].is_some()).collect::<Vec<usize>>()
+        (set.first_index..set.first_index + set.spec.size)
+            .filter(|i| records[*i].status == Status::Ok)
+            .collect::<Vec<usize>>()
     };
-    let rows = StudyRows { index: ok(train), coded, records, responses: cfg.responses.len() };
+    let rows = StudyRows { index: ok(train), design, records, responses: cfg.responses.len() };
     let val_index = ok(val);
     let n_terms = PolynomialBasis::n_terms_for(order, dim);
     let basis = PolynomialBasis::new(order, dim).map_err(|e| e.to_string())?;
@@ -320,7 +322,7 @@ fn fit_order(
         .with_min_len(256)
         .map(|&i| {
             let mut phi = vec![0.0; basis.n_terms()];
-            basis.eval(coded[i].as_deref().expect("an ok point"), &mut phi);
+            basis.eval(&coded_point(design, i), &mut phi);
             results
                 .iter()
                 .map(|r| r.as_ref().ok().map(|s| phi.iter().zip(&s.coefficients).map(|(a, b)| a * b).sum()))
@@ -390,17 +392,12 @@ pub fn analyze(
     let mut validation = Vec::new();
     let mut notes = Vec::new();
     let mut selected = Vec::new();
-    // Coded points of every ok sample, computed once.
-    let coded: Vec<Option<Vec<f64>>> = records
-        .par_iter()
-        .map(|r| if r.status == Status::Ok { design.point(r.index).map(|(_, x)| space.code(x)) } else { None })
-        .collect();
     // One streamed QR per order (all responses at once), the orders in parallel.
     let per_order: Vec<OrderFits> = cfg
         .surrogate
         .orders
         .par_iter()
-        .map(|&order| fit_order(cfg, design, records, &coded, order))
+        .map(|&order| fit_order(cfg, design, records, order))
         .collect::<Result<_, _>>()?;
     for (ri, response) in cfg.responses.iter().enumerate() {
         let first_fit = fits.len();

@@ -94,10 +94,22 @@ pub struct ReadReport {
     pub complete_len: u64,
 }
 
-/// Read a records file (a missing file reads as empty). The file is read in blocks of lines,
-/// each block decoded in parallel (in the caller's rayon pool) and kept in file order, so that
-/// only one block of text is held at a time.
+/// Read a records file (a missing file reads as empty): [`read_each`] collecting the records.
 pub fn read(path: &Path) -> std::io::Result<ReadReport> {
+    let mut records = Vec::new();
+    let mut rep = read_each(path, &mut |r| {
+        records.push(r);
+        Ok(())
+    })?;
+    rep.records = records;
+    Ok(rep)
+}
+
+/// Read a records file (a missing file reads as empty), handing each valid record to `each` in
+/// file order; the report's `records` stays empty. The file is read in blocks of lines, each
+/// block decoded in parallel (in the caller's rayon pool), so that only one block of text and
+/// records is held at a time. An error of `each` stops the reading and is returned.
+pub fn read_each(path: &Path, each: &mut dyn FnMut(Record) -> std::io::Result<()>) -> std::io::Result<ReadReport> {
     use std::io::BufRead;
     const BLOCK: usize = 4096;
     let file = match File::open(path) {
@@ -108,16 +120,17 @@ pub fn read(path: &Path) -> std::io::Result<ReadReport> {
     let mut reader = std::io::BufReader::with_capacity(1 << 20, file);
     let mut rep = ReadReport::default();
     let mut block: Vec<Vec<u8>> = Vec::with_capacity(BLOCK);
-    let decode_block = |block: &mut Vec<Vec<u8>>, rep: &mut ReadReport| {
+    let mut decode_block = |block: &mut Vec<Vec<u8>>, rep: &mut ReadReport| -> std::io::Result<()> {
         let decoded: Vec<Option<Record>> =
             block.par_iter().with_min_len(256).map(|line| std::str::from_utf8(line).ok().and_then(decode)).collect();
+        block.clear();
         for r in decoded {
             match r {
-                Some(r) => rep.records.push(r),
+                Some(r) => each(r)?,
                 None => rep.corrupt_lines += 1,
             }
         }
-        block.clear();
+        Ok(())
     };
     loop {
         let mut line = Vec::new();
@@ -133,10 +146,10 @@ pub fn read(path: &Path) -> std::io::Result<ReadReport> {
         line.pop();
         block.push(line);
         if block.len() == BLOCK {
-            decode_block(&mut block, &mut rep);
+            decode_block(&mut block, &mut rep)?;
         }
     }
-    decode_block(&mut block, &mut rep);
+    decode_block(&mut block, &mut rep)?;
     Ok(rep)
 }
 
@@ -198,7 +211,7 @@ impl RecordsWriter {
         if let Some(parent) = path.parent() {
             std::fs::create_dir_all(parent)?;
         }
-        let rep = read(path)?;
+        let rep = read_each(path, &mut |_| Ok(()))?;
         // Append mode: every write goes to the end of the file, whatever else writes it, so no
         // record can overwrite another (the lock keeps a second writer out in the first place).
         let file = OpenOptions::new().create(true).read(true).append(true).open(path)?;

@@ -307,7 +307,8 @@ pub(crate) fn list_records(dir: &Path, prefix: &str, suffix: &str) -> Vec<(PathB
 }
 
 /// The records of these files, one slot per design point (first valid record wins), and the
-/// number of dropped lines.
+/// number of dropped lines. Each record's `x` is checked against the design point and then
+/// dropped (left empty): the design holds it.
 pub(crate) fn read_records(
     files: &[PathBuf],
     design: &StudyDesign,
@@ -316,40 +317,71 @@ pub(crate) fn read_records(
     let mut out: Vec<Option<Record>> = vec![None; design.len()];
     let mut dropped = 0;
     for f in files {
-        let rep = records::read(f).map_err(|e| io_fail(f, e))?;
-        dropped += rep.corrupt_lines + rep.torn_tail as usize;
-        for r in rep.records {
-            let (set, x) = design
-                .point(r.index)
-                .ok_or_else(|| inconsistent(f, format!("record {} is outside the design of this study", r.index)))?;
+        // A record that does not fit the design stops the reading (carried out as an I/O error
+        // of kind Other holding the message, told apart from a real one by `bad`).
+        let mut bad: Option<StudyError> = None;
+        let mut each = |mut r: Record| -> std::io::Result<()> {
+            let fail = |msg: String, bad: &mut Option<StudyError>| {
+                *bad = Some(inconsistent(f, msg));
+                Err(std::io::Error::other("inconsistent record"))
+            };
+            let Some((set, x)) = design.point(r.index) else {
+                return fail(format!("record {} is outside the design of this study", r.index), &mut bad);
+            };
             let same = set.spec.name == r.set
                 && r.x.len() == x.len()
                 && r.x.iter().zip(x).all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs().max(1e-300));
             if !same {
-                return Err(inconsistent(
-                    f,
+                return fail(
                     format!("record {} does not match the design of this study file and seed", r.index),
-                ));
+                    &mut bad,
+                );
             }
             if r.status == Status::Ok && r.y.len() != n_responses {
-                return Err(inconsistent(
-                    f,
+                return fail(
                     format!("record {} has {} responses, the study has {n_responses}", r.index, r.y.len()),
-                ));
+                    &mut bad,
+                );
             }
             let slot = &mut out[r.index];
             if slot.is_none() {
+                // Checked against the design above, which holds the point: not kept twice.
+                r.x = Vec::new();
                 *slot = Some(r);
             }
+            Ok(())
+        };
+        let rep = records::read_each(f, &mut each);
+        if let Some(e) = bad {
+            return Err(e);
         }
+        let rep = rep.map_err(|e| io_fail(f, e))?;
+        dropped += rep.corrupt_lines + rep.torn_tail as usize;
     }
     Ok((out, dropped))
 }
 
-fn manifest_for(
+/// A design point's slot in the manifest's counts: a record (complete directory) or maybe one.
+trait RecordSlot {
+    fn get(&self) -> Option<&Record>;
+}
+
+impl RecordSlot for Record {
+    fn get(&self) -> Option<&Record> {
+        Some(self)
+    }
+}
+
+impl RecordSlot for Option<Record> {
+    fn get(&self) -> Option<&Record> {
+        self.as_ref()
+    }
+}
+
+fn manifest_for<R: RecordSlot>(
     cfg: &StudyConfig,
     design: &StudyDesign,
-    recs: &[Option<Record>],
+    recs: &[R],
     threads: usize,
     shards: usize,
     dropped: usize,
@@ -358,20 +390,20 @@ fn manifest_for(
 ) -> Manifest {
     let mut sets = Vec::new();
     for s in &design.sets {
-        let r = &recs[s.first_index..s.first_index + s.spec.size];
+        let r: Vec<&Record> = recs[s.first_index..s.first_index + s.spec.size].iter().filter_map(R::get).collect();
         sets.push(SetManifest {
             name: s.spec.name.clone(),
             order: s.spec.order,
             size: s.spec.size,
             seed: s.seed,
-            ok: r.iter().flatten().filter(|r| r.status == Status::Ok).count(),
-            failed: r.iter().flatten().filter(|r| r.status == Status::Failed).count(),
+            ok: r.iter().filter(|r| r.status == Status::Ok).count(),
+            failed: r.iter().filter(|r| r.status == Status::Failed).count(),
             criterion: s.criterion.clone(),
         });
     }
     let failed_samples: Vec<FailedSample> = recs
         .iter()
-        .flatten()
+        .filter_map(R::get)
         .filter(|r| r.status == Status::Failed)
         .take(1000)
         .map(|r| FailedSample { index: r.index, set: r.set.clone(), error: r.error.clone().unwrap_or_default() })
@@ -395,7 +427,7 @@ fn manifest_for(
         n_points: design.len(),
         n_ok,
         n_failed,
-        n_missing: recs.iter().filter(|r| r.is_none()).count(),
+        n_missing: recs.iter().filter(|r| r.get().is_none()).count(),
         failed_samples,
         dropped_records: dropped,
         timings,
@@ -575,6 +607,8 @@ pub fn run(
     let part = part_path(dir, k, n);
     let todo = PartWork { design: &design, model: model.as_ref(), recs: &recs, k, n, part: &part };
     timings.evaluation = todo.evaluate("evaluating", &resume, opts.threads, progress, stop)?;
+    // The records are read again, whole, below: this first reading goes before.
+    drop(recs);
 
     // Reading the records back, the analysis and the outputs run in a pool of the run's threads.
     let pool = rayon::ThreadPoolBuilder::new()
@@ -646,8 +680,7 @@ fn finish(
     write_outputs(cfg, design, recs, &analysis, &detail, dir)?;
     timings.writing = t.elapsed().as_secs_f64();
     timings.total = t_all.elapsed().as_secs_f64();
-    let opt: Vec<Option<Record>> = recs.iter().cloned().map(Some).collect();
-    let m = manifest_for(cfg, design, &opt, threads, shards, dropped, timings, true);
+    let m = manifest_for(cfg, design, recs, threads, shards, dropped, timings, true);
     write_manifest(dir, &m)?;
     // The page embeds the manifest, so it comes last.
     super::report::write_html(dir, &m).map_err(StudyError::Output)?;
@@ -975,7 +1008,11 @@ pub(crate) fn write_outputs(
     plots
 }
 
-/// `samples.parquet` and `samples.csv` (side by side).
+/// Rows of the samples tables built and written at a time.
+pub(crate) const SAMPLES_BATCH: usize = 16384;
+
+/// `samples.parquet` and `samples.csv`, written side by side in batches of [`SAMPLES_BATCH`]
+/// rows ([`crate::io::tables::write_batched`]): only one batch's columns are held at a time.
 fn write_samples(
     cfg: &StudyConfig,
     design: &StudyDesign,
@@ -983,26 +1020,28 @@ fn write_samples(
     analysis: &Analysis,
     dir: &Path,
 ) -> Result<(), StudyError> {
-    let mut t = Table::new("samples")
-        .u64("index", recs.iter().map(|r| r.index as u64).collect())
-        .str("set", recs.iter().map(|r| r.set.clone()).collect());
-    for (j, p) in cfg.parameters.iter().enumerate() {
-        t = t.f64(&p.name, recs.iter().map(|r| design.point(r.index).expect("in design").1[j]).collect());
-    }
-    for (k, name) in cfg.responses.iter().enumerate() {
-        t = t.opt_f64(name, recs.iter().map(|r| if r.status == Status::Ok { Some(r.y[k]) } else { None }).collect());
-    }
-    t = super::tracking::with_mac_columns(t, analysis, recs);
-    t = t
-        .str(
+    let batch = |b: usize| {
+        let recs = &recs[(b * SAMPLES_BATCH).min(recs.len())..((b + 1) * SAMPLES_BATCH).min(recs.len())];
+        let mut t = Table::new("samples")
+            .u64("index", recs.iter().map(|r| r.index as u64).collect())
+            .str("set", recs.iter().map(|r| r.set.clone()).collect());
+        for (j, p) in cfg.parameters.iter().enumerate() {
+            t = t.f64(&p.name, recs.iter().map(|r| design.point(r.index).expect("in design").1[j]).collect());
+        }
+        for (k, name) in cfg.responses.iter().enumerate() {
+            t = t
+                .opt_f64(name, recs.iter().map(|r| if r.status == Status::Ok { Some(r.y[k]) } else { None }).collect());
+        }
+        t = super::tracking::with_mac_columns(t, analysis, recs);
+        t.str(
             "status",
             recs.iter().map(|r| if r.status == Status::Ok { "ok".to_string() } else { "failed".to_string() }).collect(),
         )
-        .opt_str("error", recs.iter().map(|r| r.error.clone()).collect());
-    let (parquet, csv) =
-        rayon::join(|| t.write_parquet(&dir.join("samples.parquet")), || t.write_csv(&dir.join("samples.csv")));
-    parquet.map_err(tw)?;
-    csv.map_err(tw)
+        .opt_str("error", recs.iter().map(|r| r.error.clone()).collect())
+    };
+    let n_batches = recs.len().div_ceil(SAMPLES_BATCH);
+    crate::io::tables::write_batched(&dir.join("samples.parquet"), &dir.join("samples.csv"), n_batches, batch)
+        .map_err(tw)
 }
 
 /// The coefficient, accuracy, sensitivity, Sobol' and tracking tables, `analysis.json`,
