@@ -1009,7 +1009,7 @@ pub(crate) fn write_outputs(
 }
 
 /// Rows of the samples tables built and written at a time.
-pub(crate) const SAMPLES_BATCH: usize = 16384;
+pub const SAMPLES_BATCH: usize = 16384;
 
 /// `samples.parquet` and `samples.csv`, written side by side in batches of [`SAMPLES_BATCH`]
 /// rows ([`crate::io::tables::write_batched`]): only one batch's columns are held at a time.

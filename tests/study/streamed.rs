@@ -71,3 +71,44 @@ fn a_study_of_several_chunks_is_identical_for_any_thread_count_and_exact_for_its
     // z has a cube: no order here is exact for it.
     assert!(num(row("z", "2"), "train_RMSE") > 1e-6);
 }
+
+/// The samples tables of a study longer than one batch of the samples writer
+/// (`study::results::SAMPLES_BATCH` rows): both hold every design point once, in design order,
+/// the Parquet file as many row groups as batches, the two files agree value for value, and
+/// each row's y is the expression evaluated at that row's a, b, c (rows stay aligned across
+/// batches).
+#[test]
+fn samples_tables_written_in_batches_hold_every_row_in_order() {
+    use paquad::study::results::SAMPLES_BATCH;
+    use polars::prelude::*;
+    let n = 19000;
+    assert!(n > SAMPLES_BATCH, "the study must span several batches");
+    let dir = fresh("streamed-samples");
+    std::fs::create_dir_all(&dir).unwrap();
+    let study = dir.join("streamed.toml");
+    std::fs::write(&study, STUDY).unwrap();
+    let out = dir.join("out");
+    ok(&paquad(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--threads", "2"]));
+    let (_, rows) = csv(&out.join("samples.csv"));
+    let file = std::fs::File::open(out.join("samples.parquet")).unwrap();
+    let mut reader = ParquetReader::new(file);
+    let groups = reader.get_metadata().unwrap().row_groups.len();
+    assert_eq!(groups, n.div_ceil(SAMPLES_BATCH));
+    let df = reader.finish().unwrap();
+    assert_eq!(df.height(), n);
+    assert_eq!(rows.len(), n);
+    let col = |name: &str| df.column(name).unwrap().f64().unwrap().into_no_null_iter().collect::<Vec<f64>>();
+    let index: Vec<u64> = df.column("index").unwrap().u64().unwrap().into_no_null_iter().collect();
+    let (a, b, c, y) = (col("a"), col("b"), col("c"), col("y"));
+    for i in 0..n {
+        assert_eq!(index[i], i as u64);
+        assert_eq!(rows[i]["index"], i.to_string());
+        for (name, v) in [("a", a[i]), ("b", b[i]), ("c", c[i]), ("y", y[i])] {
+            assert_eq!(num(&rows[i], name), v, "row {i}, {name}: csv vs parquet");
+        }
+        let (a, b, c) = (a[i], b[i], c[i]);
+        let want =
+            1.5 + 2.0 * a - 3.0 * b + 0.5 * c + 0.8 * a * a - 0.4 * b * b + 1.2 * a * b - 0.7 * b * c + 0.3 * a * c;
+        assert!((y[i] - want).abs() <= 1e-12 * want.abs().max(1.0), "row {i}: y {} vs {want}", y[i]);
+    }
+}
