@@ -79,3 +79,71 @@ fn a_tracked_record_round_trips_and_an_untracked_one_has_no_tracking_key() {
     assert_eq!(decode(line.trim_end()).unwrap(), r);
     assert_eq!(r.tracking.unwrap().poses[0].paired(), vec![1, 0, 2]);
 }
+
+/// A records file whose lines are valid (their checks match) but do not fit the study is
+/// refused by `analyze`, naming the record: a point moved off the design, an index outside
+/// it, a wrong number of responses; the untouched file analyzes.
+#[test]
+fn records_that_do_not_fit_the_design_are_refused_naming_the_record() {
+    use crate::common::{fresh, ok, paquad};
+    let dir = fresh("records-misfit");
+    std::fs::create_dir_all(&dir).unwrap();
+    let study = dir.join("s.toml");
+    std::fs::write(
+        &study,
+        r#"
+[study]
+name = "misfit"
+seed = 5
+[model]
+kind = "expression"
+responses = { y = "1 + a + 2*b" }
+[parameters]
+include = ["a", "b"]
+[parameters.overrides.a]
+lower = 0.0
+upper = 1.0
+[parameters.overrides.b]
+lower = 1.0
+upper = 2.0
+[design]
+sampler = "lhs"
+train_size = [12]
+validation_size = [6]
+[surrogate]
+orders = [1]
+"#,
+    )
+    .unwrap();
+    let out = dir.join("out");
+    ok(&paquad(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]));
+    let part = out.join("records/part-0-of-1.jsonl");
+    let good = std::fs::read_to_string(&part).unwrap();
+    let tamper = |f: &dyn Fn(&mut Record)| {
+        let text: String = good
+            .lines()
+            .map(|l| {
+                let mut r = decode(l).unwrap();
+                if r.index == 3 {
+                    f(&mut r);
+                }
+                encode(&r)
+            })
+            .collect();
+        std::fs::write(&part, text).unwrap();
+        paquad(&["analyze", out.to_str().unwrap(), "--quiet"])
+    };
+    let cases: [(&dyn Fn(&mut Record), &str); 3] = [
+        (&|r| r.x[0] += 1e-6, "record 3 does not match the design"),
+        (&|r| r.index = 1000, "record 1000 is outside the design"),
+        (&|r| r.y.push(1.0), "record 3 has 2 responses, the study has 1"),
+    ];
+    for (f, want) in cases {
+        let o = tamper(f);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{want}: {err}");
+        assert!(err.contains(want) && err.contains("part-0-of-1.jsonl"), "{want}: {err}");
+    }
+    std::fs::write(&part, &good).unwrap();
+    ok(&paquad(&["analyze", out.to_str().unwrap(), "--quiet"]));
+}
