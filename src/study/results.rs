@@ -345,8 +345,12 @@ pub(crate) fn read_records(
             }
             let slot = &mut out[r.index];
             if slot.is_none() {
-                // Checked against the design above, which holds the point: not kept twice.
+                // Checked against the design above, which holds the point: not kept twice. What
+                // is kept is copied out of the decoding's allocations (made beside its
+                // temporaries on the decoding threads), so that freeing those leaves whole pages.
                 r.x = Vec::new();
+                r.y = r.y.as_slice().to_vec();
+                r.set = r.set.as_str().to_string();
                 *slot = Some(r);
             }
             Ok(())
