@@ -341,24 +341,6 @@ impl ModelKind for PaquadKind {
     }
 }
 
-/// f1 (Hz) of the workspace map at alpha = `a`, beta = `b` (deg), at `first`'s z and gamma, by
-/// the shift-invert route from `warm` (the frequencies agree with the cold
-/// [`crate::mechanism::evaluate`] to the solver's tolerance); `None` where it cannot be evaluated.
-fn map_f1(
-    mech: &crate::mechanism::Mechanism,
-    first: Pose,
-    a: f64,
-    b: f64,
-    warm: Option<&crate::modal::WarmStart>,
-) -> Option<f64> {
-    let pose = Pose { z: first.z, alpha: a.to_radians(), beta: b.to_radians(), gamma: first.gamma };
-    let opts =
-        crate::mechanism::EvalOptions { n_modes: 1, want_shapes: false, method: crate::modal::Method::ShiftInvert };
-    crate::mechanism::evaluate_with_start(mech, &[], pose, opts, warm)
-        .ok()
-        .and_then(|ev| ev.frequencies_hz.first().copied())
-}
-
 impl PaquadSetup {
     /// The design of the mechanism file with these parameters (Table 3 names) set.
     fn design_with(&self, parameters: &[(String, f64)]) -> [f64; 20] {
@@ -523,13 +505,18 @@ impl ModelSetup for PaquadSetup {
         let mut mech = self.mechanism.clone();
         mech.design = Design::from_array(self.design_with(parameters));
         let grid: Vec<f64> = (0..n).map(|i| -40.0 + 80.0 * i as f64 / (n - 1) as f64).collect();
-        // The samples' route: the eigen-solver started from the nominal mode at the first pose,
-        // one start fixed per map (never a neighbouring grid point's), so the map does not depend
-        // on the thread count or the order of the points.
-        let warm = crate::mechanism::warm_start(&mech, first, 1).ok();
         let values: Vec<Vec<Option<f64>>> = grid
             .par_iter()
-            .map(|&a| grid.iter().map(|&b| map_f1(&mech, first, a, b, warm.as_ref())).collect())
+            .map(|&a| {
+                grid.iter()
+                    .map(|&b| {
+                        let pose = Pose { z: first.z, alpha: a.to_radians(), beta: b.to_radians(), gamma: first.gamma };
+                        crate::mechanism::evaluate(&mech, &[], pose, 1)
+                            .ok()
+                            .and_then(|ev| ev.frequencies_hz.first().copied())
+                    })
+                    .collect()
+            })
             .collect();
         let marks = self
             .poses
