@@ -18,7 +18,7 @@
 use faer::sparse::SymbolicSparseColMat;
 use faer::Mat;
 
-use super::lanczos::{eigen_pencil, Pencil, WarmStart};
+use super::lanczos::{eigen_pencil, Pencil, Start, WarmStart};
 use super::ldl::{amd, gather_dot, LdlFactor, LdlSymbolic};
 use super::{Eigen, Method, ModalError, ModalOptions, ModalResult, AUTO_DENSE_MAX};
 use crate::fe::assemble::{assemble_blocks, topology_key, Target};
@@ -215,8 +215,13 @@ impl Evaluator {
         }
         let plan = self.plan.as_ref().expect("reduced");
         let n = plan.n;
-        let start: Option<Vec<f64>> =
-            warm.filter(|w| w.vector.len() == n).map(|w| plan.perm.iter().map(|&o| w.vector[o]).collect());
+        // the warm start in the factor's order
+        let warm = warm.filter(|w| w.vector.len() == n);
+        let vector: Option<Vec<f64>> = warm.map(|w| plan.perm.iter().map(|&o| w.vector[o]).collect());
+        let block: Option<Vec<f64>> = warm
+            .filter(|w| !w.block.is_empty())
+            .map(|w| w.block.chunks_exact(n).flat_map(|col| plan.perm.iter().map(move |&o| col[o])).collect());
+        let start = Start { vector: vector.as_deref(), block: block.as_deref(), shift: warm.map_or(0.0, |w| w.shift) };
         let mass_pd = mass_positive_definite_by_elements(model, &map, &reduction);
         let mut pencil = PlanPencil {
             plan,
@@ -227,9 +232,9 @@ impl Evaluator {
             mass_pd,
             m_nz: &self.m_nz,
         };
-        let (eig, steps, _) =
-            eigen_pencil(&mut pencil, opts.n_modes.min(n), opts.want_shapes, opts.max_rigid_modes, start.as_deref())?;
-        self.last_steps = steps;
+        let (eig, stats) =
+            eigen_pencil(&mut pencil, opts.n_modes.min(n), opts.want_shapes, opts.max_rigid_modes, start)?;
+        self.last_steps = stats.steps;
         let vectors = eig.vectors.map(|v| {
             let mut u = Mat::<f64>::zeros(n, v.ncols());
             for c in 0..v.ncols() {
@@ -493,6 +498,17 @@ impl Pencil for PlanPencil<'_> {
         for (j, yj) in y.iter_mut().enumerate() {
             let (p0, p1) = (m.cp[j], m.cp[j + 1]);
             *yj = gather_dot(&m.ri[p0..p1], &m.v[p0..p1], x);
+        }
+    }
+    fn m_matvec_block(&self, x: &[f64], y: &mut [f64], nrhs: usize) {
+        // by rows as `m_matvec`, all right-hand sides of a row at once (contiguous)
+        let m = self.m_nz;
+        for (j, yj) in y.chunks_exact_mut(nrhs).enumerate() {
+            yj.iter_mut().for_each(|v| *v = 0.0);
+            for p in m.cp[j]..m.cp[j + 1] {
+                let (a, i) = (m.v[p], m.ri[p] as usize);
+                yj.iter_mut().zip(&x[i * nrhs..(i + 1) * nrhs]).for_each(|(v, xi)| *v += a * xi);
+            }
         }
     }
     fn inertia(&mut self, mu: f64) -> Option<usize> {

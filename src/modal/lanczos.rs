@@ -37,10 +37,12 @@ use super::{check_zero_modes, lambda_scale, Eigen, ModalError, ZERO_TOL};
 /// Relative residual tolerance of a converged Ritz pair when mode shapes are wanted.
 pub const TOL: f64 = 1e-12;
 /// Relative residual tolerance when only eigenvalues are wanted: a Ritz value's error is
-/// bounded by `residual^2 / gap` (Kato-Temple), so a relative residual of 1e-10 leaves an
-/// error below 1e-16 relative wherever the relative gap to the next eigenvalue exceeds 1e-4,
-/// below the rounding already in K and M.
-pub const VALUE_TOL: f64 = 1e-10;
+/// bounded by `residual^2 / gap` (Kato-Temple; for a cluster of closer eigenvalues, with the
+/// gap to the rest of the spectrum), so a relative residual of 1e-8 leaves an error below
+/// 1e-12 relative wherever the relative gap to the next eigenvalue exceeds 1e-4: a hundredth
+/// of the 1e-10 to which the frequencies must agree with the dense route (tested). (It was
+/// 1e-10; 1e-8 saves 2.6 of 27.5 Lanczos steps per PaQuad evaluation.)
+pub const VALUE_TOL: f64 = 1e-8;
 
 /// A numeric sparse Cholesky factor `A = L L^T` (with its symbolic part).
 pub struct SparseLlt {
@@ -246,6 +248,23 @@ pub struct ShiftInvert {
     pub last_steps: usize,
     /// Nonzeros below the diagonal of the last factor of `K - sigma M`.
     pub last_nnz_l: usize,
+    /// What the block route ([`super::block`]) did in the last call.
+    pub last_block: BlockUse,
+}
+
+/// What the block route did in one eigen-solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BlockUse {
+    /// No start block (or one of the wrong size): the single-vector route only.
+    #[default]
+    NotTried,
+    /// Its result, confirmed by the Sturm count.
+    Accepted,
+    /// It did not converge (or met a nearly dependent block): the single-vector route ran.
+    Unconverged,
+    /// It converged but the Sturm count found an eigenvalue it missed: the single-vector
+    /// route with deflation ran.
+    Rejected,
 }
 
 impl ShiftInvert {
@@ -282,7 +301,14 @@ impl ShiftInvert {
         warm: Option<&WarmStart>,
     ) -> Result<Eigen, ModalError> {
         let n = k.ncols();
-        let start = warm.filter(|w| w.vector.len() == n).map(|w| w.vector.as_slice());
+        let start = match warm.filter(|w| w.vector.len() == n) {
+            Some(w) => Start {
+                vector: Some(&w.vector),
+                block: (!w.block.is_empty()).then_some(w.block.as_slice()),
+                shift: w.shift,
+            },
+            None => Start::default(),
+        };
         if nev.min(n) == 0 {
             return Ok(Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(n, 0)) });
         }
@@ -299,9 +325,10 @@ impl ShiftInvert {
         let mut pencil = SparsePencil { k: &ku, m: &mu, m_nz: &m_buf, main: &mut self.main, aux: &mut self.aux };
         let out = eigen_pencil(&mut pencil, nev, want_vectors, max_rigid_modes, start);
         self.m_nz = m_buf;
-        let (eig, steps, nnz_l) = out?;
-        self.last_steps = steps;
-        self.last_nnz_l = nnz_l;
+        let (eig, stats) = out?;
+        self.last_steps = stats.steps;
+        self.last_nnz_l = stats.nnz_l;
+        self.last_block = stats.block;
         Ok(eig)
     }
 
@@ -357,6 +384,30 @@ pub(crate) trait Pencil {
     fn solve(&self, x: &mut [f64], work: &mut Vec<f64>);
     /// `y = M x`.
     fn m_matvec(&self, x: &[f64], y: &mut [f64]);
+    /// `X <- (K + tau M)^-1 X` for `nrhs` right-hand sides stored row-interleaved
+    /// (`x[i * nrhs + k]`: row i in the pencil's order, right-hand side k). The default solves
+    /// them one by one with [`Pencil::solve`] (the same result, column by column).
+    fn solve_block(&self, x: &mut [f64], nrhs: usize) {
+        let n = self.n();
+        let mut col = vec![0.0; n];
+        let mut work = Vec::new();
+        for k in 0..nrhs {
+            col.iter_mut().enumerate().for_each(|(i, v)| *v = x[i * nrhs + k]);
+            self.solve(&mut col, &mut work);
+            col.iter().enumerate().for_each(|(i, v)| x[i * nrhs + k] = *v);
+        }
+    }
+    /// `Y = M X` for `nrhs` vectors stored row-interleaved as in [`Pencil::solve_block`]; the
+    /// default applies [`Pencil::m_matvec`] column by column.
+    fn m_matvec_block(&self, x: &[f64], y: &mut [f64], nrhs: usize) {
+        let n = self.n();
+        let (mut col, mut out) = (vec![0.0; n], vec![0.0; n]);
+        for k in 0..nrhs {
+            col.iter_mut().enumerate().for_each(|(i, v)| *v = x[i * nrhs + k]);
+            self.m_matvec(&col, &mut out);
+            out.iter().enumerate().for_each(|(i, v)| y[i * nrhs + k] = *v);
+        }
+    }
     /// The number of negative pivots of `K - mu M`, or `None` if a pivot is zero or not
     /// finite (the operator's factor is kept).
     fn inertia(&mut self, mu: f64) -> Option<usize>;
@@ -422,12 +473,12 @@ pub(crate) fn eigen_pencil<P: Pencil>(
     nev: usize,
     want_vectors: bool,
     max_rigid_modes: usize,
-    start: Option<&[f64]>,
-) -> Result<(Eigen, usize, usize), ModalError> {
+    start: Start<'_>,
+) -> Result<(Eigen, Stats), ModalError> {
     let n = p.n();
     let nev = nev.min(n);
     if nev == 0 {
-        return Ok((Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(n, 0)) }, 0, 0));
+        return Ok((Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(n, 0)) }, Stats::default()));
     }
     let scale = p.lambda_scale();
     let tau0 = 1e-8 * scale;
@@ -435,7 +486,10 @@ pub(crate) fn eigen_pencil<P: Pencil>(
     if !p.mass_positive_definite() {
         return Err(ModalError::MassNotPositiveDefinite);
     }
-    let sigma = if max_rigid_modes == 0 && p.factor_operator(0.0) {
+    // the study's shift when `K - shift M` is positive definite (every eigenvalue above it)
+    let sigma = if start.shift > 0.0 && p.factor_operator(-start.shift) {
+        start.shift
+    } else if max_rigid_modes == 0 && p.factor_operator(0.0) {
         0.0
     } else if p.factor_operator(tau0) {
         -tau0
@@ -446,20 +500,37 @@ pub(crate) fn eigen_pencil<P: Pencil>(
     // the Sturm check below makes the lowest `nev` complete, so the zero modes among them
     // are all the zero modes unless every one found is zero (counted separately below)
     let want = nev;
+    let sturm_mu = |top: f64| top + STURM_MARGIN * top.abs().max(tau0);
+    // the block route from the per-study start block, accepted only when the Sturm count
+    // confirms it (the single-vector route below otherwise)
+    let mut stats = Stats { steps: 0, nnz_l, block: BlockUse::NotTried };
+    if let Some(x0) = start.block {
+        stats.block = BlockUse::Unconverged;
+        if let Some(run) = super::block::block_lanczos(&*p, want, want_vectors, x0) {
+            stats.steps = run.solves;
+            let values: Vec<f64> = run.values.iter().map(|&l| l + sigma).collect();
+            let count = if want == n { want } else { count_below(p, sturm_mu(values[want - 1]))? };
+            if count <= want {
+                stats.block = BlockUse::Accepted;
+                return finish(p, values, run.vectors, nev, scale, max_rigid_modes, stats);
+            }
+            stats.block = BlockUse::Rejected;
+        }
+    }
     let mut none = Basis::new(n);
-    let (values, vectors, mut total_steps) = lanczos(&*p, n, want, want_vectors, &mut none, 1, start)?;
+    let (values, vectors, steps) = lanczos(&*p, n, want, want_vectors, &mut none, 1, start.vector)?;
+    let mut total_steps = steps + stats.steps;
     let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
     // Sturm check: no eigenvalue below the highest one found may be missing (a
     // single-vector Lanczos finds the copies of a multiple eigenvalue only through
     // rounding, late, and a residual test cannot tell that one is missing)
-    let sturm_mu = |top: f64| top + STURM_MARGIN * top.abs().max(tau0);
     let mut count = if want == n { want } else { count_below(p, sturm_mu(values[want - 1]))? };
     let (values, vectors) = if count <= want {
         (values, vectors)
     } else {
         // deflation: lock the pairs found (the same run again, with vectors) and look for
         // the missing ones M-orthogonal to them, with another start vector
-        let (v0, x0, s0) = lanczos(&*p, n, want, true, &mut none, 1, start)?;
+        let (v0, x0, s0) = lanczos(&*p, n, want, true, &mut none, 1, start.vector)?;
         total_steps += s0;
         let mut locked = Basis::new(n);
         let mut pairs: Vec<(f64, Vec<f64>)> = Vec::new();
@@ -494,9 +565,35 @@ pub(crate) fn eigen_pencil<P: Pencil>(
         let vectors = want_vectors.then(|| Mat::from_fn(n, pairs.len(), |r, c| pairs[c].1[r]));
         (values, vectors)
     };
+    stats.steps = total_steps;
+    finish(p, values, vectors, nev, scale, max_rigid_modes, stats)
+}
+
+/// Counts of one eigen-solve.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Stats {
+    /// Solves with the operator (Lanczos steps; a block step counts its columns).
+    pub steps: usize,
+    /// Nonzeros below the diagonal of the operator's factor.
+    pub nnz_l: usize,
+    /// What the block route did.
+    pub block: BlockUse,
+}
+
+/// The end of [`eigen_pencil`]: the zero-mode counts on the complete lowest eigenvalues, and
+/// the `nev` lowest pairs.
+fn finish<P: Pencil>(
+    p: &mut P,
+    values: Vec<f64>,
+    vectors: Option<Mat<f64>>,
+    nev: usize,
+    scale: f64,
+    max_rigid_modes: usize,
+    stats: Stats,
+) -> Result<(Eigen, Stats), ModalError> {
     check_zero_modes(&values, scale, max_rigid_modes)?;
     let threshold = ZERO_TOL * scale;
-    if values.len() < n && values.iter().all(|&l| l < threshold) {
+    if values.len() < p.n() && values.iter().all(|&l| l < threshold) {
         // all found are zero modes: more may lie beyond them
         let zero = count_below(p, threshold)?;
         if zero > max_rigid_modes {
@@ -504,7 +601,19 @@ pub(crate) fn eigen_pencil<P: Pencil>(
         }
     }
     let vectors = vectors.map(|v| v.subcols(0, nev).to_owned());
-    Ok((Eigen { values: values[..nev].to_vec(), vectors }, total_steps, nnz_l))
+    Ok((Eigen { values: values[..nev].to_vec(), vectors }, stats))
+}
+
+/// Where a solve starts, in the pencil's order: the parts of a [`WarmStart`] (all absent for
+/// a cold start).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Start<'a> {
+    /// The single-vector Lanczos start ([`WarmStart::vector`]).
+    pub vector: Option<&'a [f64]>,
+    /// The block route's start block, column-major ([`WarmStart::block`]).
+    pub block: Option<&'a [f64]>,
+    /// The spectral shift ([`WarmStart::shift`]; 0 for none).
+    pub shift: f64,
 }
 
 /// Relative margin above the highest eigenvalue found at which the Sturm check counts
@@ -520,11 +629,27 @@ pub const STURM_MARGIN: f64 = 1e-7;
 pub struct WarmStart {
     /// The start vector (reduced DoFs of the nominal design).
     pub vector: Vec<f64>,
+    /// The start block of the block route ([`super::block`]): the nominal design's lowest
+    /// M-orthonormal modes, column-major (`vector.len()` rows); empty (the default,
+    /// [`WarmStart::from_nominal`]) for the single-vector route only
+    /// ([`WarmStart::from_nominal_with_block`]).
+    pub block: Vec<f64>,
+    /// The spectral shift `sigma` of the samples' operator `(K - sigma M)^-1 M`:
+    /// [`WarmStart::SHIFT_FRACTION`] of the nominal design's lowest eigenvalue (rad^2/s^2), 0
+    /// if the nominal design has zero modes. A sample whose `K - sigma M` is not positive
+    /// definite (an eigenvalue below sigma) is solved unshifted, as without a warm start.
+    pub shift: f64,
 }
 
 impl WarmStart {
     /// Modes summed beyond the wanted ones (guards for the pairs just above them).
     pub const GUARD: usize = 2;
+    /// The shift as a fraction of the nominal lowest eigenvalue. The shift-inverted spectrum
+    /// `theta = 1 / (lambda - sigma)` spreads the wanted eigenvalues apart (the PaQuad's close
+    /// pairs most), so the Lanczos converges in fewer steps: 24.6 instead of 27.5 on average
+    /// over +-10 % designs at pose I (0.5: 25.3, 0.9: 24.7, 0.96: 25.6), while the samples'
+    /// lowest eigenvalue stays above the shift (a +-10 % design moves it by less than 20 %).
+    pub const SHIFT_FRACTION: f64 = 0.8;
 
     /// The start vector of a study whose samples want `nev` modes, from the nominal design's
     /// reduced matrices: the sum of its `nev + GUARD` lowest modes (M-orthonormal).
@@ -534,12 +659,32 @@ impl WarmStart {
         nev: usize,
         max_rigid_modes: usize,
     ) -> Result<Self, ModalError> {
+        Self::from_nominal_with_block(k, m, nev, max_rigid_modes, 0)
+    }
+
+    /// [`WarmStart::from_nominal`] with, for the block route ([`super::block`]), the start
+    /// block of the nominal design's `block_cols` lowest M-orthonormal modes (none for 0). The
+    /// block route is opt-in: on the PaQuad model it needs more solves than the single-vector
+    /// Lanczos (see [`super::block`]).
+    pub fn from_nominal_with_block(
+        k: &SparseColMat<usize, f64>,
+        m: &SparseColMat<usize, f64>,
+        nev: usize,
+        max_rigid_modes: usize,
+        block_cols: usize,
+    ) -> Result<Self, ModalError> {
         let n = k.ncols();
         let p = (nev + Self::GUARD).min(n);
-        let e = ShiftInvert::new().eigen(k, m, p, true, max_rigid_modes.max(p))?;
+        let nb = block_cols.min(n);
+        let all = p.max(nb);
+        let e = ShiftInvert::new().eigen(k, m, all, true, max_rigid_modes.max(all))?;
         let x = e.vectors.expect("asked for");
-        let vector = (0..n).map(|r| (0..x.ncols()).map(|c| x[(r, c)]).sum()).collect();
-        Ok(WarmStart { vector })
+        let vector = (0..n).map(|r| (0..p).map(|c| x[(r, c)]).sum()).collect();
+        let block = (0..nb).flat_map(|c| (0..n).map(move |r| (r, c))).map(|(r, c)| x[(r, c)]).collect();
+        // no shift next to zero modes (their eigenvalues are rounding noise)
+        let l1 = e.values.first().copied().unwrap_or(0.0);
+        let shift = if l1 >= ZERO_TOL * lambda_scale(k, m) { Self::SHIFT_FRACTION * l1 } else { 0.0 };
+        Ok(WarmStart { vector, block, shift })
     }
 }
 

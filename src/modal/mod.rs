@@ -31,6 +31,7 @@
 //! [`ModalOptions::max_rigid_modes`] is a [`ModalError::Mechanism`]. Allowed zero modes are
 //! reported among the frequencies (at or near 0 Hz).
 
+pub mod block;
 pub mod dense;
 pub mod evaluator;
 pub mod lanczos;

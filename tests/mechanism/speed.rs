@@ -123,3 +123,190 @@ fn zero_modes_beyond_the_wanted_ones_are_counted() {
     assert!(solve(&m, &opts(3, 6)).is_ok());
     assert!(matches!(solve(&m, &opts(8, 5)), Err(ModalError::Mechanism { zero_modes: 6, allowed: 5 })));
 }
+
+/// Relative difference of two frequency lists, the largest.
+fn max_rel(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).map(|(x, y)| ((x - y) / y).abs()).fold(0.0, f64::max)
+}
+
+/// `X^T M X - I` (largest entry) and the largest relative residual `|K x - lambda M x| /
+/// |K x|` of eigenpairs in reduced coordinates.
+fn pair_errors(sys: &ReducedSystem, values: &[f64], x: &faer::Mat<f64>) -> (f64, f64) {
+    use paquad::modal::lanczos::matvec;
+    let n = sys.k.ncols();
+    let cols: Vec<Vec<f64>> = (0..x.ncols()).map(|c| (0..n).map(|r| x[(r, c)]).collect()).collect();
+    let mut orth = 0.0f64;
+    let mut res = 0.0f64;
+    let (mut kx, mut mx) = (vec![0.0; n], vec![0.0; n]);
+    for (i, xi) in cols.iter().enumerate() {
+        matvec(&sys.k, xi, &mut kx);
+        matvec(&sys.m, xi, &mut mx);
+        let r: f64 = kx.iter().zip(&mx).map(|(k, m)| (k - values[i] * m).powi(2)).sum::<f64>().sqrt();
+        res = res.max(r / kx.iter().map(|v| v * v).sum::<f64>().sqrt());
+        for (j, xj) in cols.iter().enumerate() {
+            let g: f64 = xj.iter().zip(&mx).map(|(a, b)| a * b).sum();
+            orth = orth.max((g - if i == j { 1.0 } else { 0.0 }).abs());
+        }
+    }
+    (orth, res)
+}
+
+/// Today's solver as the reference: the cold, unshifted single-vector Lanczos at the vector
+/// tolerance (1e-12 relative residual), frequencies in Hz.
+fn reference_hz(sys: &ReducedSystem, nev: usize, max_rigid_modes: usize) -> Vec<f64> {
+    let e = ShiftInvert::new().eigen(&sys.k, &sys.m, nev, true, max_rigid_modes).unwrap();
+    e.values.iter().map(|l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect()
+}
+
+fn hz(values: &[f64]) -> Vec<f64> {
+    values.iter().map(|l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect()
+}
+
+#[test]
+fn shifted_warm_start_agrees_with_the_unshifted_solver_over_random_designs_and_poses() {
+    use paquad::mechanism::{evaluate_with_start, reduced_system, warm_start, EvalOptions};
+    let mech = Mechanism::default();
+    let opts = |want_shapes, method| EvalOptions { n_modes: 6, want_shapes, method };
+    for (p, pose) in poses().into_iter().enumerate() {
+        let warm = warm_start(&mech, pose, 6).unwrap();
+        // the shift lies below the nominal lowest eigenvalue
+        let nominal = reference_hz(&reduced_system(&mech, pose).unwrap(), 6, 6);
+        let l1 = (2.0 * std::f64::consts::PI * nominal[0]).powi(2);
+        assert!(warm.shift > 0.5 * l1 && warm.shift < l1, "shift {} of {l1}", warm.shift);
+        for d in paquad::workbench::bench::random_designs(&mech, 10, 11 + p as u64, 0.1) {
+            let names: Vec<(&str, f64)> =
+                paquad::mechanism::params::TABLE3.iter().zip(&d).map(|(q, &v)| (q.name, v)).collect();
+            let sys = reduced_system(&mech.with_design(&names).unwrap(), pose).unwrap();
+            let reference = reference_hz(&sys, 6, 6);
+            let values = evaluate_with_start(&mech, &names, pose, opts(false, Method::ShiftInvert), Some(&warm))
+                .unwrap()
+                .frequencies_hz;
+            let shapes = evaluate_with_start(&mech, &names, pose, opts(true, Method::ShiftInvert), Some(&warm))
+                .unwrap()
+                .frequencies_hz;
+            assert!(max_rel(&values, &reference) <= 1e-10, "{pose:?} values only: {values:?} vs {reference:?}");
+            assert!(max_rel(&shapes, &reference) <= 1e-10, "{pose:?} with shapes: {shapes:?} vs {reference:?}");
+            // an independent check (the dense route, Cholesky of M then L^-1 K L^-T, loses the
+            // low modes' digits to the conditioning of this model, by up to 5 % at +-10 %
+            // designs): the inertia of K - mu M between and just above the values found
+            let l: Vec<f64> = values.iter().map(|f| (2.0 * std::f64::consts::PI * f).powi(2)).collect();
+            let mut si = ShiftInvert::new();
+            for i in 1..6 {
+                if l[i] - l[i - 1] > 1e-6 * l[i] {
+                    assert_eq!(si.count_below(&sys.k, &sys.m, 0.5 * (l[i - 1] + l[i])).unwrap(), i);
+                }
+            }
+            assert_eq!(si.count_below(&sys.k, &sys.m, l[5] * (1.0 + 1e-6)).unwrap(), 6);
+            // the vectors of the general route: M-orthonormal eigenpairs
+            let e = ShiftInvert::new().eigen_from(&sys.k, &sys.m, 6, true, 6, Some(&warm)).unwrap();
+            assert!(max_rel(&hz(&e.values), &reference) <= 1e-10);
+            let (orth, res) = pair_errors(&sys, &e.values, e.vectors.as_ref().unwrap());
+            assert!(orth < 1e-10 && res < 1e-6, "{pose:?}: X^T M X - I {orth:e}, residual {res:e}");
+        }
+    }
+}
+
+#[test]
+fn block_route_agrees_with_the_dense_route_from_good_and_poor_start_blocks() {
+    use paquad::mechanism::reduced_system;
+    use paquad::modal::lanczos::BlockUse;
+    use paquad::modal::WarmStart;
+    let mech = Mechanism::default();
+    let [pose, other, _] = poses();
+    let nominal = reduced_system(&mech, pose).unwrap();
+    let n = nominal.k.ncols();
+    let good = WarmStart::from_nominal_with_block(&nominal.k, &nominal.m, 6, 6, 8).unwrap();
+    assert_eq!(good.block.len(), 8 * n);
+    // a poor block: another pose's nominal modes (the same topology), and a pseudo-random one
+    let o = reduced_system(&mech, other).unwrap();
+    assert_eq!(o.k.ncols(), n);
+    let from_other = WarmStart::from_nominal_with_block(&o.k, &o.m, 6, 6, 8).unwrap();
+    let mut s = 0x2545_f491_4f6c_dd1du64;
+    let mut rnd = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let random =
+        WarmStart { vector: (0..n).map(|_| rnd()).collect(), block: (0..8 * n).map(|_| rnd()).collect(), shift: 0.0 };
+    let mut si = ShiftInvert::new();
+    let mut accepted = 0;
+    for d in paquad::workbench::bench::random_designs(&mech, 6, 5, 0.1) {
+        let names: Vec<(&str, f64)> =
+            paquad::mechanism::params::TABLE3.iter().zip(&d).map(|(q, &v)| (q.name, v)).collect();
+        let sys = reduced_system(&mech.with_design(&names).unwrap(), pose).unwrap();
+        let reference = reference_hz(&sys, 6, 6);
+        for (name, warm) in [("nominal", &good), ("other pose", &from_other), ("random", &random)] {
+            for vectors in [false, true] {
+                let e = si.eigen_from(&sys.k, &sys.m, 6, vectors, 6, Some(warm)).unwrap();
+                let f = hz(&e.values);
+                assert!(max_rel(&f, &reference) <= 1e-10, "{name}: {f:?} vs {reference:?}");
+                assert_ne!(si.last_block, BlockUse::NotTried);
+                accepted += (si.last_block == BlockUse::Accepted) as usize;
+                if vectors {
+                    let (orth, res) = pair_errors(&sys, &e.values, e.vectors.as_ref().unwrap());
+                    assert!(orth < 1e-10 && res < 1e-6, "{name}: X^T M X - I {orth:e}, residual {res:e}");
+                }
+            }
+        }
+        // the nominal block converges on its own (no fallback)
+        si.eigen_from(&sys.k, &sys.m, 6, false, 6, Some(&good)).unwrap();
+        assert_eq!(si.last_block, BlockUse::Accepted);
+    }
+    assert!(accepted >= 12, "the block route was accepted {accepted} times of 36");
+}
+
+#[test]
+fn block_route_finds_every_copy_of_a_double_eigenvalue_and_the_sturm_count_catches_a_miss() {
+    use paquad::fe::{Beam, FrameModel, Material, Node, Section};
+    use paquad::modal::lanczos::BlockUse;
+    use paquad::modal::WarmStart;
+    // a cantilever of square section: every bending frequency is double (y and z)
+    let mut model = FrameModel {
+        materials: vec![Material { name: "s".into(), e: 2.1e11, g: 8.1e10, rho: 7800.0 }],
+        sections: vec![Section::solid_rectangle("sq", 0.04, 0.04)],
+        ..Default::default()
+    };
+    for i in 0..=20 {
+        model.nodes.push(Node { id: i, xyz: [0.1 * i as f64, 0.0, 0.0], frame: None });
+    }
+    for i in 0..20 {
+        model.beams.push(Beam { id: i, nodes: [i, i + 1], section: 0, material: 0, vecxz: [0.0, 0.0, 1.0] });
+    }
+    model.fixed.extend((0..6).map(|d| (0, d)));
+    let sys = ReducedSystem::new(&model).unwrap();
+    let n = sys.k.ncols();
+    let reference = reference_hz(&sys, 4, 0);
+    let dense = hz(&eigen_reduced(&sys.k, &sys.m, 4, false, Method::Dense, 0).unwrap().values);
+    assert!(max_rel(&reference, &dense) <= 1e-8, "{reference:?} vs dense {dense:?}");
+    assert!((reference[1] - reference[0]).abs() <= 1e-12 * reference[0]);
+    assert!((reference[3] - reference[2]).abs() <= 1e-12 * reference[2]);
+    let mut s = 0x9e37_79b9_7f4a_7c15u64;
+    let mut rnd = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let vector: Vec<f64> = (0..n).map(|_| rnd()).collect();
+    // a pseudo-random block of 6 finds both copies of each of the two lowest frequencies
+    let random = WarmStart { vector: vector.clone(), block: (0..6 * n).map(|_| rnd()).collect(), shift: 0.0 };
+    let mut si = ShiftInvert::new();
+    let e = si.eigen_from(&sys.k, &sys.m, 4, true, 0, Some(&random)).unwrap();
+    assert_eq!(si.last_block, BlockUse::Accepted);
+    assert!(max_rel(&hz(&e.values), &reference) <= 1e-10, "{:?} vs {reference:?}", e.values);
+    let (orth, res) = pair_errors(&sys, &e.values, e.vectors.as_ref().unwrap());
+    assert!(orth < 1e-10 && res < 1e-6, "X^T M X - I {orth:e}, residual {res:e}");
+    // a block in the x-y bending DoFs only (u_y, r_z: an invariant subspace of the pencil)
+    // converges to x-y bending modes alone; the Sturm count finds the x-z copies it missed
+    // and the single-vector route with deflation returns them
+    let dof: Vec<usize> = sys.reduction.free.iter().map(|&g| g % 6).collect();
+    let planar: Vec<f64> =
+        (0..6).flat_map(|_| (0..n).map(|r| r)).map(|r| if dof[r] == 1 || dof[r] == 5 { rnd() } else { 0.0 }).collect();
+    let blind = WarmStart { vector, block: planar, shift: 0.0 };
+    let e = si.eigen_from(&sys.k, &sys.m, 4, false, 0, Some(&blind)).unwrap();
+    assert_eq!(si.last_block, BlockUse::Rejected);
+    assert!(max_rel(&hz(&e.values), &reference) <= 1e-10, "{:?} vs {reference:?}", e.values);
+}
