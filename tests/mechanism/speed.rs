@@ -187,10 +187,16 @@ fn shifted_warm_start_agrees_with_the_unshifted_solver_over_random_designs_and_p
                 .frequencies_hz;
             assert!(max_rel(&values, &reference) <= 1e-10, "{pose:?} values only: {values:?} vs {reference:?}");
             assert!(max_rel(&shapes, &reference) <= 1e-10, "{pose:?} with shapes: {shapes:?} vs {reference:?}");
-            // an independent check (the dense route, Cholesky of M then L^-1 K L^-T, loses the
-            // low modes' digits to the conditioning of this model, by up to 5 % at +-10 %
-            // designs): the inertia of K - mu M between and just above the values found
+            // the dense oracle of stiff models (the inverted pencil; `Method::Dense`, which
+            // reduces with the Cholesky factor of M, is off by up to 5 % at +-10 % designs)
+            let oracle = hz(&paquad::modal::dense::lowest_by_inversion(&sys.k, &sys.m, 6, 0.0).unwrap());
+            assert!(max_rel(&values, &oracle) <= 1e-10, "{pose:?}: {values:?} vs oracle {oracle:?}");
+            assert!(max_rel(&shapes, &oracle) <= 1e-10, "{pose:?}: {shapes:?} vs oracle {oracle:?}");
+            // and the inertia of K - mu M between and just above the values found
             let l: Vec<f64> = values.iter().map(|f| (2.0 * std::f64::consts::PI * f).powi(2)).collect();
+            // a +-10 % design keeps its lowest eigenvalue above the study's shift (the shifted
+            // operator is used, not the unshifted fallback)
+            assert!(l[0] > warm.shift, "{pose:?}: lambda_1 {} below the shift {}", l[0], warm.shift);
             let mut si = ShiftInvert::new();
             for i in 1..6 {
                 if l[i] - l[i - 1] > 1e-6 * l[i] {
@@ -238,11 +244,14 @@ fn block_route_agrees_with_the_dense_route_from_good_and_poor_start_blocks() {
             paquad::mechanism::params::TABLE3.iter().zip(&d).map(|(q, &v)| (q.name, v)).collect();
         let sys = reduced_system(&mech.with_design(&names).unwrap(), pose).unwrap();
         let reference = reference_hz(&sys, 6, 6);
+        let oracle = hz(&paquad::modal::dense::lowest_by_inversion(&sys.k, &sys.m, 6, 0.0).unwrap());
+        assert!(max_rel(&reference, &oracle) <= 1e-10);
         for (name, warm) in [("nominal", &good), ("other pose", &from_other), ("random", &random)] {
             for vectors in [false, true] {
                 let e = si.eigen_from(&sys.k, &sys.m, 6, vectors, 6, Some(warm)).unwrap();
                 let f = hz(&e.values);
                 assert!(max_rel(&f, &reference) <= 1e-10, "{name}: {f:?} vs {reference:?}");
+                assert!(max_rel(&f, &oracle) <= 1e-10, "{name}: {f:?} vs oracle {oracle:?}");
                 assert_ne!(si.last_block, BlockUse::NotTried);
                 accepted += (si.last_block == BlockUse::Accepted) as usize;
                 if vectors {
@@ -279,8 +288,8 @@ fn block_route_finds_every_copy_of_a_double_eigenvalue_and_the_sturm_count_catch
     let sys = ReducedSystem::new(&model).unwrap();
     let n = sys.k.ncols();
     let reference = reference_hz(&sys, 4, 0);
-    let dense = hz(&eigen_reduced(&sys.k, &sys.m, 4, false, Method::Dense, 0).unwrap().values);
-    assert!(max_rel(&reference, &dense) <= 1e-8, "{reference:?} vs dense {dense:?}");
+    let dense = hz(&paquad::modal::dense::lowest_by_inversion(&sys.k, &sys.m, 4, 0.0).unwrap());
+    assert!(max_rel(&reference, &dense) <= 1e-10, "{reference:?} vs dense {dense:?}");
     assert!((reference[1] - reference[0]).abs() <= 1e-12 * reference[0]);
     assert!((reference[3] - reference[2]).abs() <= 1e-12 * reference[2]);
     let mut s = 0x9e37_79b9_7f4a_7c15u64;
