@@ -9,9 +9,12 @@
 //! converged when its residual `|beta_m s_mi| <= TOL |theta_i|` ([`VALUE_TOL`] when no
 //! vectors are wanted).
 //!
-//! `sigma = 0` unless zero modes are allowed or K is not positive definite; then
-//! `sigma = -1e-8 * max_i K_ii/M_ii`, so `K - sigma M` is positive definite for any
-//! positive semidefinite K. Hand-written because faer's `partial_self_adjoint_eigen`
+//! With a [`WarmStart`], `sigma` is the study's shift ([`WarmStart::shift`], 0.8 of the
+//! nominal design's lowest eigenvalue) whenever `K - sigma M` is positive definite (every
+//! pivot positive: no eigenvalue below sigma). Otherwise `sigma = 0` unless zero modes are
+//! allowed or K is not positive definite; then `sigma = -1e-8 * max_i K_ii/M_ii`, so
+//! `K - sigma M` is positive definite for any positive semidefinite K. An opt-in block
+//! variant started from the nominal modes lives in [`super::block`]. Hand-written because faer's `partial_self_adjoint_eigen`
 //! works in the Euclidean inner product (it needs a Cholesky of M and a dimension above 64)
 //! and this variant measured 3x faster (RUST-NOTES.md).
 //!

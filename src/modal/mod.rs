@@ -7,7 +7,13 @@
 //!   of faer, back-transform `phi = L^-T y` ([`dense`]).
 //! * [`Method::ShiftInvert`]: sparse `L D L^T` of `K - sigma M` ([`ldl`]) and Lanczos in the
 //!   M inner product with full reorthogonalization, checked by a Sturm count ([`lanczos`]);
-//!   the fastest route for FE matrices (RUST-NOTES.md).
+//!   the fastest route for FE matrices (RUST-NOTES.md). A study's [`WarmStart`] fixes its
+//!   start vector and shift `sigma`; its opt-in block variant ([`block`]) starts from the
+//!   nominal modes.
+//!
+//! The dense route loses the low modes' digits on stiff models (its error grows like
+//! `eps * lambda_max / lambda_i`: on the PaQuad, up to 5 % at +-10 % designs); the accurate
+//! dense oracle of the tests is [`dense::lowest_by_inversion`].
 //!
 //! [`ReducedSystem::new`] assembles `K_r` and `M_r` directly on one structural pattern per
 //! model topology ([`reduce`]); the pattern, and the solver's AMD ordering of it, are cached
