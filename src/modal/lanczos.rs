@@ -507,7 +507,7 @@ pub(crate) fn eigen_pencil<P: Pencil>(
     // the block route from the per-study start block, accepted only when the Sturm count
     // confirms it (the single-vector route below otherwise)
     let mut stats = Stats { steps: 0, nnz_l, block: BlockUse::NotTried };
-    if let Some(x0) = start.block {
+    if let Some(x0) = start.block.filter(|x| !x.is_empty() && x.len() % n == 0) {
         stats.block = BlockUse::Unconverged;
         if let Some(run) = super::block::block_lanczos(&*p, want, want_vectors, x0) {
             stats.steps = run.solves;
