@@ -18,7 +18,7 @@
 use faer::sparse::SymbolicSparseColMat;
 use faer::Mat;
 
-use super::lanczos::{eigen_pencil, Pencil, Start, WarmStart};
+use super::lanczos::{eigen_pencil, guarded_inertia, GapUse, Pencil, Start, WarmStart};
 use super::ldl::{amd, gather_dot, LdlFactor, LdlSymbolic};
 use super::{Eigen, Method, ModalError, ModalOptions, ModalResult, AUTO_DENSE_MAX};
 use crate::fe::assemble::{assemble_blocks, topology_key, Target};
@@ -61,6 +61,8 @@ pub struct Evaluator {
     pub hits: usize,
     /// Lanczos steps of the last evaluation.
     pub last_steps: usize,
+    /// What the gap shift did in the last evaluation.
+    pub last_gap: GapUse,
 }
 
 impl Evaluator {
@@ -221,7 +223,13 @@ impl Evaluator {
         let block: Option<Vec<f64>> = warm
             .filter(|w| !w.block.is_empty())
             .map(|w| w.block.chunks_exact(n).flat_map(|col| plan.perm.iter().map(move |&o| col[o])).collect());
-        let start = Start { vector: vector.as_deref(), block: block.as_deref(), shift: warm.map_or(0.0, |w| w.shift) };
+        let start = Start {
+            vector: vector.as_deref(),
+            block: block.as_deref(),
+            shift: warm.map_or(0.0, |w| w.shift),
+            gap_shift: warm.map_or(0.0, |w| w.gap_shift),
+            gap_nev: warm.map_or(0, |w| w.gap_nev),
+        };
         let mass_pd = mass_positive_definite_by_elements(model, &map, &reduction);
         let mut pencil = PlanPencil {
             plan,
@@ -235,6 +243,7 @@ impl Evaluator {
         let (eig, stats) =
             eigen_pencil(&mut pencil, opts.n_modes.min(n), opts.want_shapes, opts.max_rigid_modes, start)?;
         self.last_steps = stats.steps;
+        self.last_gap = stats.gap;
         let vectors = eig.vectors.map(|v| {
             let mut u = Mat::<f64>::zeros(n, v.ncols());
             for c in 0..v.ncols() {
@@ -510,6 +519,20 @@ impl Pencil for PlanPencil<'_> {
                 yj.iter_mut().zip(&x[i * nrhs..(i + 1) * nrhs]).for_each(|(v, xi)| *v += a * xi);
             }
         }
+    }
+    fn factor_indefinite(&mut self, tau: f64) -> Option<usize> {
+        let mut main = std::mem::take(self.main);
+        let count = self.factor(&mut main, 1.0, tau).then(|| {
+            // the diagonal of K + tau M in the factor's order (0 where not stored)
+            let a = |p: usize| if p == usize::MAX { 0.0 } else { self.kx[p] + tau * self.mx[p] };
+            guarded_inertia(main.d(), self.plan.diag.iter().map(|&p| a(p)))
+        });
+        let count = count.flatten();
+        if count.is_some() {
+            main.compact(&self.plan.sym);
+        }
+        *self.main = main;
+        count
     }
     fn inertia(&mut self, mu: f64) -> Option<usize> {
         let mut aux = std::mem::take(self.aux);

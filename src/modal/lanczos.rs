@@ -253,6 +253,8 @@ pub struct ShiftInvert {
     pub last_nnz_l: usize,
     /// What the block route ([`super::block`]) did in the last call.
     pub last_block: BlockUse,
+    /// What the gap shift ([`WarmStart::gap_shift`]) did in the last call.
+    pub last_gap: GapUse,
 }
 
 /// What the block route did in one eigen-solve.
@@ -309,6 +311,8 @@ impl ShiftInvert {
                 vector: Some(&w.vector),
                 block: (!w.block.is_empty()).then_some(w.block.as_slice()),
                 shift: w.shift,
+                gap_shift: w.gap_shift,
+                gap_nev: w.gap_nev,
             },
             None => Start::default(),
         };
@@ -317,21 +321,23 @@ impl ShiftInvert {
         }
         // every factor uses one ordering and one symbolic analysis, of the union pattern
         let (ku, mu) = union_pattern(k, m);
-        let perm = self.ordering.get(ku.symbolic());
-        let ok = self.main.set_perm(perm);
+        let perm = self.ordering.get(ku.symbolic()).to_vec();
+        let ok = self.main.set_perm(&perm);
         debug_assert!(ok, "AMD returns a permutation");
         self.main.analyze(&ku, &mu);
         self.aux.clone_from(&self.main);
         // M without stored zeros for the products of the Lanczos steps (reused buffers)
         let mut m_buf = std::mem::take(&mut self.m_nz);
         m_buf.set(m);
-        let mut pencil = SparsePencil { k: &ku, m: &mu, m_nz: &m_buf, main: &mut self.main, aux: &mut self.aux };
+        let mut pencil =
+            SparsePencil { k: &ku, m: &mu, m_nz: &m_buf, main: &mut self.main, aux: &mut self.aux, perm: &perm };
         let out = eigen_pencil(&mut pencil, nev, want_vectors, max_rigid_modes, start);
         self.m_nz = m_buf;
         let (eig, stats) = out?;
         self.last_steps = stats.steps;
         self.last_nnz_l = stats.nnz_l;
         self.last_block = stats.block;
+        self.last_gap = stats.gap;
         Ok(eig)
     }
 
@@ -362,7 +368,7 @@ impl ShiftInvert {
         mu: f64,
     ) -> Result<usize, ModalError> {
         let m_nz = CompactSym::default();
-        let mut pencil = SparsePencil { k, m, m_nz: &m_nz, main: &mut self.main, aux: &mut self.aux };
+        let mut pencil = SparsePencil { k, m, m_nz: &m_nz, main: &mut self.main, aux: &mut self.aux, perm: &[] };
         count_below(&mut pencil, mu)
     }
 }
@@ -414,6 +420,23 @@ pub(crate) trait Pencil {
     /// The number of negative pivots of `K - mu M`, or `None` if a pivot is zero or not
     /// finite (the operator's factor is kept).
     fn inertia(&mut self, mu: f64) -> Option<usize>;
+    /// Factor `K + tau M` as the operator, indefinite allowed (`L D L^T` without pivoting);
+    /// its number of negative pivots, or `None` if a pivot is zero, not finite or tiny
+    /// ([`guarded_inertia`]: the solves would not be trustworthy).
+    fn factor_indefinite(&mut self, tau: f64) -> Option<usize>;
+}
+
+/// Smallest pivot magnitude, relative to the same diagonal entry of `K + tau M`, accepted in
+/// an indefinite operator factor ([`Pencil::factor_indefinite`]): a pivot far below its
+/// diagonal entry comes out of cancellation, and the solves with it lose accuracy. (The
+/// PaQuad's factors, definite or not, keep `|d_i| / |A_ii|` above 1e-4.)
+pub const PIVOT_TOL: f64 = 1e-8;
+
+/// The number of negative pivots `d` if every one is finite and at least `PIVOT_TOL` of its
+/// diagonal entry `a_ii` of the factored matrix in magnitude (given in the factor's order).
+pub(crate) fn guarded_inertia(d: &[f64], a_diag: impl Iterator<Item = f64>) -> Option<usize> {
+    let ok = d.iter().zip(a_diag).all(|(v, a)| v.is_finite() && v.abs() >= PIVOT_TOL * a.abs() && *v != 0.0);
+    ok.then(|| d.iter().filter(|&&v| v < 0.0).count())
 }
 
 /// [`Pencil`] on sparse K and M sharing one pattern, with [`Ldl`] factors ordered and analyzed
@@ -424,6 +447,9 @@ struct SparsePencil<'a> {
     m_nz: &'a CompactSym,
     main: &'a mut Ldl,
     aux: &'a mut Ldl,
+    /// The factors' ordering (column `perm[k]` of K is pivot k); empty when only Sturm counts
+    /// are made.
+    perm: &'a [usize],
 }
 
 impl Pencil for SparsePencil<'_> {
@@ -451,6 +477,22 @@ impl Pencil for SparsePencil<'_> {
     fn inertia(&mut self, mu: f64) -> Option<usize> {
         self.aux.factor_combination(self.k, self.m, 1.0, -mu).then(|| self.aux.d().iter().filter(|&&d| d < 0.0).count())
     }
+    fn factor_indefinite(&mut self, tau: f64) -> Option<usize> {
+        if !self.main.factor_combination(self.k, self.m, 1.0, tau) {
+            return None;
+        }
+        let (kd, md) = (diagonal(self.k), diagonal(self.m));
+        if self.perm.len() != kd.len() {
+            return None;
+        }
+        guarded_inertia(self.main.d(), self.perm.iter().map(|&o| kd[o] + tau * md[o]))
+    }
+}
+
+/// The diagonal of a sparse matrix (zeros where not stored).
+fn diagonal(a: &SparseColMat<usize, f64>) -> Vec<f64> {
+    let (cp, ri, v) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+    (0..a.ncols()).map(|j| (cp[j]..cp[j + 1]).find(|&p| ri[p] == j).map_or(0.0, |p| v[p])).collect()
 }
 
 /// Number of eigenvalues below `mu` (Sturm count, [`ShiftInvert::count_below`]); if a pivot is
@@ -489,6 +531,16 @@ pub(crate) fn eigen_pencil<P: Pencil>(
     if !p.mass_positive_definite() {
         return Err(ModalError::MassNotPositiveDefinite);
     }
+    // the gap shift: one indefinite factor, its inertia is the Sturm check
+    let (mut gap_steps, mut gap) = (0, GapUse::NotTried);
+    if start.gap_shift > 0.0 && nev == start.gap_nev && nev < n && start.block.is_none() {
+        match gap_route(p, nev, want_vectors, start) {
+            GapRun::Done(values, vectors, stats) => {
+                return finish(p, values, vectors, nev, scale, max_rigid_modes, stats);
+            }
+            GapRun::Fallback(steps) => (gap_steps, gap) = (steps, GapUse::Fallback),
+        }
+    }
     // the study's shift when `K - shift M` is positive definite (every eigenvalue above it)
     let sigma = if start.shift > 0.0 && p.factor_operator(-start.shift) {
         start.shift
@@ -506,7 +558,7 @@ pub(crate) fn eigen_pencil<P: Pencil>(
     let sturm_mu = |top: f64| top + STURM_MARGIN * top.abs().max(tau0);
     // the block route from the per-study start block, accepted only when the Sturm count
     // confirms it (the single-vector route below otherwise)
-    let mut stats = Stats { steps: 0, nnz_l, block: BlockUse::NotTried };
+    let mut stats = Stats { steps: gap_steps, nnz_l, block: BlockUse::NotTried, gap };
     if let Some(x0) = start.block.filter(|x| !x.is_empty() && x.len() % n == 0) {
         stats.block = BlockUse::Unconverged;
         if let Some(run) = super::block::block_lanczos(&*p, want, want_vectors, x0) {
@@ -521,7 +573,7 @@ pub(crate) fn eigen_pencil<P: Pencil>(
         }
     }
     let mut none = Basis::new(n);
-    let (values, vectors, steps) = lanczos(&*p, n, want, want_vectors, &mut none, 1, start.vector)?;
+    let (values, vectors, steps) = lanczos(&*p, n, want, want_vectors, &mut none, 1, start.vector, Select::Largest)?;
     let mut total_steps = steps + stats.steps;
     let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
     // Sturm check: no eigenvalue below the highest one found may be missing (a
@@ -533,7 +585,7 @@ pub(crate) fn eigen_pencil<P: Pencil>(
     } else {
         // deflation: lock the pairs found (the same run again, with vectors) and look for
         // the missing ones M-orthogonal to them, with another start vector
-        let (v0, x0, s0) = lanczos(&*p, n, want, true, &mut none, 1, start.vector)?;
+        let (v0, x0, s0) = lanczos(&*p, n, want, true, &mut none, 1, start.vector, Select::Largest)?;
         total_steps += s0;
         let mut locked = Basis::new(n);
         let mut pairs: Vec<(f64, Vec<f64>)> = Vec::new();
@@ -554,7 +606,7 @@ pub(crate) fn eigen_pencil<P: Pencil>(
             if rounds > 8 || missing == 0 {
                 return Err(ModalError::NoConvergence { converged: pairs.len(), wanted: count, steps: total_steps });
             }
-            let (v, x, st) = lanczos(&*p, n, missing, true, &mut locked, 1 + rounds, None)?;
+            let (v, x, st) = lanczos(&*p, n, missing, true, &mut locked, 1 + rounds, None, Select::Largest)?;
             total_steps += st;
             lock(p, &v, x.as_ref().expect("asked for"), &mut locked, &mut pairs);
             pairs.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
@@ -581,6 +633,71 @@ pub(crate) struct Stats {
     pub nnz_l: usize,
     /// What the block route did.
     pub block: BlockUse,
+    /// What the gap shift ([`WarmStart::gap_shift`]) did.
+    pub gap: GapUse,
+}
+
+/// What the gap shift ([`WarmStart::gap_shift`]) did in one eigen-solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GapUse {
+    /// No gap shift (none in the start, or for another number of pairs).
+    #[default]
+    NotTried,
+    /// Its result: the pairs below the gap, counted by the inertia of its factor.
+    Accepted,
+    /// Its factor counted fewer than `nev` (or over `nev + 2`) eigenvalues below it, had a
+    /// tiny pivot, or the Lanczos did not converge: the positive definite shift ran.
+    Fallback,
+}
+
+/// The outcome of [`gap_route`].
+enum GapRun {
+    /// The lowest pairs (at least `nev`), complete by the inertia of the gap factor.
+    Done(Vec<f64>, Option<Mat<f64>>, Stats),
+    /// Not usable (count below `nev`, a bad pivot, no convergence): the Lanczos steps spent.
+    Fallback(usize),
+}
+
+/// Which Ritz pairs [`lanczos`] wants.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Select {
+    /// The `want` largest `theta` (the lowest eigenvalues above a shift below them all).
+    Largest,
+    /// Exactly `want` negative `theta` (the eigenvalues below a shift in a gap).
+    Negative,
+}
+
+/// Steps beyond the wanted number before the gap route's first convergence test.
+const GAP_FIRST_CHECK: usize = 2;
+
+/// Counts beyond `nev` negative pivots of `K - sigma_gap M` for which the gap route still
+/// converges all of them (more means the sample's spectrum moved far from the nominal one).
+const GAP_EXTRA: usize = 3;
+
+/// The gap route of [`eigen_pencil`]: factor `K - sigma M` once with `sigma` in the nominal
+/// design's gap between `lambda_nev` and `lambda_nev+1` ([`WarmStart::gap_shift`]). Its
+/// negative pivots count the eigenvalues below sigma (Sylvester's law of inertia); if that is
+/// `c` in `nev..=nev + GAP_EXTRA`, the wanted pairs are exactly the `c` negative eigenvalues
+/// `theta = 1 / (lambda - sigma)` of the operator, at the far side from the cluster of the
+/// unwanted ones at `0+`, and `c` converged negative Ritz pairs with M-orthonormal vectors are
+/// all of them: the count is the Sturm check, no second factorization.
+fn gap_route<P: Pencil>(p: &mut P, nev: usize, want_vectors: bool, start: Start<'_>) -> GapRun {
+    let n = p.n();
+    let sigma = start.gap_shift;
+    let c = match p.factor_indefinite(-sigma) {
+        Some(c) if c >= nev && c <= nev + GAP_EXTRA && c < n => c,
+        _ => return GapRun::Fallback(0),
+    };
+    let mut none = Basis::new(n);
+    match lanczos(&*p, n, c, want_vectors, &mut none, 1, start.vector, Select::Negative) {
+        Ok((values, vectors, steps)) => {
+            let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
+            let stats = Stats { steps, nnz_l: p.nnz_l(), block: BlockUse::NotTried, gap: GapUse::Accepted };
+            GapRun::Done(values, vectors, stats)
+        }
+        Err(ModalError::NoConvergence { steps, .. }) => GapRun::Fallback(steps),
+        Err(_) => GapRun::Fallback(0),
+    }
 }
 
 /// The end of [`eigen_pencil`]: the zero-mode counts on the complete lowest eigenvalues, and
@@ -617,6 +734,10 @@ pub(crate) struct Start<'a> {
     pub block: Option<&'a [f64]>,
     /// The spectral shift ([`WarmStart::shift`]; 0 for none).
     pub shift: f64,
+    /// The gap shift ([`WarmStart::gap_shift`]; 0 for none).
+    pub gap_shift: f64,
+    /// The number of wanted pairs the gap shift is for ([`WarmStart::gap_nev`]).
+    pub gap_nev: usize,
 }
 
 /// Relative margin above the highest eigenvalue found at which the Sturm check counts
@@ -642,6 +763,16 @@ pub struct WarmStart {
     /// if the nominal design has zero modes. A sample whose `K - sigma M` is not positive
     /// definite (an eigenvalue below sigma) is solved unshifted, as without a warm start.
     pub shift: f64,
+    /// The gap shift (rad^2/s^2): a point between the nominal design's `lambda_nev` and
+    /// `lambda_nev+1` ([`WarmStart::GAP_POINT`]), for samples that want `gap_nev` pairs; 0 for
+    /// none (zero modes, or a relative gap below [`WarmStart::GAP_MIN`]). A sample factors
+    /// `K - gap_shift M` once; its inertia counts the eigenvalues below, and when that is
+    /// `gap_nev` (or up to 3 more) the Lanczos converges exactly the negative eigenvalues of
+    /// the shift-inverted operator, with no separate Sturm count. Otherwise the sample is
+    /// solved with [`WarmStart::shift`] as without it.
+    pub gap_shift: f64,
+    /// The number of wanted pairs the gap shift is for.
+    pub gap_nev: usize,
 }
 
 impl WarmStart {
@@ -653,6 +784,16 @@ impl WarmStart {
     /// over +-10 % designs at pose I (0.5: 25.3, 0.9: 24.7, 0.96: 25.6), while the samples'
     /// lowest eigenvalue stays above the shift (a +-10 % design moves it by less than 20 %).
     pub const SHIFT_FRACTION: f64 = 0.8;
+    /// Where the gap shift lies between the nominal `lambda_nev` (0) and `lambda_nev+1` (1), on
+    /// a logarithmic scale (0.5 would be the geometric mid-point). The Lanczos steps hardly
+    /// depend on it (PaQuad, 100 +-10 % designs at each of 3 poses: 21.8-21.9 steps at 0.5,
+    /// 22.3-22.5 at 0.8, 22.6-23.0 at 1.0), but a +-10 % design moves `lambda_6` across the
+    /// mid-point in a quarter of the samples (then the positive definite shift runs: an
+    /// extra factorization); at 0.8 that falls to 7-11 %.
+    pub const GAP_POINT: f64 = 0.8;
+    /// Smallest relative gap `lambda_nev+1 / lambda_nev - 1` of the nominal design for which a
+    /// gap shift is set.
+    pub const GAP_MIN: f64 = 1e-3;
 
     /// The start vector of a study whose samples want `nev` modes, from the nominal design's
     /// reduced matrices: the sum of its `nev + GUARD` lowest modes (M-orthonormal).
@@ -686,8 +827,15 @@ impl WarmStart {
         let block = (0..nb).flat_map(|c| (0..n).map(move |r| (r, c))).map(|(r, c)| x[(r, c)]).collect();
         // no shift next to zero modes (their eigenvalues are rounding noise)
         let l1 = e.values.first().copied().unwrap_or(0.0);
-        let shift = if l1 >= ZERO_TOL * lambda_scale(k, m) { Self::SHIFT_FRACTION * l1 } else { 0.0 };
-        Ok(WarmStart { vector, block, shift })
+        let elastic = l1 >= ZERO_TOL * lambda_scale(k, m);
+        let shift = if elastic { Self::SHIFT_FRACTION * l1 } else { 0.0 };
+        let gap_shift = match (e.values.get(nev.wrapping_sub(1)), e.values.get(nev)) {
+            (Some(&lo), Some(&hi)) if elastic && nev > 0 && hi > lo * (1.0 + Self::GAP_MIN) => {
+                lo * (hi / lo).powf(Self::GAP_POINT)
+            }
+            _ => 0.0,
+        };
+        Ok(WarmStart { vector, block, shift, gap_shift, gap_nev: nev })
     }
 }
 
@@ -930,8 +1078,11 @@ fn lanczos<P: Pencil>(
     locked: &mut Basis,
     seed: u64,
     start: Option<&[f64]>,
+    select: Select,
 ) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
-    let max_steps = n - locked.len();
+    let negative = select == Select::Negative;
+    // the gap route gives up early (its fallback is complete), the others run to n
+    let max_steps = if negative { (4 * want + 20).min(n - locked.len()) } else { n - locked.len() };
     let tol = if want_vectors { TOL } else { VALUE_TOL };
     let cap = (3 * want + 20).min(n);
     let mut basis = Basis { n, q: Vec::with_capacity(n * cap), mq: Vec::with_capacity(n * cap), c: Vec::new() };
@@ -941,7 +1092,8 @@ fn lanczos<P: Pencil>(
     let mut w = vec![0.0; n];
     let mut work = Vec::with_capacity(n);
     let mut restarts = 0u64;
-    let mut next_check = (2 * want + 6).max(3 * want + 3).min(max_steps);
+    let first = if negative { want + GAP_FIRST_CHECK } else { (2 * want + 6).max(3 * want + 3) };
+    let mut next_check = first.min(max_steps);
     let mut last_check: Option<(usize, f64)> = None;
     // first vector
     let mut w0 = match start {
@@ -977,11 +1129,19 @@ fn lanczos<P: Pencil>(
             beta.push(b);
             let (vals, last) = ritz(&alpha, &beta, false)?;
             beta.pop();
-            let mut idx: Vec<usize> = (0..steps).collect();
-            idx.sort_by(|&a, &c| vals[c].partial_cmp(&vals[a]).unwrap_or(std::cmp::Ordering::Equal));
-            idx.truncate(want);
+            let idx: Vec<usize> = if negative {
+                // the negative Ritz values: never more than the operator's negative
+                // eigenvalues (Cauchy interlacing), all wanted
+                (0..steps).filter(|&i| vals[i] < 0.0).collect()
+            } else {
+                let mut idx: Vec<usize> = (0..steps).collect();
+                idx.sort_by(|&a, &c| vals[c].partial_cmp(&vals[a]).unwrap_or(std::cmp::Ordering::Equal));
+                idx.truncate(want);
+                idx
+            };
             let converged = idx.iter().filter(|&&i| b * last[i].abs() <= tol * vals[i].abs()).count();
-            if converged >= want.min(steps) && idx.len() == want {
+            let enough = if negative { converged == want } else { converged >= want.min(steps) };
+            if enough && idx.len() == want {
                 let mut out: Vec<(f64, usize)> = idx.iter().map(|&i| (1.0 / vals[i], i)).collect();
                 out.sort_by(|a, c| a.0.partial_cmp(&c.0).unwrap_or(std::cmp::Ordering::Equal));
                 if out.iter().any(|v| !v.0.is_finite()) {
@@ -1016,13 +1176,14 @@ fn lanczos<P: Pencil>(
             // 27.6 steps per PaQuad evaluation, the full prediction 3.8 and 28.1)
             let worst = idx.iter().map(|&i| b * last[i].abs() / (tol * vals[i].abs())).fold(0.0f64, f64::max);
             let skip = match last_check {
+                _ if idx.len() < want => 1,
                 Some((s0, w0)) if w0 > worst && worst > 1.0 => {
                     let rate = (w0 / worst).ln() / (steps - s0) as f64;
                     (worst.ln() / rate).floor().clamp(1.0, 16.0) as usize
                 }
                 _ => 2,
             };
-            last_check = Some((steps, worst));
+            last_check = (idx.len() == want).then_some((steps, worst));
             next_check = steps + skip;
         }
         if breakdown {

@@ -235,8 +235,13 @@ fn block_route_agrees_with_the_dense_route_from_good_and_poor_start_blocks() {
         s ^= s << 17;
         (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     };
-    let random =
-        WarmStart { vector: (0..n).map(|_| rnd()).collect(), block: (0..8 * n).map(|_| rnd()).collect(), shift: 0.0 };
+    let random = WarmStart {
+        vector: (0..n).map(|_| rnd()).collect(),
+        block: (0..8 * n).map(|_| rnd()).collect(),
+        shift: 0.0,
+        gap_shift: 0.0,
+        gap_nev: 0,
+    };
     let mut si = ShiftInvert::new();
     let mut accepted = 0;
     for d in paquad::workbench::bench::random_designs(&mech, 6, 5, 0.1) {
@@ -301,7 +306,13 @@ fn block_route_finds_every_copy_of_a_double_eigenvalue_and_the_sturm_count_catch
     };
     let vector: Vec<f64> = (0..n).map(|_| rnd()).collect();
     // a pseudo-random block of 6 finds both copies of each of the two lowest frequencies
-    let random = WarmStart { vector: vector.clone(), block: (0..6 * n).map(|_| rnd()).collect(), shift: 0.0 };
+    let random = WarmStart {
+        vector: vector.clone(),
+        block: (0..6 * n).map(|_| rnd()).collect(),
+        shift: 0.0,
+        gap_shift: 0.0,
+        gap_nev: 0,
+    };
     let mut si = ShiftInvert::new();
     let e = si.eigen_from(&sys.k, &sys.m, 4, true, 0, Some(&random)).unwrap();
     assert_eq!(si.last_block, BlockUse::Accepted);
@@ -314,8 +325,238 @@ fn block_route_finds_every_copy_of_a_double_eigenvalue_and_the_sturm_count_catch
     let dof: Vec<usize> = sys.reduction.free.iter().map(|&g| g % 6).collect();
     let planar: Vec<f64> =
         (0..6).flat_map(|_| (0..n).map(|r| r)).map(|r| if dof[r] == 1 || dof[r] == 5 { rnd() } else { 0.0 }).collect();
-    let blind = WarmStart { vector, block: planar, shift: 0.0 };
+    let blind = WarmStart { vector, block: planar, shift: 0.0, gap_shift: 0.0, gap_nev: 0 };
     let e = si.eigen_from(&sys.k, &sys.m, 4, false, 0, Some(&blind)).unwrap();
     assert_eq!(si.last_block, BlockUse::Rejected);
     assert!(max_rel(&hz(&e.values), &reference) <= 1e-10, "{:?} vs {reference:?}", e.values);
+}
+
+/// The gap shift's acceptance and Lanczos steps over 100 +-10 % designs at each pose (a
+/// measurement: `cargo test --release --test mechanism gap_route_statistics -- --ignored
+/// --nocapture`), each result checked against the reference solver.
+#[test]
+#[ignore]
+fn gap_route_statistics() {
+    use paquad::mechanism::{reduced_system, warm_start};
+    use paquad::modal::lanczos::GapUse;
+    let mech = Mechanism::default();
+    for pose in poses() {
+        let warm = warm_start(&mech, pose, 6).unwrap();
+        let (mut acc, mut steps_acc, mut steps_all) = (0, 0, 0);
+        let mut si = ShiftInvert::new();
+        let mut counts = std::collections::BTreeMap::new();
+        for d in paquad::workbench::bench::random_designs(&mech, 100, 1, 0.1) {
+            let names: Vec<(&str, f64)> =
+                paquad::mechanism::params::TABLE3.iter().zip(&d).map(|(q, &v)| (q.name, v)).collect();
+            let sys = reduced_system(&mech.with_design(&names).unwrap(), pose).unwrap();
+            let v = si.eigen_from(&sys.k, &sys.m, 6, false, 6, Some(&warm)).unwrap().values;
+            steps_all += si.last_steps;
+            if si.last_gap == GapUse::Accepted {
+                acc += 1;
+                steps_acc += si.last_steps;
+            }
+            *counts.entry(si.count_below(&sys.k, &sys.m, warm.gap_shift).unwrap()).or_insert(0) += 1;
+            assert!(max_rel(&hz(&v), &reference_hz(&sys, 6, 6)) <= 1e-10);
+        }
+        eprintln!(
+            "{pose:?}: gap route accepted {acc} of 100, {:.2} steps there, {:.2} over all; eigenvalues below the gap shift: {counts:?}",
+            steps_acc as f64 / acc.max(1) as f64,
+            steps_all as f64 / 100.0
+        );
+    }
+}
+
+/// The true relative residual `|K x - lambda M x| / (lambda |M x|)`, the largest.
+fn relative_residual(sys: &ReducedSystem, values: &[f64], x: &faer::Mat<f64>) -> f64 {
+    use paquad::modal::lanczos::matvec;
+    let n = sys.k.ncols();
+    let (mut kx, mut mx) = (vec![0.0; n], vec![0.0; n]);
+    (0..x.ncols())
+        .map(|c| {
+            let xi: Vec<f64> = (0..n).map(|r| x[(r, c)]).collect();
+            matvec(&sys.k, &xi, &mut kx);
+            matvec(&sys.m, &xi, &mut mx);
+            let r: f64 = kx.iter().zip(&mx).map(|(k, m)| (k - values[c] * m).powi(2)).sum::<f64>().sqrt();
+            r / (values[c] * mx.iter().map(|v| v * v).sum::<f64>().sqrt())
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The largest M-norm of `x_i - Y Y^T M x_i` over the columns of `x` (M-orthonormal `Y`): how
+/// far the modes found lie outside the reference's span (the PaQuad's close pairs make single
+/// vectors sensitive, their span is not).
+fn outside_span(sys: &ReducedSystem, x: &faer::Mat<f64>, y: &faer::Mat<f64>) -> f64 {
+    use paquad::modal::lanczos::matvec;
+    let n = sys.k.ncols();
+    let col = |a: &faer::Mat<f64>, c: usize| -> Vec<f64> { (0..n).map(|r| a[(r, c)]).collect() };
+    let mut mx = vec![0.0; n];
+    (0..x.ncols())
+        .map(|c| {
+            let mut xi = col(x, c);
+            matvec(&sys.m, &xi, &mut mx);
+            for k in 0..y.ncols() {
+                let yk = col(y, k);
+                let g: f64 = yk.iter().zip(&mx).map(|(a, b)| a * b).sum();
+                xi.iter_mut().zip(&yk).for_each(|(v, w)| *v -= g * w);
+            }
+            matvec(&sys.m, &xi, &mut mx);
+            xi.iter().zip(&mx).map(|(a, b)| a * b).sum::<f64>().max(0.0).sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn gap_shift_route_agrees_with_the_dense_oracle_over_random_designs_and_poses() {
+    use paquad::mechanism::{evaluate_with_start, reduced_system, warm_start, EvalOptions};
+    use paquad::modal::lanczos::GapUse;
+    let mech = Mechanism::default();
+    let mut accepted = 0;
+    for (p, pose) in poses().into_iter().enumerate() {
+        let warm = warm_start(&mech, pose, 6).unwrap();
+        // the gap shift lies between the nominal 6th and 7th eigenvalues
+        let nominal = reduced_system(&mech, pose).unwrap();
+        let l = paquad::modal::dense::lowest_by_inversion(&nominal.k, &nominal.m, 7, 0.0).unwrap();
+        assert!(warm.gap_shift > l[5] && warm.gap_shift < l[6], "{} not in ({}, {})", warm.gap_shift, l[5], l[6]);
+        assert_eq!(warm.gap_nev, 6);
+        let mut si = ShiftInvert::new();
+        for d in paquad::workbench::bench::random_designs(&mech, 8, 41 + p as u64, 0.1) {
+            let names: Vec<(&str, f64)> =
+                paquad::mechanism::params::TABLE3.iter().zip(&d).map(|(q, &v)| (q.name, v)).collect();
+            let sys = reduced_system(&mech.with_design(&names).unwrap(), pose).unwrap();
+            let oracle = hz(&paquad::modal::dense::lowest_by_inversion(&sys.k, &sys.m, 6, 0.0).unwrap());
+            let reference = reference_hz(&sys, 6, 6);
+            for shapes in [false, true] {
+                // the evaluator's route (the cached plan)
+                let opts = EvalOptions { n_modes: 6, want_shapes: shapes, method: Method::ShiftInvert };
+                let f = evaluate_with_start(&mech, &names, pose, opts, Some(&warm)).unwrap().frequencies_hz;
+                assert!(max_rel(&f, &oracle) <= 1e-10, "{pose:?}: {f:?} vs oracle {oracle:?}");
+                assert!(max_rel(&f, &reference) <= 1e-10, "{pose:?}: {f:?} vs {reference:?}");
+                // the general route, with its counts
+                let e = si.eigen_from(&sys.k, &sys.m, 6, shapes, 6, Some(&warm)).unwrap();
+                assert!(max_rel(&hz(&e.values), &oracle) <= 1e-10);
+                let below = si.count_below(&sys.k, &sys.m, warm.gap_shift).unwrap();
+                // the gap route runs exactly when 6 to 9 eigenvalues lie below the gap shift
+                let expect = if (6..=9).contains(&below) { GapUse::Accepted } else { GapUse::Fallback };
+                assert_eq!(si.last_gap, expect, "{below} below the gap shift");
+                accepted += (si.last_gap == GapUse::Accepted) as usize;
+                if let Some(x) = e.vectors.as_ref() {
+                    let (orth, _) = pair_errors(&sys, &e.values, x);
+                    let res = relative_residual(&sys, &e.values, x);
+                    // today's solver's residuals on these designs reach 3e-8 as well
+                    let r = ShiftInvert::new().eigen(&sys.k, &sys.m, 6, true, 6).unwrap();
+                    let span = outside_span(&sys, x, r.vectors.as_ref().unwrap());
+                    assert!(span < 1e-6, "{pose:?}: modes {span:e} outside the reference's span");
+                    assert!(orth < 1e-10 && res < 1e-7, "{pose:?}: X^T M X - I {orth:e}, residual {res:e}");
+                }
+            }
+        }
+    }
+    assert!(accepted >= 24, "the gap route was accepted {accepted} times of 48");
+}
+
+#[test]
+fn gap_shift_falls_back_when_the_count_is_not_the_wanted_one() {
+    use paquad::mechanism::{reduced_system, warm_start};
+    use paquad::modal::lanczos::GapUse;
+    let mech = Mechanism::default();
+    let pose = poses()[0];
+    let warm = warm_start(&mech, pose, 6).unwrap();
+    // a design far from the nominal one (every parameter +-40 %)
+    let d = &paquad::workbench::bench::random_designs(&mech, 1, 3, 0.4)[0];
+    let names: Vec<(&str, f64)> = paquad::mechanism::params::TABLE3.iter().zip(d).map(|(q, &v)| (q.name, v)).collect();
+    let sys = reduced_system(&mech.with_design(&names).unwrap(), pose).unwrap();
+    let all = paquad::modal::dense::lowest_by_inversion(&sys.k, &sys.m, 12, 0.0).unwrap();
+    let oracle = hz(&all[..6]);
+    let mut si = ShiftInvert::new();
+    // gap shifts below the sample's 6th eigenvalue (5 below), above its 10th (10 below), and
+    // between its 7th and 8th (7 below: accepted, all 7 converge, the lowest 6 returned)
+    let cases = [(0.5 * (all[4] + all[5]), GapUse::Fallback), (0.5 * (all[9] + all[10]), GapUse::Fallback)];
+    let cases = cases.into_iter().chain([(0.5 * (all[6] + all[7]), GapUse::Accepted)]);
+    for (gap_shift, expect) in cases {
+        let w = paquad::modal::WarmStart { gap_shift, ..warm.clone() };
+        for vectors in [false, true] {
+            let e = si.eigen_from(&sys.k, &sys.m, 6, vectors, 6, Some(&w)).unwrap();
+            assert_eq!(si.last_gap, expect, "gap shift {gap_shift}");
+            assert!(max_rel(&hz(&e.values), &oracle) <= 1e-10, "{:?} vs oracle {oracle:?}", hz(&e.values));
+            assert_eq!(e.values.len(), 6);
+        }
+    }
+    // the study's own gap shift on that design: whatever it counts, the oracle's values
+    let e = si.eigen_from(&sys.k, &sys.m, 6, false, 6, Some(&warm)).unwrap();
+    assert!(max_rel(&hz(&e.values), &oracle) <= 1e-10);
+}
+
+#[test]
+fn gap_shift_finds_both_copies_of_a_double_eigenvalue_at_the_gap() {
+    use paquad::fe::{Beam, FrameModel, Material, Node, Section};
+    use paquad::modal::lanczos::GapUse;
+    use paquad::modal::WarmStart;
+    // a cantilever of square section: every bending frequency is double (y and z)
+    let mut model = FrameModel {
+        materials: vec![Material { name: "s".into(), e: 2.1e11, g: 8.1e10, rho: 7800.0 }],
+        sections: vec![Section::solid_rectangle("sq", 0.04, 0.04)],
+        ..Default::default()
+    };
+    for i in 0..=20 {
+        model.nodes.push(Node { id: i, xyz: [0.1 * i as f64, 0.0, 0.0], frame: None });
+    }
+    for i in 0..20 {
+        model.beams.push(Beam { id: i, nodes: [i, i + 1], section: 0, material: 0, vecxz: [0.0, 0.0, 1.0] });
+    }
+    model.fixed.extend((0..6).map(|d| (0, d)));
+    let sys = ReducedSystem::new(&model).unwrap();
+    let l = paquad::modal::dense::lowest_by_inversion(&sys.k, &sys.m, 6, 0.0).unwrap();
+    assert!((l[3] - l[2]).abs() <= 1e-12 * l[2] && l[4] > 1.01 * l[3], "{l:?}");
+    // the study's warm start from this model itself: no gap shift inside a double eigenvalue
+    let own = WarmStart::from_nominal(&sys.k, &sys.m, 3, 0).unwrap();
+    assert_eq!(own.gap_shift, 0.0);
+    let mut si = ShiftInvert::new();
+    // 3 wanted, the 3rd and 4th equal, the gap shift above both: 4 below it, both copies
+    // are needed; and 4 wanted with the gap shift between the double pair and the 5th
+    for (nev, gap_shift) in [(3, 0.5 * (l[3] + l[4])), (4, 0.5 * (l[3] + l[4]))] {
+        let w = WarmStart::from_nominal(&sys.k, &sys.m, nev, 0).unwrap();
+        let w = WarmStart { gap_shift, gap_nev: nev, ..w };
+        for vectors in [false, true] {
+            let e = si.eigen_from(&sys.k, &sys.m, nev, vectors, 0, Some(&w)).unwrap();
+            assert_ne!(si.last_gap, GapUse::NotTried);
+            assert!(max_rel(&e.values, &l[..nev]) <= 1e-10, "{:?} vs oracle {:?}", e.values, &l[..nev]);
+            if let Some(x) = e.vectors.as_ref() {
+                let (orth, _) = pair_errors(&sys, &e.values, x);
+                // against the span of both copies (any vector of a double eigenspace is a mode)
+                let r = ShiftInvert::new().eigen(&sys.k, &sys.m, 4, true, 0).unwrap();
+                assert!(orth < 1e-10 && relative_residual(&sys, &e.values, x) < 1e-7);
+                assert!(outside_span(&sys, x, r.vectors.as_ref().unwrap()) < 1e-6);
+            }
+        }
+    }
+}
+
+#[test]
+fn gap_shift_results_do_not_depend_on_history_or_thread() {
+    use paquad::mechanism::{evaluate_with_start, warm_start, EvalOptions};
+    let mech = Mechanism::default();
+    let pose = poses()[1];
+    let warm = warm_start(&mech, pose, 6).unwrap();
+    let designs: Vec<Vec<(&str, f64)>> = paquad::workbench::bench::random_designs(&mech, 4, 9, 0.1)
+        .iter()
+        .map(|d| paquad::mechanism::params::TABLE3.iter().zip(d).map(|(q, &v)| (q.name, v)).collect())
+        .collect();
+    let opts = EvalOptions { n_modes: 6, want_shapes: false, method: Method::Auto };
+    let run = |order: &[usize]| -> Vec<Vec<u64>> {
+        order
+            .iter()
+            .map(|&i| {
+                let f = evaluate_with_start(&mech, &designs[i], pose, opts, Some(&warm)).unwrap().frequencies_hz;
+                f.iter().map(|v| v.to_bits()).collect()
+            })
+            .collect()
+    };
+    let forward = run(&[0, 1, 2, 3]);
+    let _ = evaluate(&mech, &[("h_ip2", 0.38)], poses()[2], 6).unwrap(); // another topology between
+    let backward = run(&[3, 2, 1, 0]);
+    let fresh = std::thread::scope(|s| s.spawn(|| run(&[2, 0, 3, 1])).join().unwrap());
+    for i in 0..4 {
+        assert_eq!(forward[i], backward[3 - i], "design {i} depends on the evaluation order");
+    }
+    assert_eq!((&fresh[1], &fresh[3], &fresh[0], &fresh[2]), (&forward[0], &forward[1], &forward[2], &forward[3]));
 }

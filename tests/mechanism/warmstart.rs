@@ -42,8 +42,13 @@ fn warm_start_of_the_wrong_size_is_ignored() {
     let mech = Mechanism::default();
     let pose = poses()[0];
     let sys = reduced_system(&mech, pose).unwrap();
-    let bad =
-        paquad::modal::WarmStart { vector: vec![1.0; sys.n() + 3], block: vec![1.0; 8 * (sys.n() + 3)], shift: 1.0 };
+    let bad = paquad::modal::WarmStart {
+        vector: vec![1.0; sys.n() + 3],
+        block: vec![1.0; 8 * (sys.n() + 3)],
+        shift: 1.0,
+        gap_shift: 1.0,
+        gap_nev: 6,
+    };
     let mut si = ShiftInvert::new();
     let a = si.eigen(&sys.k, &sys.m, 6, false, 6).unwrap().values;
     let b = si.eigen_from(&sys.k, &sys.m, 6, false, 6, Some(&bad)).unwrap().values;
