@@ -22,6 +22,15 @@
 //! eigenvalue found) makes sure that no eigenvalue below it was missed, which a single-vector
 //! Lanczos can do for multiple eigenvalues (the NAFEMS FV2 double cross has a 6-fold one);
 //! if one was, the iteration is redone with more pairs wanted.
+//!
+//! With a [`WarmStart::gap_shift`] the solve first tries the gap route ([`gap_route`]): one
+//! indefinite factor of `K - sigma M` with sigma in the nominal gap between `lambda_nev` and
+//! `lambda_nev+1`. Its negative pivots count the eigenvalues below sigma (Sylvester's law of
+//! inertia), the Lanczos converges exactly that many negative `theta` (the wanted pairs), and
+//! the count is the Sturm check: one factorization instead of two. On the PaQuad this does not
+//! cut the steps (22.5-22.7 against 22.8): the spectrum below the gap spans a factor of four,
+//! so the lowest pair maps to `theta ~ -1/(3 lambda_1)`, next to the unwanted cluster at `0+`
+//! (relative gap about 5 % of the operator's spread, as for `lambda_6` from `0.8 lambda_1`).
 
 use std::borrow::Cow;
 use std::sync::Arc;
@@ -667,8 +676,10 @@ enum Select {
     Negative,
 }
 
-/// Steps beyond the wanted number before the gap route's first convergence test.
-const GAP_FIRST_CHECK: usize = 2;
+/// The gap route tests convergence first after `2 want + GAP_FIRST_CHECK` steps (the PaQuad's
+/// 6 to 9 pairs below the gap shift take 22-23 steps; a first test after `want + 2` steps took
+/// 22.5 on average, the tests being wasted before, after `2 want + 3` 22.6).
+const GAP_FIRST_CHECK: usize = 3;
 
 /// Counts beyond `nev` negative pivots of `K - sigma_gap M` for which the gap route still
 /// converges all of them (more means the sample's spectrum moved far from the nominal one).
@@ -1092,7 +1103,8 @@ fn lanczos<P: Pencil>(
     let mut w = vec![0.0; n];
     let mut work = Vec::with_capacity(n);
     let mut restarts = 0u64;
-    let first = if negative { want + GAP_FIRST_CHECK } else { (2 * want + 6).max(3 * want + 3) };
+    let first =
+        if negative { (2 * want + 6).max(3 * want + 3) - GAP_FIRST_CHECK } else { (2 * want + 6).max(3 * want + 3) };
     let mut next_check = first.min(max_steps);
     let mut last_check: Option<(usize, f64)> = None;
     // first vector
