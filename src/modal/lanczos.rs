@@ -29,8 +29,10 @@
 //! inertia), the Lanczos converges exactly that many negative `theta` (the wanted pairs), and
 //! the count is the Sturm check: one factorization instead of two. On the PaQuad this does not
 //! cut the steps (22.5-22.7 against 22.8): the spectrum below the gap spans a factor of four,
-//! so the lowest pair maps to `theta ~ -1/(3 lambda_1)`, next to the unwanted cluster at `0+`
-//! (relative gap about 5 % of the operator's spread, as for `lambda_6` from `0.8 lambda_1`).
+//! so only `lambda_nev` lands at the far end; the lowest pair maps to `theta ~ -3e-6`, 3 % of
+//! the operator's spread (`-2e-5` to `8e-5` at the nominal design) from the unwanted cluster
+//! at `0+`, and its two values 5e-5 of the spread apart (2.7 % from `0.8 lambda_1`, at the
+//! top of the spectrum).
 
 use std::borrow::Cow;
 use std::sync::Arc;
