@@ -9,6 +9,39 @@
 //! ([`OrderingCache`]); the factorization skips stored zeros, so a structural pattern (the same
 //! for every design) can be ordered once while each factor has the fill of its own nonzeros.
 //!
+//! The fast route of the evaluator ([`super::evaluator`]) factors on a structure cached per
+//! model topology instead ([`LdlSymbolic`], [`LdlFactor`]): the same `L D L^T`, supernodal.
+//!
+//! - Symbolic, once per topology ([`LdlSymbolic::new`]): the elimination tree and the column
+//!   patterns of L (Davis' `ldl_symbolic` and the row reach); the supernodes, maximal runs of
+//!   consecutive columns whose patterns nest (column j's pattern is column j+1 plus the
+//!   pattern of j+1; a frame node's six DoFs are one, the PaQuad PM's 315 columns make 47
+//!   supernodes of widths 1 to 19); per supernode a dense block, by columns, holding its
+//!   columns' entries on its rows (its own columns, then the rows below them); where each entry
+//!   of A goes in the blocks; per supernode, the list of earlier supernodes that update it,
+//!   with the block row of each of their rows; and the orders of the two triangular solves.
+//! - Numeric ([`LdlFactor::factor`]), supernodal left-looking: the blocks are set to A's entries
+//!   (`alpha K + beta M`, exact zeros carried: one structure serves every design and pose),
+//!   then, supernode by supernode in column order, every update `B -= (L D)_d[rows, :]
+//!   L_d[cols, :]^T` of an earlier supernode d is computed four rows at a time and scattered by
+//!   the precomputed rows, and the block is factored densely, left-looking by columns, each
+//!   pivot checked as soon as it is formed (zero or not finite: the factorization stops and
+//!   says false, as the up-looking one). An exact zero of L stays zero (as the up-looking
+//!   factorization, which skips it). No index search, no allocation after the first call.
+//! - Solves ([`LdlFactor::compact`], [`LdlFactor::solve_compact`]): L's exact zeros left out,
+//!   forward by rows and backward by columns, each line's entries but its last two as one
+//!   dot product with two partial sums and the last two (the latest unknowns, those of its own
+//!   supernode) one by one; the block solve ([`LdlFactor::solve_compact_block`]) runs the same
+//!   kernel for up to eight row-interleaved right-hand sides at once, the same sums in the same
+//!   order for each.
+//!
+//! On the PaQuad PM's reduced pencil (n 315, nnz(A) 6829, nnz(L) 3989; best of batches,
+//! `cargo bench --bench ldl_min`, on a loaded 2-core machine) one factorization takes 20-22 us
+//! against 37-41 us for the up-looking factorization on the same structure that this
+//! replaced, one solve 5.0-5.5 us (5.2-5.8 before), the block solve 1.3-1.5 us per right-hand
+//! side for eight. A supernodal solve on the dense blocks (zeros included) measured twice as
+//! slow as the compact one at this size. The structure costs about 0.45 ms, once per topology.
+//!
 //! Hand-written because faer's sparse Cholesky, on the 316-DoF PaQuad model whose factor has
 //! only ~3000 nonzeros, spent ~75 us in the symbolic analysis and ~35 us in the numeric
 //! factorization (fixed per-call costs), against a few microseconds of arithmetic; and because
@@ -18,6 +51,10 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
 
 const NONE: usize = usize::MAX;
+
+/// Entries at the end of a line of the triangular solves subtracted one by one (the latest
+/// unknowns), after the dot product of the others.
+const TAIL: usize = 2;
 
 /// `P A P^T = L D L^T` of a symmetric matrix (both triangles stored, any row order).
 #[derive(Debug, Clone, Default)]
@@ -231,87 +268,200 @@ impl Ldl {
 }
 
 /// The structure of `L` in `A = L D L^T` for one symmetric pattern given in the factor's own
-/// order (a permuted pattern, both triangles, sorted rows): the elimination tree, the column
-/// pointers and row indices of L, and, per row k of L, the columns the up-looking algorithm
-/// visits (in its topological order) with the position of each entry in L's column storage.
-///
-/// Computed once per model topology from the structural pattern, so the numeric
-/// factorization ([`LdlFactor::factor`]) is the arithmetic of [`Ldl::factor_combination`]
-/// without its elimination-tree walks and zero tests: entries that happen to be exact zeros are
-/// carried (adding `+-0.0` products changes no sum), which is what lets one structure serve
-/// every design and pose of a study.
+/// order (a permuted pattern, both triangles, sorted rows), as supernodes: maximal runs of
+/// consecutive columns `f..l` where each column's pattern is the next one's plus that next
+/// column (a frame node's six DoFs are one), so that the run's part of L is one dense block
+/// (its rows: the run's own columns, then the rows below it). Per supernode it holds the
+/// block's rows and place in the value arrays, where each entry of A goes, and which earlier
+/// supernodes update it with the relative position of each of their rows; and the orders of
+/// the two triangular solves. Computed once per model topology from the structural pattern:
+/// entries that happen to be exact zeros are carried, so one structure serves every design and
+/// pose of a study.
 #[derive(Debug, Clone, Default)]
 pub struct LdlSymbolic {
     n: usize,
-    /// Column pointers of L (strictly lower part).
+    /// Column pointers of L (strictly lower part): the column counts.
     lp: Vec<usize>,
-    /// Row indices of L by columns, increasing.
-    li: Vec<u32>,
-    /// Row pointers into `rcol`/`rpos`.
-    rp: Vec<usize>,
-    /// Per row k, the columns i < k with `L[k, i]` structurally nonzero, in the up-looking order.
-    rcol: Vec<u32>,
-    /// Position of `L[k, rcol[t]]` in the column storage (`li`).
-    rpos: Vec<u32>,
+    /// Supernode boundaries: supernode s holds the columns `sn[s]..sn[s + 1]`.
+    sn: Vec<usize>,
+    /// Supernode of each column.
+    col_sn: Vec<u32>,
+    /// Start of each supernode's rows in `srow`.
+    srp: Vec<usize>,
+    /// Rows of each supernode's block, increasing: its columns, then the rows below.
+    srow: Vec<u32>,
+    /// Start of each supernode's block (rows x columns, by columns) in the value arrays.
+    bp: Vec<usize>,
+    /// Position in `kx`/`mx` of each entry of A with row <= column, and of its entry in the
+    /// blocks (the transposed position: row k of L, column i).
+    asrc: Vec<u32>,
+    adst: Vec<u32>,
+    /// Updates of each supernode (`upd[up[s]..up[s + 1]]`), by increasing descendant.
+    up: Vec<usize>,
+    upd: Vec<Update>,
+    /// Row of the updated block of each row of the updating block from the update's first.
+    rel: Vec<u32>,
+    /// The forward solve by rows and the backward solve by columns of L.
+    fwd: SolveOrder,
+    bwd: SolveOrder,
+}
+
+/// Supernode `d` updates a later supernode: its block rows `a..b` are columns of the later
+/// one, its rows `a..` rows of it (`rel[rel..]` says which).
+#[derive(Debug, Clone, Copy, Default)]
+struct Update {
+    d: u32,
+    a: u32,
+    b: u32,
+    rel: u32,
+}
+
+/// The strictly lower entries of L per row (forward solve) or per column (backward solve):
+/// first those of other supernodes ("old": increasing index), then those of the row's or
+/// column's own supernode ("new": in the order the solve finishes them, the latest last), with
+/// each entry's position in the blocks.
+#[derive(Debug, Clone, Default)]
+struct SolveOrder {
+    p: Vec<usize>,
+    split: Vec<usize>,
+    idx: Vec<u32>,
+    src: Vec<u32>,
 }
 
 impl LdlSymbolic {
     /// The structure of L for the pattern `cp`, `ri` (n x n, both triangles, rows sorted per
-    /// column; only the entries above the diagonal are read). Indices must fit in `u32`.
+    /// column; only the entries above the diagonal are read, and the diagonal). Indices must
+    /// fit in `u32`.
     pub fn new(n: usize, cp: &[usize], ri: &[u32]) -> Self {
-        let mut parent = vec![NONE; n];
-        let mut flag = vec![NONE; n];
-        let mut lnz = vec![0usize; n];
-        for k in 0..n {
-            flag[k] = k;
-            for &r in &ri[cp[k]..cp[k + 1]] {
-                let mut i = r as usize;
-                if i >= k {
-                    break;
-                }
-                while flag[i] != k {
-                    if parent[i] == NONE {
-                        parent[i] = k;
-                    }
-                    lnz[i] += 1;
-                    flag[i] = k;
-                    i = parent[i];
-                }
+        let (parent, lp, li) = elimination_tree_columns(n, cp, ri);
+        let cnt = |j: usize| lp[j + 1] - lp[j];
+        let mut sn = vec![0usize];
+        for j in 1..n {
+            if !(parent[j - 1] == j && cnt(j - 1) == cnt(j) + 1) {
+                sn.push(j);
             }
         }
-        let mut lp = Vec::with_capacity(n + 1);
-        lp.push(0);
-        for k in 0..n {
-            lp.push(lp[k] + lnz[k]);
+        if n > 0 {
+            sn.push(n);
         }
-        let nnz = lp[n];
-        let mut li = vec![0u32; nnz];
-        let (mut rp, mut rcol, mut rpos) =
-            (Vec::with_capacity(n + 1), Vec::with_capacity(nnz), Vec::with_capacity(nnz));
-        rp.push(0);
-        flag.iter_mut().for_each(|f| *f = NONE);
-        let mut cnt = vec![0usize; n];
-        let mut pattern = vec![0usize; n];
+        let ns = sn.len() - 1;
+        let (mut srp, mut srow, mut bp) = (vec![0usize], Vec::new(), vec![0usize]);
+        let mut col_sn = vec![0u32; n];
+        for s in 0..ns {
+            let (f, l) = (sn[s], sn[s + 1]);
+            col_sn[f..l].iter_mut().for_each(|c| *c = s as u32);
+            srow.extend((f..l).map(|j| j as u32));
+            srow.extend_from_slice(&li[lp[l - 1]..lp[l]]);
+            srp.push(srow.len());
+            bp.push(bp[s] + (srp[s + 1] - srp[s]) * (l - f));
+        }
+        assert!(bp[ns] <= u32::MAX as usize, "factor too large for u32 positions");
+        let mut sym = LdlSymbolic { n, lp, sn, col_sn, srp, srow, bp, ..Default::default() };
         for k in 0..n {
-            let mut top = n;
-            flag[k] = k;
-            for &r in &ri[cp[k]..cp[k + 1]] {
-                let i = r as usize;
+            for p in cp[k]..cp[k + 1] {
+                let i = ri[p] as usize;
                 if i > k {
                     break;
                 }
-                top = ereach_path(i, k, &parent, &mut flag, &mut pattern, top);
+                sym.asrc.push(p as u32);
+                sym.adst.push(sym.block_pos(k, i) as u32);
             }
-            for &i in &pattern[top..n] {
-                let pos = lp[i] + cnt[i];
-                cnt[i] += 1;
-                li[pos] = k as u32;
-                rcol.push(i as u32);
-                rpos.push(pos as u32);
-            }
-            rp.push(rcol.len());
         }
-        LdlSymbolic { n, lp, li, rp, rcol, rpos }
+        sym.updates();
+        sym.solve_orders();
+        sym
+    }
+
+    /// Position of `L[r, j]` (r in the rows of j's supernode) in the blocks.
+    fn block_pos(&self, r: usize, j: usize) -> usize {
+        let s = self.col_sn[j] as usize;
+        let f = self.sn[s];
+        let rows = &self.srow[self.srp[s]..self.srp[s + 1]];
+        let o = rows.binary_search(&(r as u32)).expect("in the supernode's rows");
+        let m = rows.len();
+        self.bp[s] + (j - f) * m + o
+    }
+
+    /// The update lists: each supernode's rows below its columns, in runs by the supernode
+    /// they fall in (the rows of a run and all after it are rows of that supernode).
+    fn updates(&mut self) {
+        let ns = self.sn.len() - 1;
+        let mut lists: Vec<Vec<(u32, u32, u32, Vec<u32>)>> = vec![Vec::new(); ns];
+        for d in 0..ns {
+            let rows = &self.srow[self.srp[d]..self.srp[d + 1]];
+            let (wd, md) = (self.sn[d + 1] - self.sn[d], rows.len());
+            let mut t = wd;
+            while t < md {
+                let s = self.col_sn[rows[t] as usize] as usize;
+                let a = t;
+                while t < md && (rows[t] as usize) < self.sn[s + 1] {
+                    t += 1;
+                }
+                let target = &self.srow[self.srp[s]..self.srp[s + 1]];
+                let rel = rows[a..].iter().map(|r| target.binary_search(r).expect("rows nest") as u32).collect();
+                lists[s].push((d as u32, a as u32, t as u32, rel));
+            }
+        }
+        self.up = vec![0];
+        for list in lists {
+            for (d, a, b, rel) in list {
+                self.upd.push(Update { d, a, b, rel: self.rel.len() as u32 });
+                self.rel.extend(rel);
+            }
+            self.up.push(self.upd.len());
+        }
+    }
+
+    /// The forward (by rows) and backward (by columns) solve orders.
+    fn solve_orders(&mut self) {
+        let ns = self.sn.len() - 1;
+        let mut e: Vec<(u32, u32, u32)> = Vec::with_capacity(self.lp[self.n]);
+        for s in 0..ns {
+            let (f, w) = (self.sn[s], self.sn[s + 1] - self.sn[s]);
+            let m = self.srp[s + 1] - self.srp[s];
+            for (o, &r) in self.srow[self.srp[s]..self.srp[s + 1]].iter().enumerate() {
+                for j in f..(f + w).min(r as usize) {
+                    e.push((r, j as u32, (self.bp[s] + (j - f) * m + o) as u32));
+                }
+            }
+        }
+        debug_assert_eq!(e.len(), self.lp[self.n]);
+        // forward: row r, old = columns before r's supernode, new = its columns before r
+        e.sort_unstable();
+        self.fwd = self.order(&e, |sym, r| sym.sn[sym.col_sn[r] as usize], false);
+        // backward: column j, old = rows after j's supernode, new = its rows after j, latest
+        // (the nearest) last
+        let mut t: Vec<(u32, u32, u32)> = e.iter().map(|&(r, j, p)| (j, r, p)).collect();
+        t.sort_unstable();
+        self.bwd = self.order(&t, |sym, j| sym.sn[sym.col_sn[j] as usize + 1], true);
+    }
+
+    /// A solve order from (line, index, position) sorted by line then index; an index is old
+    /// if below `bound(line)` (forward) or at or above it (backward, whose new part is
+    /// reversed).
+    fn order(&self, e: &[(u32, u32, u32)], bound: impl Fn(&Self, usize) -> usize, backward: bool) -> SolveOrder {
+        let n = self.n;
+        let mut o = SolveOrder { p: vec![0; n + 1], split: vec![0; n], ..Default::default() };
+        let mut q = 0;
+        for line in 0..n {
+            let start = q;
+            while q < e.len() && e[q].0 as usize == line {
+                q += 1;
+            }
+            let seg = &e[start..q];
+            let b = bound(self, line) as u32;
+            let (old, new): (Vec<&(u32, u32, u32)>, Vec<_>) = seg.iter().partition(|x| (x.1 < b) != backward);
+            o.p[line] = o.idx.len();
+            o.idx.extend(old.iter().map(|x| x.1));
+            o.src.extend(old.iter().map(|x| x.2));
+            let new: Vec<_> = if backward { new.into_iter().rev().collect() } else { new };
+            o.idx.extend(new.iter().map(|x| x.1));
+            o.src.extend(new.iter().map(|x| x.2));
+            // the last two (the latest unknowns) one by one, the others as one dot product
+            o.split[line] = o.idx.len().saturating_sub(TAIL).max(o.p[line]);
+        }
+        o.p[n] = o.idx.len();
+        o
     }
 
     /// Order of the matrix.
@@ -323,42 +473,105 @@ impl LdlSymbolic {
     pub fn nnz_l(&self) -> usize {
         self.lp[self.n]
     }
+
+    /// Number of supernodes.
+    pub fn n_supernodes(&self) -> usize {
+        self.sn.len() - 1
+    }
 }
 
-/// The numeric `L D L^T` on an [`LdlSymbolic`] structure (reusable buffers). The pivots'
-/// reciprocals are kept and multiplied by (in the factorization and the solves) instead of
-/// dividing, which changes results by rounding only.
+/// The elimination tree (`parent`, `NONE` at a root) and the column patterns of L (pointers,
+/// increasing row indices) of a pattern (both triangles, sorted rows; the entries above the
+/// diagonal are read): Davis' `ldl_symbolic`, then the row patterns by the reach.
+fn elimination_tree_columns(n: usize, cp: &[usize], ri: &[u32]) -> (Vec<usize>, Vec<usize>, Vec<u32>) {
+    let mut parent = vec![NONE; n];
+    let mut flag = vec![NONE; n];
+    let mut lnz = vec![0usize; n];
+    for k in 0..n {
+        flag[k] = k;
+        for &r in &ri[cp[k]..cp[k + 1]] {
+            let mut i = r as usize;
+            if i >= k {
+                break;
+            }
+            while flag[i] != k {
+                if parent[i] == NONE {
+                    parent[i] = k;
+                }
+                lnz[i] += 1;
+                flag[i] = k;
+                i = parent[i];
+            }
+        }
+    }
+    let mut lp = Vec::with_capacity(n + 1);
+    lp.push(0);
+    for k in 0..n {
+        lp.push(lp[k] + lnz[k]);
+    }
+    let mut li = vec![0u32; lp[n]];
+    flag.iter_mut().for_each(|f| *f = NONE);
+    let mut cnt = vec![0usize; n];
+    let mut pattern = vec![0usize; n];
+    for k in 0..n {
+        let mut top = n;
+        flag[k] = k;
+        for &r in &ri[cp[k]..cp[k + 1]] {
+            let i = r as usize;
+            if i > k {
+                break;
+            }
+            top = ereach_path(i, k, &parent, &mut flag, &mut pattern, top);
+        }
+        for &i in &pattern[top..n] {
+            li[lp[i] + cnt[i]] = k as u32;
+            cnt[i] += 1;
+        }
+    }
+    (parent, lp, li)
+}
+
+/// The numeric `L D L^T` on an [`LdlSymbolic`] structure (reusable buffers): supernodal
+/// left-looking, each supernode's block gathered from A, updated by the blocks of the earlier
+/// supernodes that reach it (dense products, scattered by the precomputed relative rows) and
+/// factored densely. The pivots' reciprocals are kept and multiplied by (in the factorization
+/// and the solves) instead of dividing, which changes results by rounding only.
 #[derive(Debug, Clone, Default)]
 pub struct LdlFactor {
-    /// L by columns (as the symbolic `li`).
-    lx: Vec<f64>,
-    /// L by rows (as the symbolic `rcol`).
-    rx: Vec<f64>,
+    /// `L D` per block (row-major; the working block during the factorization).
+    ld: Vec<f64>,
+    /// `L` per block (strictly lower part of the diagonal block and the rows below).
+    l: Vec<f64>,
     d: Vec<f64>,
     /// `1 / d`.
     dinv: Vec<f64>,
-    y: Vec<f64>,
-    /// L without its exact zeros ([`LdlFactor::compact`]), by rows and by columns.
+    /// L without its exact zeros ([`LdlFactor::compact`]) in the solve orders.
     compact: Compact,
 }
 
-/// A lower triangle without its exact zeros, by rows (`rp`, `rj`, `rx`) and by columns (`lp`,
-/// `li`, `lx`), for the solves.
+/// The two solve orders of [`LdlSymbolic`] without L's exact zeros, with values.
 #[derive(Debug, Clone, Default)]
 struct Compact {
-    rp: Vec<usize>,
-    rj: Vec<u32>,
-    rx: Vec<f64>,
-    lp: Vec<usize>,
-    li: Vec<u32>,
-    lx: Vec<f64>,
+    fwd: Tri,
+    bwd: Tri,
+    /// Scratch of the copy.
+    cum: Vec<u32>,
+}
+
+/// Lines (rows or columns) of a triangle: pointers, end of the old part, indices, values.
+#[derive(Debug, Clone, Default)]
+struct Tri {
+    p: Vec<usize>,
+    split: Vec<usize>,
+    idx: Vec<u32>,
+    val: Vec<f64>,
 }
 
 impl LdlFactor {
     /// Factor `alpha K + beta M`, K and M given by their values on the pattern of `s` (`cp`,
-    /// `ri` as given to [`LdlSymbolic::new`]; `upper_end[k]` is the end of column k's entries
-    /// with row <= k). The up-looking algorithm of [`Ldl::factor_combination`]. Returns false
-    /// if a pivot is zero or not finite.
+    /// `ri`, `upper_end` as given to [`LdlSymbolic::new`], which precomputed where each entry
+    /// goes: they are not read again). Supernodal left-looking (the type's docs). Returns
+    /// false at the first pivot (in column order) that is zero or not finite.
     #[allow(clippy::too_many_arguments)]
     pub fn factor(
         &mut self,
@@ -371,50 +584,46 @@ impl LdlFactor {
         alpha: f64,
         beta: f64,
     ) -> bool {
-        let n = s.n;
-        let nnz = s.nnz_l();
-        self.lx.resize(nnz, 0.0);
-        self.rx.resize(nnz, 0.0);
+        debug_assert!(cp.len() == s.n + 1 && ri.len() == kx.len() && upper_end.len() == s.n);
+        assert!(kx.len() == mx.len() && kx.len() == cp[s.n], "values on the structure's pattern");
+        let (n, nb) = (s.n, s.bp[s.sn.len() - 1]);
+        self.ld.clear();
+        self.ld.resize(nb, 0.0);
+        self.l.resize(nb, 0.0);
         self.d.resize(n, 0.0);
         self.dinv.resize(n, 0.0);
-        self.y.clear();
-        self.y.resize(n, 0.0);
-        let (lp, li, rp, rcol, rpos) = (&s.lp[..], &s.li[..], &s.rp[..], &s.rcol[..], &s.rpos[..]);
-        let (lx, rx, d, dinv, y) =
-            (&mut self.lx[..], &mut self.rx[..], &mut self.d[..], &mut self.dinv[..], &mut self.y[..]);
-        for k in 0..n {
-            for p in cp[k]..upper_end[k] {
-                y[ri[p] as usize] += alpha * kx[p] + beta * mx[p];
-            }
-            let mut dk = y[k];
-            y[k] = 0.0;
-            for t in rp[k]..rp[k + 1] {
-                let i = rcol[t] as usize;
-                let yi = y[i];
-                y[i] = 0.0;
-                let (p0, p2) = (lp[i], rpos[t] as usize);
-                if yi == 0.0 {
-                    // an exact zero of L (frequent at symmetric poses): its updates add zeros
-                    lx[p2] = 0.0;
-                    rx[t] = 0.0;
-                    continue;
-                }
-                for (&r, &l) in li[p0..p2].iter().zip(&lx[p0..p2]) {
-                    y[r as usize] -= l * yi;
-                }
-                let l_ki = yi * dinv[i];
-                dk -= l_ki * yi;
-                lx[p2] = l_ki;
-                rx[t] = l_ki;
-            }
-            if dk == 0.0 || !dk.is_finite() {
-                y.iter_mut().for_each(|v| *v = 0.0);
-                return false;
-            }
-            d[k] = dk;
-            dinv[k] = 1.0 / dk;
+        for (&src, &dst) in s.asrc.iter().zip(&s.adst) {
+            let p = src as usize;
+            self.ld[dst as usize] = alpha * kx[p] + beta * mx[p];
         }
-        true
+        (0..s.sn.len() - 1).all(|t| {
+            self.update_supernode(s, t);
+            self.factor_block(s, t)
+        })
+    }
+
+    /// Subtract from supernode t's block the products `(L D)[rows, :] L[cols, :]^T` of every
+    /// earlier supernode that reaches it.
+    fn update_supernode(&mut self, s: &LdlSymbolic, t: usize) {
+        let ms = s.srp[t + 1] - s.srp[t];
+        let (done, cur) = self.ld.split_at_mut(s.bp[t]);
+        for u in &s.upd[s.up[t]..s.up[t + 1]] {
+            let d = u.d as usize;
+            let (wd, bd, md) = (s.sn[d + 1] - s.sn[d], s.bp[d], s.srp[d + 1] - s.srp[d]);
+            let (a, b) = (u.a as usize, u.b as usize);
+            let rel = &s.rel[u.rel as usize..][..md - a];
+            let (ldd, ld) = (&done[bd..bd + md * wd], &self.l[bd..bd + md * wd]);
+            apply_update(ldd, ld, md, rel, a, b, cur, ms);
+        }
+    }
+
+    /// Dense `L D L^T` of supernode t's updated block; false at a zero or non-finite pivot.
+    fn factor_block(&mut self, s: &LdlSymbolic, t: usize) -> bool {
+        let (f, w, base) = (s.sn[t], s.sn[t + 1] - s.sn[t], s.bp[t]);
+        let m = s.srp[t + 1] - s.srp[t];
+        let ld = &mut self.ld[base..base + m * w];
+        let lb = &mut self.l[base..base + m * w];
+        factor_block(ld, lb, m, &mut self.d[f..f + w], &mut self.dinv[f..f + w])
     }
 
     /// The pivots D.
@@ -422,68 +631,256 @@ impl LdlFactor {
         &self.d
     }
 
-    /// Keep a copy of L without its exact zeros for [`LdlFactor::solve_compact`] (the factor of
-    /// a symmetric pose has many: an axis-aligned beam's rotated blocks are sparse).
+    /// Keep a copy of L without its exact zeros for [`LdlFactor::solve_compact`] and
+    /// [`LdlFactor::solve_compact_block`] (the factor of a symmetric pose has many: an
+    /// axis-aligned beam's rotated blocks are sparse).
     pub fn compact(&mut self, s: &LdlSymbolic) {
         let c = &mut self.compact;
-        let (n, nnz) = (s.n, s.nnz_l());
-        c.rp.resize(n + 1, 0);
-        c.lp.resize(n + 1, 0);
-        c.rj.resize(nnz, 0);
-        c.rx.resize(nnz, 0.0);
-        c.li.resize(nnz, 0);
-        c.lx.resize(nnz, 0.0);
-        // branch-free: every entry is written, the count advances past the nonzero ones
-        let (mut qr, mut ql) = (0usize, 0usize);
-        for k in 0..n {
-            c.rp[k] = qr;
-            qr = copy_nonzeros(&s.rcol[s.rp[k]..s.rp[k + 1]], &self.rx[s.rp[k]..s.rp[k + 1]], &mut c.rj, &mut c.rx, qr);
-            c.lp[k] = ql;
-            ql = copy_nonzeros(&s.li[s.lp[k]..s.lp[k + 1]], &self.lx[s.lp[k]..s.lp[k + 1]], &mut c.li, &mut c.lx, ql);
-        }
-        c.rp[n] = qr;
-        c.lp[n] = ql;
+        compact_order(&s.fwd, &self.l, &mut c.fwd, &mut c.cum);
+        compact_order(&s.bwd, &self.l, &mut c.bwd, &mut c.cum);
     }
 
-    /// [`LdlFactor::solve_in_place`] on the copy made by [`LdlFactor::compact`] after the last
-    /// factorization (the same sums without their `0 * x` terms).
+    /// Solve `A x = b` in place (x in the factor's order) on the copy made by
+    /// [`LdlFactor::compact`] after the last factorization: forward by rows, backward by
+    /// columns, each line's entries of other supernodes as a gathered dot product (two partial
+    /// sums) and then its own supernode's entries one by one, the latest last, so that the
+    /// chain of dependent operations from one unknown to the next is one product and one
+    /// subtraction.
     pub fn solve_compact(&self, x: &mut [f64]) {
+        self.solve_lanes::<1>(x, 1, 0);
+    }
+
+    /// [`LdlFactor::solve_compact`] of `nrhs` right-hand sides at once, stored row-interleaved
+    /// (`x[i * nrhs + k]`: row i in the factor's order, right-hand side k); each right-hand side
+    /// gets exactly the arithmetic of a single solve (the same sums in the same order), in
+    /// groups of up to eight.
+    pub fn solve_compact_block(&self, x: &mut [f64], nrhs: usize) {
+        let n = self.compact.fwd.split.len();
+        assert_eq!(x.len(), n * nrhs, "x must hold n * nrhs values");
+        let mut off = 0;
+        while off < nrhs {
+            let w = (nrhs - off).min(8);
+            match w {
+                8 => self.solve_lanes::<8>(x, nrhs, off),
+                7 => self.solve_lanes::<7>(x, nrhs, off),
+                6 => self.solve_lanes::<6>(x, nrhs, off),
+                5 => self.solve_lanes::<5>(x, nrhs, off),
+                4 => self.solve_lanes::<4>(x, nrhs, off),
+                3 => self.solve_lanes::<3>(x, nrhs, off),
+                2 => self.solve_lanes::<2>(x, nrhs, off),
+                _ => self.solve_lanes::<1>(x, nrhs, off),
+            }
+            off += w;
+        }
+    }
+
+    /// The compact solve of the W right-hand sides `off..off + W` of x (row stride `stride`).
+    #[inline(always)]
+    fn solve_lanes<const W: usize>(&self, x: &mut [f64], stride: usize, off: usize) {
         let c = &self.compact;
-        let n = c.rp.len() - 1;
+        let n = c.fwd.split.len();
         for k in 0..n {
-            let (p0, p1) = (c.rp[k], c.rp[k + 1]);
-            x[k] -= gather_dot(&c.rj[p0..p1], &c.rx[p0..p1], x);
+            solve_line::<W>(&c.fwd, k, x, stride, off);
+        }
+        for (k, di) in self.dinv[..n].iter().enumerate() {
+            x[k * stride + off..][..W].iter_mut().for_each(|v| *v *= di);
+        }
+        for k in (0..n).rev() {
+            solve_line::<W>(&c.bwd, k, x, stride, off);
+        }
+    }
+
+    /// Solve `A x = b` in place (x in the factor's order) on the blocks of the last
+    /// factorization (zeros included): forward by the blocks' columns, backward by their dot
+    /// products.
+    pub fn solve_in_place(&self, s: &LdlSymbolic, x: &mut [f64]) {
+        let ns = s.sn.len() - 1;
+        for t in 0..ns {
+            let (f, w, base) = (s.sn[t], s.sn[t + 1] - s.sn[t], s.bp[t]);
+            let rows = &s.srow[s.srp[t]..s.srp[t + 1]];
+            let lb = &self.l[base..base + rows.len() * w];
+            for (j, col) in lb.chunks_exact(rows.len()).enumerate() {
+                let xj = x[f + j];
+                for (l, &r) in col.iter().zip(rows).skip(j + 1) {
+                    x[r as usize] -= l * xj;
+                }
+            }
         }
         for (v, di) in x.iter_mut().zip(&self.dinv) {
             *v *= di;
         }
-        for j in (0..n).rev() {
-            let (p0, p1) = (c.lp[j], c.lp[j + 1]);
-            x[j] -= gather_dot(&c.li[p0..p1], &c.lx[p0..p1], x);
+        for t in (0..ns).rev() {
+            let (f, w, base) = (s.sn[t], s.sn[t + 1] - s.sn[t], s.bp[t]);
+            let rows = &s.srow[s.srp[t]..s.srp[t + 1]];
+            let lb = &self.l[base..base + rows.len() * w];
+            for (j, col) in lb.chunks_exact(rows.len()).enumerate().rev() {
+                let sum: f64 = col.iter().zip(rows).skip(j + 1).map(|(l, &r)| l * x[r as usize]).sum();
+                x[f + j] -= sum;
+            }
         }
     }
+}
 
-    /// Solve `A x = b` in place (x in the factor's order): forward by rows, backward by
-    /// columns, each a gathered dot product ([`gather_dot`]). (Measured here against a
-    /// supernodal variant treating a node's six columns as a dense block, and against runs of
-    /// consecutive indices instead of one index per entry: both were slower at these sizes,
-    /// whose blocks are 6 x 12.)
-    pub fn solve_in_place(&self, s: &LdlSymbolic, x: &mut [f64]) {
-        let n = s.n;
-        let (lp, li, rp, rcol) = (&s.lp[..], &s.li[..], &s.rp[..], &s.rcol[..]);
-        let (lx, rx, dinv) = (&self.lx[..], &self.rx[..], &self.dinv[..]);
-        for k in 0..n {
-            let (p0, p1) = (rp[k], rp[k + 1]);
-            x[k] -= gather_dot(&rcol[p0..p1], &rx[p0..p1], x);
+/// Dense `L D L^T` of one supernode's block (`ld`: the updated block, m rows by columns,
+/// becomes `L D`; `lb` becomes L), left-looking by columns: column j (rows j..) minus
+/// `sum_t (L D)[:, t] L[j, t]` over the earlier columns, four rows at a time; its pivot checked
+/// at once; then `L[:, j] = (L D)[:, j] / d_j`.
+fn factor_block(ld: &mut [f64], lb: &mut [f64], m: usize, d: &mut [f64], dinv: &mut [f64]) -> bool {
+    for (j, (dj, dij)) in d.iter_mut().zip(dinv.iter_mut()).enumerate() {
+        let (prev, rest) = ld.split_at_mut(j * m);
+        let (lprev, lrest) = lb.split_at_mut(j * m);
+        let col = &mut rest[..m];
+        let mut r = j;
+        while r + 4 <= m {
+            let mut acc: [f64; 4] = col[r..r + 4].try_into().expect("4");
+            for t in 0..j {
+                let (x, l) = (&prev[t * m + r..t * m + r + 4], lprev[t * m + j]);
+                for q in 0..4 {
+                    acc[q] -= x[q] * l;
+                }
+            }
+            col[r..r + 4].copy_from_slice(&acc);
+            r += 4;
         }
-        for (v, di) in x.iter_mut().zip(dinv) {
-            *v *= di;
+        for r in r..m {
+            let mut v = col[r];
+            for t in 0..j {
+                v -= prev[t * m + r] * lprev[t * m + j];
+            }
+            col[r] = v;
         }
-        for j in (0..n).rev() {
-            let (p0, p1) = (lp[j], lp[j + 1]);
-            x[j] -= gather_dot(&li[p0..p1], &lx[p0..p1], x);
+        let pivot = col[j];
+        if pivot == 0.0 || !pivot.is_finite() {
+            return false;
+        }
+        let di = 1.0 / pivot;
+        (*dj, *dij) = (pivot, di);
+        for (l, &v) in lrest[j + 1..m].iter_mut().zip(&col[j + 1..]) {
+            *l = l_entry(v, di);
         }
     }
+    true
+}
+
+/// An entry of L from its `L D` value and the pivot's reciprocal: an exact zero stays zero
+/// (not `0 * inf` after a subnormal pivot), as the up-looking factorization skips it.
+#[inline(always)]
+fn l_entry(v: f64, dinv: f64) -> f64 {
+    if v == 0.0 {
+        0.0
+    } else {
+        v * dinv
+    }
+}
+
+/// `cur[rel[r] + ms rel[c]] -= sum_t (L D)_d[r, t] L_d[c, t]` for the block rows `c in a..b`,
+/// `r in c..` of a descendant (`ldd`, `ld`: md rows by columns), four rows at a time.
+#[allow(clippy::too_many_arguments)]
+fn apply_update(ldd: &[f64], ld: &[f64], md: usize, rel: &[u32], a: usize, b: usize, cur: &mut [f64], ms: usize) {
+    let wd = ldd.len() / md;
+    let rows4 = |r: usize, c: usize| {
+        let mut acc = [0.0f64; 4];
+        for t in 0..wd {
+            let (x, lct) = (&ldd[t * md + r..t * md + r + 4], ld[t * md + c]);
+            for q in 0..4 {
+                acc[q] += x[q] * lct;
+            }
+        }
+        acc
+    };
+    for c in a..b {
+        let tc = rel[c - a] as usize;
+        let target = &mut cur[tc * ms..(tc + 1) * ms];
+        let mut r = c;
+        while r + 4 <= md {
+            let acc = rows4(r, c);
+            for (q, &tr) in rel[r - a..r - a + 4].iter().enumerate() {
+                target[tr as usize] -= acc[q];
+            }
+            r += 4;
+        }
+        if r < md && md >= 4 {
+            // the last rows: the four rows ending at md, those before r left out
+            let r0 = md - 4;
+            let acc = rows4(r0, c);
+            for q in r - r0..4 {
+                target[rel[r0 + q - a] as usize] -= acc[q];
+            }
+        } else {
+            for r in r..md {
+                let v: f64 = (0..wd).map(|t| ldd[t * md + r] * ld[t * md + c]).sum();
+                target[rel[r - a] as usize] -= v;
+            }
+        }
+    }
+}
+
+/// One line of a triangular solve for W right-hand sides: `x_k -= sum_old l x` (two partial
+/// sums, then the odd entry) and then `x_k -= l x` for each new entry in order.
+#[inline(always)]
+fn solve_line<const W: usize>(t: &Tri, k: usize, x: &mut [f64], stride: usize, off: usize) {
+    let (p0, ps, p1) = (t.p[k], t.split[k], t.p[k + 1]);
+    let (old_i, new_i) = t.idx[p0..p1].split_at(ps - p0);
+    let (old_v, new_v) = t.val[p0..p1].split_at(ps - p0);
+    let mut acc = [[0.0f64; W]; 2];
+    let (ci, cv) = (old_i.chunks_exact(2), old_v.chunks_exact(2));
+    let (ri, rv) = (ci.remainder(), cv.remainder());
+    for (i2, v2) in ci.zip(cv) {
+        for l in 0..2 {
+            let xi = &x[i2[l] as usize * stride + off..][..W];
+            for w in 0..W {
+                acc[l][w] += v2[l] * xi[w];
+            }
+        }
+    }
+    let mut s = [0.0f64; W];
+    for w in 0..W {
+        s[w] = acc[0][w] + acc[1][w];
+    }
+    for (&i, &v) in ri.iter().zip(rv) {
+        let xi = &x[i as usize * stride + off..][..W];
+        for w in 0..W {
+            s[w] += v * xi[w];
+        }
+    }
+    let xk = &x[k * stride + off..][..W];
+    for w in 0..W {
+        s[w] = xk[w] - s[w];
+    }
+    for (&i, &v) in new_i.iter().zip(new_v) {
+        let xi = &x[i as usize * stride + off..][..W];
+        for w in 0..W {
+            s[w] -= v * xi[w];
+        }
+    }
+    x[k * stride + off..][..W].copy_from_slice(&s);
+}
+
+/// The entries of a solve order whose value in the blocks `l` is not zero, in one branch-free
+/// pass over all lines (every entry is written, the count advances past the nonzero ones; a
+/// loop per line measured 35 % slower, its exits mispredicted), then the lines' bounds.
+fn compact_order(o: &SolveOrder, l: &[f64], t: &mut Tri, cum: &mut Vec<u32>) {
+    let (n, total) = (o.split.len(), o.idx.len());
+    t.p.resize(n + 1, 0);
+    t.split.resize(n, 0);
+    t.idx.resize(total, 0);
+    t.val.resize(total, 0.0);
+    cum.resize(total + 1, 0);
+    // one pass over all lines; `cum[e]`: the entries kept before entry e
+    let mut q = 0usize;
+    for ((&i, &s), c) in o.idx.iter().zip(&o.src).zip(cum.iter_mut()) {
+        let v = l[s as usize];
+        *c = q as u32;
+        t.idx[q] = i;
+        t.val[q] = v;
+        q += (v != 0.0) as usize;
+    }
+    cum[total] = q as u32;
+    for ((p, sp), (&op, &os)) in t.p.iter_mut().zip(t.split.iter_mut()).zip(o.p.iter().zip(&o.split)) {
+        *p = cum[op] as usize;
+        *sp = cum[os] as usize;
+    }
+    t.p[n] = q;
 }
 
 /// `sum_t val[t] * x[idx[t]]` with four independent partial sums (a fixed order: the result
@@ -505,6 +902,57 @@ pub fn gather_dot(idx: &[u32], val: &[f64], x: &[f64]) -> f64 {
         s += v * x[i as usize];
     }
     s
+}
+
+/// A pencil `K`, `M` (one pattern, both triangles) in a symmetric order, as the inputs of
+/// [`LdlSymbolic::new`] and [`LdlFactor::factor`]: `P K P^T` and `P M P^T` by columns with
+/// sorted rows (`cp`, `ri`), the end of each column's entries with row <= column
+/// (`upper_end`), and the values (`kx`, `mx`). For tests and benchmarks; the evaluator builds
+/// its own ([`super::evaluator`]).
+#[derive(Debug, Clone, Default)]
+pub struct PermutedPencil {
+    /// Column pointers.
+    pub cp: Vec<usize>,
+    /// Row indices, sorted per column.
+    pub ri: Vec<u32>,
+    /// End of the entries with row <= column, per column.
+    pub upper_end: Vec<usize>,
+    /// Values of `P K P^T`.
+    pub kx: Vec<f64>,
+    /// Values of `P M P^T`.
+    pub mx: Vec<f64>,
+}
+
+impl PermutedPencil {
+    /// `P K P^T`, `P M P^T` for `perm[new] = old` (K and M must share one pattern).
+    pub fn new(k: &SparseColMat<usize, f64>, m: &SparseColMat<usize, f64>, perm: &[usize]) -> Self {
+        let n = perm.len();
+        assert!(k.symbolic().row_idx() == m.symbolic().row_idx(), "K and M must share one pattern");
+        let mut pinv = vec![0usize; n];
+        for (new, &old) in perm.iter().enumerate() {
+            pinv[old] = new;
+        }
+        let (cp0, ri0) = (k.symbolic().col_ptr(), k.symbolic().row_idx());
+        let mut e: Vec<(usize, usize, usize)> = Vec::with_capacity(ri0.len());
+        for j in 0..n {
+            for p in cp0[j]..cp0[j + 1] {
+                e.push((pinv[j], pinv[ri0[p]], p));
+            }
+        }
+        e.sort_unstable();
+        let mut cp = vec![0usize; n + 1];
+        for &(c, _, _) in &e {
+            cp[c + 1] += 1;
+        }
+        for c in 0..n {
+            cp[c + 1] += cp[c];
+        }
+        let ri: Vec<u32> = e.iter().map(|x| x.1 as u32).collect();
+        let upper_end = (0..n).map(|c| cp[c] + ri[cp[c]..cp[c + 1]].partition_point(|&r| r as usize <= c)).collect();
+        let kx = e.iter().map(|x| k.val()[x.2]).collect();
+        let mx = e.iter().map(|x| m.val()[x.2]).collect();
+        PermutedPencil { cp, ri, upper_end, kx, mx }
+    }
 }
 
 /// A fill-reducing ordering (`perm[new] = old`) of a symmetric pattern (both triangles,
@@ -571,19 +1019,6 @@ fn ereach_path(
         pattern[top] = pattern[len];
     }
     top
-}
-
-/// Append the entries of `(idx, val)` whose value is not zero to `(out_idx, out_val)` from
-/// position `at`, branch-free (every entry is written, the count advances past the nonzero
-/// ones; the outputs have room for all of them); returns the new count.
-#[inline]
-fn copy_nonzeros(idx: &[u32], val: &[f64], out_idx: &mut [u32], out_val: &mut [f64], mut at: usize) -> usize {
-    for (&i, &v) in idx.iter().zip(val) {
-        out_idx[at] = i;
-        out_val[at] = v;
-        at += (v != 0.0) as usize;
-    }
-    at
 }
 
 #[cfg(test)]

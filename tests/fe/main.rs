@@ -6,8 +6,10 @@
 mod common;
 
 mod analytic;
+mod blocks;
 mod cli;
 mod joints;
+mod ldl;
 mod mac;
 mod properties;
 mod reference;
