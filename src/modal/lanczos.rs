@@ -3,7 +3,8 @@
 //! With `A = K - sigma M` (sparse `L D L^T`, [`super::ldl`], AMD ordering), the operator
 //! `Op = A^-1 M` is self-adjoint in the M inner product and has eigenvalues
 //! `theta = 1 / (lambda - sigma)`: the lowest `lambda` are its largest `theta`. The Lanczos
-//! basis is kept M-orthonormal (classical Gram-Schmidt twice against all previous vectors),
+//! basis is kept M-orthonormal (the three-term recurrence, then classical Gram-Schmidt against
+//! all previous vectors, a second pass only when the first shrank the vector: twice is enough),
 //! the tridiagonal matrix is diagonalized (implicit QL, last row of the eigenvectors only) at
 //! steps predicted from the decay of the residuals, and a Ritz pair counts as
 //! converged when its residual `|beta_m s_mi| <= TOL |theta_i|` ([`VALUE_TOL`] when no
@@ -972,6 +973,24 @@ impl Basis {
             matmul(MatMut::from_column_major_slice_mut(w, n, 1), Accum::Add, q, c, -1.0, Par::Seq);
         }
     }
+    /// One classical Gram-Schmidt pass (M inner product): `c = (M Q)^T w`, `w <- w - Q c`, as
+    /// two matrix-vector products over the whole basis at once; returns `||c||^2`, which is
+    /// `||w_before||_M^2 - ||w_after||_M^2` (Q M-orthonormal), for the "twice is enough" test.
+    fn m_project_once(&mut self, w: &mut [f64]) -> f64 {
+        let (n, k) = (self.n, self.len());
+        if k == 0 {
+            return 0.0;
+        }
+        let q = MatRef::from_column_major_slice(&self.q, n, k);
+        let mq = MatRef::from_column_major_slice(&self.mq, n, k);
+        self.c.clear();
+        self.c.resize(k, 0.0);
+        let c = MatMut::from_column_major_slice_mut(&mut self.c, k, 1);
+        matmul(c, Accum::Replace, mq.transpose(), MatRef::from_column_major_slice(w, n, 1), 1.0, Par::Seq);
+        let c = MatRef::from_column_major_slice(&self.c, k, 1);
+        matmul(MatMut::from_column_major_slice_mut(w, n, 1), Accum::Add, q, c, -1.0, Par::Seq);
+        dot(&self.c, &self.c)
+    }
 }
 
 /// Eigenvalues of the symmetric tridiagonal matrix with diagonal `d` and off-diagonal `e`
@@ -1127,12 +1146,24 @@ fn lanczos<P: Pencil>(
         w.copy_from_slice(basis.mq(j));
         p.solve(&mut w, &mut work);
         alpha.push(dot(basis.mq(j), &w));
-        // full reorthogonalization against every basis vector (removes alpha_j q_j and
-        // beta_{j-1} q_{j-1} as well)
+        // the three-term recurrence, w -= alpha_j q_j + beta_{j-1} q_{j-1}, then full
+        // reorthogonalization against every basis vector: one classical Gram-Schmidt pass, a
+        // second only if it shrank w below 0.7 of its M-norm ("twice is enough", Kahan and
+        // Parlett; the norm before is ||w_after||^2 + ||c||^2, no extra M product)
+        axpy(-alpha[j], basis.q(j), &mut w);
+        if j > 0 {
+            axpy(-beta[j - 1], basis.q(j - 1), &mut w);
+        }
         locked.m_orthogonalize(&mut w);
-        basis.m_orthogonalize(&mut w);
+        let c2 = basis.m_project_once(&mut w);
         p.m_matvec(&w, &mut mw);
-        let b = dot(&w, &mw).max(0.0).sqrt();
+        let mut b2 = dot(&w, &mw).max(0.0);
+        if b2 < 0.49 * (b2 + c2) {
+            basis.m_project_once(&mut w);
+            p.m_matvec(&w, &mut mw);
+            b2 = dot(&w, &mw).max(0.0);
+        }
+        let b = b2.sqrt();
         if !b.is_finite() || !alpha[j].is_finite() {
             return Err(ModalError::NonFinite);
         }
@@ -1331,6 +1362,44 @@ mod tests {
         let e = si.eigen(&k, &m, 6, false, 0).unwrap();
         for (a, b) in e.values.iter().zip(&all) {
             assert!((a - b).abs() < 1e-12 * b.abs());
+        }
+    }
+
+    #[test]
+    fn single_pass_reorthogonalization_keeps_the_vectors_m_orthonormal() {
+        // a long run (a fixed-fixed string with a graded mass, 20 of 240 modes, clustered at
+        // the top of the shift-inverted spectrum): the Ritz vectors are combinations of the
+        // whole basis, so X^T M X = I to rounding only if the basis stayed M-orthonormal
+        let n = 240;
+        let (mut tk, mut tm) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            tk.push(faer::sparse::Triplet::new(i, i, 2.0));
+            tm.push(faer::sparse::Triplet::new(i, i, 1.0 + (i % 7) as f64 / 7.0));
+            if i + 1 < n {
+                tk.push(faer::sparse::Triplet::new(i, i + 1, -1.0));
+                tk.push(faer::sparse::Triplet::new(i + 1, i, -1.0));
+            }
+        }
+        let k = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &tk).unwrap();
+        let m = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &tm).unwrap();
+        let nev = 20;
+        let e = ShiftInvert::new().eigen(&k, &m, nev, true, 0).unwrap();
+        let x = e.vectors.expect("asked for");
+        let mut mx = vec![0.0; n];
+        let mut worst = 0.0f64;
+        for a in 0..nev {
+            let xa = x.col(a).try_as_col_major().unwrap().as_slice();
+            matvec(&m, xa, &mut mx);
+            for b in 0..nev {
+                let xb = x.col(b).try_as_col_major().unwrap().as_slice();
+                let g = dot(xb, &mx) - if a == b { 1.0 } else { 0.0 };
+                worst = worst.max(g.abs());
+            }
+        }
+        assert!(worst < 1e-13, "max |X^T M X - I| = {worst:e}");
+        let all = super::super::dense::eigen(&k, &m, n, false, 0).unwrap().values;
+        for (a, b) in e.values.iter().zip(&all) {
+            assert!((a - b).abs() < 1e-11 * b.abs(), "{a} vs {b}");
         }
     }
 
