@@ -3,15 +3,19 @@
 //! With `A = K - sigma M` (sparse `L D L^T`, [`super::ldl`], AMD ordering), the operator
 //! `Op = A^-1 M` is self-adjoint in the M inner product and has eigenvalues
 //! `theta = 1 / (lambda - sigma)`: the lowest `lambda` are its largest `theta`. The Lanczos
-//! basis is kept M-orthonormal (classical Gram-Schmidt twice against all previous vectors),
+//! basis is kept M-orthonormal (the three-term recurrence, then classical Gram-Schmidt against
+//! all previous vectors, a second pass only when the first shrank the vector: twice is enough),
 //! the tridiagonal matrix is diagonalized (implicit QL, last row of the eigenvectors only) at
 //! steps predicted from the decay of the residuals, and a Ritz pair counts as
 //! converged when its residual `|beta_m s_mi| <= TOL |theta_i|` ([`VALUE_TOL`] when no
 //! vectors are wanted).
 //!
-//! `sigma = 0` unless zero modes are allowed or K is not positive definite; then
-//! `sigma = -1e-8 * max_i K_ii/M_ii`, so `K - sigma M` is positive definite for any
-//! positive semidefinite K. Hand-written because faer's `partial_self_adjoint_eigen`
+//! With a [`WarmStart`], `sigma` is the study's shift ([`WarmStart::shift`], 0.8 of the
+//! nominal design's lowest eigenvalue) whenever `K - sigma M` is positive definite (every
+//! pivot positive: no eigenvalue below sigma). Otherwise `sigma = 0` unless zero modes are
+//! allowed or K is not positive definite; then `sigma = -1e-8 * max_i K_ii/M_ii`, so
+//! `K - sigma M` is positive definite for any positive semidefinite K. An opt-in block
+//! variant started from the nominal modes lives in [`super::block`]. Hand-written because faer's `partial_self_adjoint_eigen`
 //! works in the Euclidean inner product (it needs a Cholesky of M and a dimension above 64)
 //! and this variant measured 3x faster (RUST-NOTES.md).
 //!
@@ -19,6 +23,17 @@
 //! eigenvalue found) makes sure that no eigenvalue below it was missed, which a single-vector
 //! Lanczos can do for multiple eigenvalues (the NAFEMS FV2 double cross has a 6-fold one);
 //! if one was, the iteration is redone with more pairs wanted.
+//!
+//! With a [`WarmStart::gap_shift`] the solve first tries the gap route ([`gap_route`]): one
+//! indefinite factor of `K - sigma M` with sigma in the nominal gap between `lambda_nev` and
+//! `lambda_nev+1`. Its negative pivots count the eigenvalues below sigma (Sylvester's law of
+//! inertia), the Lanczos converges exactly that many negative `theta` (the wanted pairs), and
+//! the count is the Sturm check: one factorization instead of two. On the PaQuad this does not
+//! cut the steps (22.5-22.7 against 22.8): the spectrum below the gap spans a factor of four,
+//! so only `lambda_nev` lands at the far end; the lowest pair maps to `theta ~ -3e-6`, 3 % of
+//! the operator's spread (`-2e-5` to `8e-5` at the nominal design) from the unwanted cluster
+//! at `0+`, and its two values 5e-5 of the spread apart (2.7 % from `0.8 lambda_1`, at the
+//! top of the spectrum).
 
 use std::borrow::Cow;
 use std::sync::Arc;
@@ -37,10 +52,12 @@ use super::{check_zero_modes, lambda_scale, Eigen, ModalError, ZERO_TOL};
 /// Relative residual tolerance of a converged Ritz pair when mode shapes are wanted.
 pub const TOL: f64 = 1e-12;
 /// Relative residual tolerance when only eigenvalues are wanted: a Ritz value's error is
-/// bounded by `residual^2 / gap` (Kato-Temple), so a relative residual of 1e-10 leaves an
-/// error below 1e-16 relative wherever the relative gap to the next eigenvalue exceeds 1e-4,
-/// below the rounding already in K and M.
-pub const VALUE_TOL: f64 = 1e-10;
+/// bounded by `residual^2 / gap` (Kato-Temple; for a cluster of closer eigenvalues, with the
+/// gap to the rest of the spectrum), so a relative residual of 1e-8 leaves an error below
+/// 1e-12 relative wherever the relative gap to the next eigenvalue exceeds 1e-4: a hundredth
+/// of the 1e-10 to which the frequencies must agree with the dense route (tested). (It was
+/// 1e-10; 1e-8 saves 2.6 of 27.5 Lanczos steps per PaQuad evaluation.)
+pub const VALUE_TOL: f64 = 1e-8;
 
 /// A numeric sparse Cholesky factor `A = L L^T` (with its symbolic part).
 pub struct SparseLlt {
@@ -246,6 +263,25 @@ pub struct ShiftInvert {
     pub last_steps: usize,
     /// Nonzeros below the diagonal of the last factor of `K - sigma M`.
     pub last_nnz_l: usize,
+    /// What the block route ([`super::block`]) did in the last call.
+    pub last_block: BlockUse,
+    /// What the gap shift ([`WarmStart::gap_shift`]) did in the last call.
+    pub last_gap: GapUse,
+}
+
+/// What the block route did in one eigen-solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BlockUse {
+    /// No start block (or one of the wrong size): the single-vector route only.
+    #[default]
+    NotTried,
+    /// Its result, confirmed by the Sturm count.
+    Accepted,
+    /// It did not converge (or met a nearly dependent block): the single-vector route ran.
+    Unconverged,
+    /// It converged but the Sturm count found an eigenvalue it missed: the single-vector
+    /// route with deflation ran.
+    Rejected,
 }
 
 impl ShiftInvert {
@@ -282,26 +318,38 @@ impl ShiftInvert {
         warm: Option<&WarmStart>,
     ) -> Result<Eigen, ModalError> {
         let n = k.ncols();
-        let start = warm.filter(|w| w.vector.len() == n).map(|w| w.vector.as_slice());
+        let start = match warm.filter(|w| w.vector.len() == n) {
+            Some(w) => Start {
+                vector: Some(&w.vector),
+                block: (!w.block.is_empty()).then_some(w.block.as_slice()),
+                shift: w.shift,
+                gap_shift: w.gap_shift,
+                gap_nev: w.gap_nev,
+            },
+            None => Start::default(),
+        };
         if nev.min(n) == 0 {
             return Ok(Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(n, 0)) });
         }
         // every factor uses one ordering and one symbolic analysis, of the union pattern
         let (ku, mu) = union_pattern(k, m);
-        let perm = self.ordering.get(ku.symbolic());
-        let ok = self.main.set_perm(perm);
+        let perm = self.ordering.get(ku.symbolic()).to_vec();
+        let ok = self.main.set_perm(&perm);
         debug_assert!(ok, "AMD returns a permutation");
         self.main.analyze(&ku, &mu);
         self.aux.clone_from(&self.main);
         // M without stored zeros for the products of the Lanczos steps (reused buffers)
         let mut m_buf = std::mem::take(&mut self.m_nz);
         m_buf.set(m);
-        let mut pencil = SparsePencil { k: &ku, m: &mu, m_nz: &m_buf, main: &mut self.main, aux: &mut self.aux };
+        let mut pencil =
+            SparsePencil { k: &ku, m: &mu, m_nz: &m_buf, main: &mut self.main, aux: &mut self.aux, perm: &perm };
         let out = eigen_pencil(&mut pencil, nev, want_vectors, max_rigid_modes, start);
         self.m_nz = m_buf;
-        let (eig, steps, nnz_l) = out?;
-        self.last_steps = steps;
-        self.last_nnz_l = nnz_l;
+        let (eig, stats) = out?;
+        self.last_steps = stats.steps;
+        self.last_nnz_l = stats.nnz_l;
+        self.last_block = stats.block;
+        self.last_gap = stats.gap;
         Ok(eig)
     }
 
@@ -332,7 +380,7 @@ impl ShiftInvert {
         mu: f64,
     ) -> Result<usize, ModalError> {
         let m_nz = CompactSym::default();
-        let mut pencil = SparsePencil { k, m, m_nz: &m_nz, main: &mut self.main, aux: &mut self.aux };
+        let mut pencil = SparsePencil { k, m, m_nz: &m_nz, main: &mut self.main, aux: &mut self.aux, perm: &[] };
         count_below(&mut pencil, mu)
     }
 }
@@ -357,9 +405,50 @@ pub(crate) trait Pencil {
     fn solve(&self, x: &mut [f64], work: &mut Vec<f64>);
     /// `y = M x`.
     fn m_matvec(&self, x: &[f64], y: &mut [f64]);
+    /// `X <- (K + tau M)^-1 X` for `nrhs` right-hand sides stored row-interleaved
+    /// (`x[i * nrhs + k]`: row i in the pencil's order, right-hand side k). The default solves
+    /// them one by one with [`Pencil::solve`] (the same result, column by column).
+    fn solve_block(&self, x: &mut [f64], nrhs: usize) {
+        let n = self.n();
+        let mut col = vec![0.0; n];
+        let mut work = Vec::new();
+        for k in 0..nrhs {
+            col.iter_mut().enumerate().for_each(|(i, v)| *v = x[i * nrhs + k]);
+            self.solve(&mut col, &mut work);
+            col.iter().enumerate().for_each(|(i, v)| x[i * nrhs + k] = *v);
+        }
+    }
+    /// `Y = M X` for `nrhs` vectors stored row-interleaved as in [`Pencil::solve_block`]; the
+    /// default applies [`Pencil::m_matvec`] column by column.
+    fn m_matvec_block(&self, x: &[f64], y: &mut [f64], nrhs: usize) {
+        let n = self.n();
+        let (mut col, mut out) = (vec![0.0; n], vec![0.0; n]);
+        for k in 0..nrhs {
+            col.iter_mut().enumerate().for_each(|(i, v)| *v = x[i * nrhs + k]);
+            self.m_matvec(&col, &mut out);
+            out.iter().enumerate().for_each(|(i, v)| y[i * nrhs + k] = *v);
+        }
+    }
     /// The number of negative pivots of `K - mu M`, or `None` if a pivot is zero or not
     /// finite (the operator's factor is kept).
     fn inertia(&mut self, mu: f64) -> Option<usize>;
+    /// Factor `K + tau M` as the operator, indefinite allowed (`L D L^T` without pivoting);
+    /// its number of negative pivots, or `None` if a pivot is zero, not finite or tiny
+    /// ([`guarded_inertia`]: the solves would not be trustworthy).
+    fn factor_indefinite(&mut self, tau: f64) -> Option<usize>;
+}
+
+/// Smallest pivot magnitude, relative to the same diagonal entry of `K + tau M`, accepted in
+/// an indefinite operator factor ([`Pencil::factor_indefinite`]): a pivot far below its
+/// diagonal entry comes out of cancellation, and the solves with it lose accuracy. (The
+/// PaQuad's factors, definite or not, keep `|d_i| / |A_ii|` above 1e-4.)
+pub const PIVOT_TOL: f64 = 1e-8;
+
+/// The number of negative pivots `d` if every one is finite and at least `PIVOT_TOL` of its
+/// diagonal entry `a_ii` of the factored matrix in magnitude (given in the factor's order).
+pub(crate) fn guarded_inertia(d: &[f64], a_diag: impl Iterator<Item = f64>) -> Option<usize> {
+    let ok = d.iter().zip(a_diag).all(|(v, a)| v.is_finite() && v.abs() >= PIVOT_TOL * a.abs() && *v != 0.0);
+    ok.then(|| d.iter().filter(|&&v| v < 0.0).count())
 }
 
 /// [`Pencil`] on sparse K and M sharing one pattern, with [`Ldl`] factors ordered and analyzed
@@ -370,6 +459,9 @@ struct SparsePencil<'a> {
     m_nz: &'a CompactSym,
     main: &'a mut Ldl,
     aux: &'a mut Ldl,
+    /// The factors' ordering (column `perm[k]` of K is pivot k); empty when only Sturm counts
+    /// are made.
+    perm: &'a [usize],
 }
 
 impl Pencil for SparsePencil<'_> {
@@ -397,6 +489,22 @@ impl Pencil for SparsePencil<'_> {
     fn inertia(&mut self, mu: f64) -> Option<usize> {
         self.aux.factor_combination(self.k, self.m, 1.0, -mu).then(|| self.aux.d().iter().filter(|&&d| d < 0.0).count())
     }
+    fn factor_indefinite(&mut self, tau: f64) -> Option<usize> {
+        if !self.main.factor_combination(self.k, self.m, 1.0, tau) {
+            return None;
+        }
+        let (kd, md) = (diagonal(self.k), diagonal(self.m));
+        if self.perm.len() != kd.len() {
+            return None;
+        }
+        guarded_inertia(self.main.d(), self.perm.iter().map(|&o| kd[o] + tau * md[o]))
+    }
+}
+
+/// The diagonal of a sparse matrix (zeros where not stored).
+fn diagonal(a: &SparseColMat<usize, f64>) -> Vec<f64> {
+    let (cp, ri, v) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+    (0..a.ncols()).map(|j| (cp[j]..cp[j + 1]).find(|&p| ri[p] == j).map_or(0.0, |p| v[p])).collect()
 }
 
 /// Number of eigenvalues below `mu` (Sturm count, [`ShiftInvert::count_below`]); if a pivot is
@@ -422,12 +530,12 @@ pub(crate) fn eigen_pencil<P: Pencil>(
     nev: usize,
     want_vectors: bool,
     max_rigid_modes: usize,
-    start: Option<&[f64]>,
-) -> Result<(Eigen, usize, usize), ModalError> {
+    start: Start<'_>,
+) -> Result<(Eigen, Stats), ModalError> {
     let n = p.n();
     let nev = nev.min(n);
     if nev == 0 {
-        return Ok((Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(n, 0)) }, 0, 0));
+        return Ok((Eigen { values: vec![], vectors: want_vectors.then(|| Mat::zeros(n, 0)) }, Stats::default()));
     }
     let scale = p.lambda_scale();
     let tau0 = 1e-8 * scale;
@@ -435,7 +543,20 @@ pub(crate) fn eigen_pencil<P: Pencil>(
     if !p.mass_positive_definite() {
         return Err(ModalError::MassNotPositiveDefinite);
     }
-    let sigma = if max_rigid_modes == 0 && p.factor_operator(0.0) {
+    // the gap shift: one indefinite factor, its inertia is the Sturm check
+    let (mut gap_steps, mut gap) = (0, GapUse::NotTried);
+    if start.gap_shift > 0.0 && nev == start.gap_nev && nev < n && start.block.is_none() {
+        match gap_route(p, nev, want_vectors, start) {
+            GapRun::Done(values, vectors, stats) => {
+                return finish(p, values, vectors, nev, scale, max_rigid_modes, stats);
+            }
+            GapRun::Fallback(steps) => (gap_steps, gap) = (steps, GapUse::Fallback),
+        }
+    }
+    // the study's shift when `K - shift M` is positive definite (every eigenvalue above it)
+    let sigma = if start.shift > 0.0 && p.factor_operator(-start.shift) {
+        start.shift
+    } else if max_rigid_modes == 0 && p.factor_operator(0.0) {
         0.0
     } else if p.factor_operator(tau0) {
         -tau0
@@ -446,20 +567,37 @@ pub(crate) fn eigen_pencil<P: Pencil>(
     // the Sturm check below makes the lowest `nev` complete, so the zero modes among them
     // are all the zero modes unless every one found is zero (counted separately below)
     let want = nev;
+    let sturm_mu = |top: f64| top + STURM_MARGIN * top.abs().max(tau0);
+    // the block route from the per-study start block, accepted only when the Sturm count
+    // confirms it (the single-vector route below otherwise)
+    let mut stats = Stats { steps: gap_steps, nnz_l, block: BlockUse::NotTried, gap };
+    if let Some(x0) = start.block.filter(|x| !x.is_empty() && x.len() % n == 0) {
+        stats.block = BlockUse::Unconverged;
+        if let Some(run) = super::block::block_lanczos(&*p, want, want_vectors, x0) {
+            stats.steps = run.solves;
+            let values: Vec<f64> = run.values.iter().map(|&l| l + sigma).collect();
+            let count = if want == n { want } else { count_below(p, sturm_mu(values[want - 1]))? };
+            if count <= want {
+                stats.block = BlockUse::Accepted;
+                return finish(p, values, run.vectors, nev, scale, max_rigid_modes, stats);
+            }
+            stats.block = BlockUse::Rejected;
+        }
+    }
     let mut none = Basis::new(n);
-    let (values, vectors, mut total_steps) = lanczos(&*p, n, want, want_vectors, &mut none, 1, start)?;
+    let (values, vectors, steps) = lanczos(&*p, n, want, want_vectors, &mut none, 1, start.vector, Select::Largest)?;
+    let mut total_steps = steps + stats.steps;
     let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
     // Sturm check: no eigenvalue below the highest one found may be missing (a
     // single-vector Lanczos finds the copies of a multiple eigenvalue only through
     // rounding, late, and a residual test cannot tell that one is missing)
-    let sturm_mu = |top: f64| top + STURM_MARGIN * top.abs().max(tau0);
     let mut count = if want == n { want } else { count_below(p, sturm_mu(values[want - 1]))? };
     let (values, vectors) = if count <= want {
         (values, vectors)
     } else {
         // deflation: lock the pairs found (the same run again, with vectors) and look for
         // the missing ones M-orthogonal to them, with another start vector
-        let (v0, x0, s0) = lanczos(&*p, n, want, true, &mut none, 1, start)?;
+        let (v0, x0, s0) = lanczos(&*p, n, want, true, &mut none, 1, start.vector, Select::Largest)?;
         total_steps += s0;
         let mut locked = Basis::new(n);
         let mut pairs: Vec<(f64, Vec<f64>)> = Vec::new();
@@ -480,7 +618,7 @@ pub(crate) fn eigen_pencil<P: Pencil>(
             if rounds > 8 || missing == 0 {
                 return Err(ModalError::NoConvergence { converged: pairs.len(), wanted: count, steps: total_steps });
             }
-            let (v, x, st) = lanczos(&*p, n, missing, true, &mut locked, 1 + rounds, None)?;
+            let (v, x, st) = lanczos(&*p, n, missing, true, &mut locked, 1 + rounds, None, Select::Largest)?;
             total_steps += st;
             lock(p, &v, x.as_ref().expect("asked for"), &mut locked, &mut pairs);
             pairs.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
@@ -494,9 +632,102 @@ pub(crate) fn eigen_pencil<P: Pencil>(
         let vectors = want_vectors.then(|| Mat::from_fn(n, pairs.len(), |r, c| pairs[c].1[r]));
         (values, vectors)
     };
+    stats.steps = total_steps;
+    finish(p, values, vectors, nev, scale, max_rigid_modes, stats)
+}
+
+/// Counts of one eigen-solve.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Stats {
+    /// Solves with the operator (Lanczos steps; a block step counts its columns).
+    pub steps: usize,
+    /// Nonzeros below the diagonal of the operator's factor.
+    pub nnz_l: usize,
+    /// What the block route did.
+    pub block: BlockUse,
+    /// What the gap shift ([`WarmStart::gap_shift`]) did.
+    pub gap: GapUse,
+}
+
+/// What the gap shift ([`WarmStart::gap_shift`]) did in one eigen-solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GapUse {
+    /// No gap shift (none in the start, or for another number of pairs).
+    #[default]
+    NotTried,
+    /// Its result: the pairs below the gap, counted by the inertia of its factor.
+    Accepted,
+    /// Its factor counted fewer than `nev` (or over `nev + 2`) eigenvalues below it, had a
+    /// tiny pivot, or the Lanczos did not converge: the positive definite shift ran.
+    Fallback,
+}
+
+/// The outcome of [`gap_route`].
+enum GapRun {
+    /// The lowest pairs (at least `nev`), complete by the inertia of the gap factor.
+    Done(Vec<f64>, Option<Mat<f64>>, Stats),
+    /// Not usable (count below `nev`, a bad pivot, no convergence): the Lanczos steps spent.
+    Fallback(usize),
+}
+
+/// Which Ritz pairs [`lanczos`] wants.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Select {
+    /// The `want` largest `theta` (the lowest eigenvalues above a shift below them all).
+    Largest,
+    /// Exactly `want` negative `theta` (the eigenvalues below a shift in a gap).
+    Negative,
+}
+
+/// The gap route tests convergence first after `2 want + GAP_FIRST_CHECK` steps (the PaQuad's
+/// 6 to 9 pairs below the gap shift take 22-23 steps; a first test after `want + 2` steps took
+/// 22.5 on average, the tests being wasted before, after `2 want + 3` 22.6).
+const GAP_FIRST_CHECK: usize = 3;
+
+/// Counts beyond `nev` negative pivots of `K - sigma_gap M` for which the gap route still
+/// converges all of them (more means the sample's spectrum moved far from the nominal one).
+const GAP_EXTRA: usize = 3;
+
+/// The gap route of [`eigen_pencil`]: factor `K - sigma M` once with `sigma` in the nominal
+/// design's gap between `lambda_nev` and `lambda_nev+1` ([`WarmStart::gap_shift`]). Its
+/// negative pivots count the eigenvalues below sigma (Sylvester's law of inertia); if that is
+/// `c` in `nev..=nev + GAP_EXTRA`, the wanted pairs are exactly the `c` negative eigenvalues
+/// `theta = 1 / (lambda - sigma)` of the operator, at the far side from the cluster of the
+/// unwanted ones at `0+`, and `c` converged negative Ritz pairs with M-orthonormal vectors are
+/// all of them: the count is the Sturm check, no second factorization.
+fn gap_route<P: Pencil>(p: &mut P, nev: usize, want_vectors: bool, start: Start<'_>) -> GapRun {
+    let n = p.n();
+    let sigma = start.gap_shift;
+    let c = match p.factor_indefinite(-sigma) {
+        Some(c) if c >= nev && c <= nev + GAP_EXTRA && c < n => c,
+        _ => return GapRun::Fallback(0),
+    };
+    let mut none = Basis::new(n);
+    match lanczos(&*p, n, c, want_vectors, &mut none, 1, start.vector, Select::Negative) {
+        Ok((values, vectors, steps)) => {
+            let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
+            let stats = Stats { steps, nnz_l: p.nnz_l(), block: BlockUse::NotTried, gap: GapUse::Accepted };
+            GapRun::Done(values, vectors, stats)
+        }
+        Err(ModalError::NoConvergence { steps, .. }) => GapRun::Fallback(steps),
+        Err(_) => GapRun::Fallback(0),
+    }
+}
+
+/// The end of [`eigen_pencil`]: the zero-mode counts on the complete lowest eigenvalues, and
+/// the `nev` lowest pairs.
+fn finish<P: Pencil>(
+    p: &mut P,
+    values: Vec<f64>,
+    vectors: Option<Mat<f64>>,
+    nev: usize,
+    scale: f64,
+    max_rigid_modes: usize,
+    stats: Stats,
+) -> Result<(Eigen, Stats), ModalError> {
     check_zero_modes(&values, scale, max_rigid_modes)?;
     let threshold = ZERO_TOL * scale;
-    if values.len() < n && values.iter().all(|&l| l < threshold) {
+    if values.len() < p.n() && values.iter().all(|&l| l < threshold) {
         // all found are zero modes: more may lie beyond them
         let zero = count_below(p, threshold)?;
         if zero > max_rigid_modes {
@@ -504,7 +735,23 @@ pub(crate) fn eigen_pencil<P: Pencil>(
         }
     }
     let vectors = vectors.map(|v| v.subcols(0, nev).to_owned());
-    Ok((Eigen { values: values[..nev].to_vec(), vectors }, total_steps, nnz_l))
+    Ok((Eigen { values: values[..nev].to_vec(), vectors }, stats))
+}
+
+/// Where a solve starts, in the pencil's order: the parts of a [`WarmStart`] (all absent for
+/// a cold start).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Start<'a> {
+    /// The single-vector Lanczos start ([`WarmStart::vector`]).
+    pub vector: Option<&'a [f64]>,
+    /// The block route's start block, column-major ([`WarmStart::block`]).
+    pub block: Option<&'a [f64]>,
+    /// The spectral shift ([`WarmStart::shift`]; 0 for none).
+    pub shift: f64,
+    /// The gap shift ([`WarmStart::gap_shift`]; 0 for none).
+    pub gap_shift: f64,
+    /// The number of wanted pairs the gap shift is for ([`WarmStart::gap_nev`]).
+    pub gap_nev: usize,
 }
 
 /// Relative margin above the highest eigenvalue found at which the Sturm check counts
@@ -520,11 +767,47 @@ pub const STURM_MARGIN: f64 = 1e-7;
 pub struct WarmStart {
     /// The start vector (reduced DoFs of the nominal design).
     pub vector: Vec<f64>,
+    /// The start block of the block route ([`super::block`]): the nominal design's lowest
+    /// M-orthonormal modes, column-major (`vector.len()` rows); empty (the default,
+    /// [`WarmStart::from_nominal`]) for the single-vector route only
+    /// ([`WarmStart::from_nominal_with_block`]).
+    pub block: Vec<f64>,
+    /// The spectral shift `sigma` of the samples' operator `(K - sigma M)^-1 M`:
+    /// [`WarmStart::SHIFT_FRACTION`] of the nominal design's lowest eigenvalue (rad^2/s^2), 0
+    /// if the nominal design has zero modes. A sample whose `K - sigma M` is not positive
+    /// definite (an eigenvalue below sigma) is solved unshifted, as without a warm start.
+    pub shift: f64,
+    /// The gap shift (rad^2/s^2): a point between the nominal design's `lambda_nev` and
+    /// `lambda_nev+1` ([`WarmStart::GAP_POINT`]), for samples that want `gap_nev` pairs; 0 for
+    /// none (zero modes, or a relative gap below [`WarmStart::GAP_MIN`]). A sample factors
+    /// `K - gap_shift M` once; its inertia counts the eigenvalues below, and when that is
+    /// `gap_nev` (or up to 3 more) the Lanczos converges exactly the negative eigenvalues of
+    /// the shift-inverted operator, with no separate Sturm count. Otherwise the sample is
+    /// solved with [`WarmStart::shift`] as without it.
+    pub gap_shift: f64,
+    /// The number of wanted pairs the gap shift is for.
+    pub gap_nev: usize,
 }
 
 impl WarmStart {
     /// Modes summed beyond the wanted ones (guards for the pairs just above them).
     pub const GUARD: usize = 2;
+    /// The shift as a fraction of the nominal lowest eigenvalue. The shift-inverted spectrum
+    /// `theta = 1 / (lambda - sigma)` spreads the wanted eigenvalues apart (the PaQuad's close
+    /// pairs most), so the Lanczos converges in fewer steps: 24.6 instead of 27.5 on average
+    /// over +-10 % designs at pose I (0.5: 25.3, 0.9: 24.7, 0.96: 25.6), while the samples'
+    /// lowest eigenvalue stays above the shift (a +-10 % design moves it by less than 20 %).
+    pub const SHIFT_FRACTION: f64 = 0.8;
+    /// Where the gap shift lies between the nominal `lambda_nev` (0) and `lambda_nev+1` (1), on
+    /// a logarithmic scale (0.5 would be the geometric mid-point). The Lanczos steps hardly
+    /// depend on it (PaQuad, 100 +-10 % designs at each of 3 poses: 21.8-21.9 steps at 0.5,
+    /// 22.3-22.5 at 0.8, 22.6-23.0 at 1.0), but a +-10 % design moves `lambda_6` across the
+    /// mid-point in a quarter of the samples (then the positive definite shift runs: an
+    /// extra factorization); at 0.8 that falls to 7-11 %.
+    pub const GAP_POINT: f64 = 0.8;
+    /// Smallest relative gap `lambda_nev+1 / lambda_nev - 1` of the nominal design for which a
+    /// gap shift is set.
+    pub const GAP_MIN: f64 = 1e-3;
 
     /// The start vector of a study whose samples want `nev` modes, from the nominal design's
     /// reduced matrices: the sum of its `nev + GUARD` lowest modes (M-orthonormal).
@@ -534,12 +817,39 @@ impl WarmStart {
         nev: usize,
         max_rigid_modes: usize,
     ) -> Result<Self, ModalError> {
+        Self::from_nominal_with_block(k, m, nev, max_rigid_modes, 0)
+    }
+
+    /// [`WarmStart::from_nominal`] with, for the block route ([`super::block`]), the start
+    /// block of the nominal design's `block_cols` lowest M-orthonormal modes (none for 0). The
+    /// block route is opt-in: on the PaQuad model it needs more solves than the single-vector
+    /// Lanczos (see [`super::block`]).
+    pub fn from_nominal_with_block(
+        k: &SparseColMat<usize, f64>,
+        m: &SparseColMat<usize, f64>,
+        nev: usize,
+        max_rigid_modes: usize,
+        block_cols: usize,
+    ) -> Result<Self, ModalError> {
         let n = k.ncols();
         let p = (nev + Self::GUARD).min(n);
-        let e = ShiftInvert::new().eigen(k, m, p, true, max_rigid_modes.max(p))?;
+        let nb = block_cols.min(n);
+        let all = p.max(nb);
+        let e = ShiftInvert::new().eigen(k, m, all, true, max_rigid_modes.max(all))?;
         let x = e.vectors.expect("asked for");
-        let vector = (0..n).map(|r| (0..x.ncols()).map(|c| x[(r, c)]).sum()).collect();
-        Ok(WarmStart { vector })
+        let vector = (0..n).map(|r| (0..p).map(|c| x[(r, c)]).sum()).collect();
+        let block = (0..nb).flat_map(|c| (0..n).map(move |r| (r, c))).map(|(r, c)| x[(r, c)]).collect();
+        // no shift next to zero modes (their eigenvalues are rounding noise)
+        let l1 = e.values.first().copied().unwrap_or(0.0);
+        let elastic = l1 >= ZERO_TOL * lambda_scale(k, m);
+        let shift = if elastic { Self::SHIFT_FRACTION * l1 } else { 0.0 };
+        let gap_shift = match (e.values.get(nev.wrapping_sub(1)), e.values.get(nev)) {
+            (Some(&lo), Some(&hi)) if elastic && nev > 0 && hi > lo * (1.0 + Self::GAP_MIN) => {
+                lo * (hi / lo).powf(Self::GAP_POINT)
+            }
+            _ => 0.0,
+        };
+        Ok(WarmStart { vector, block, shift, gap_shift, gap_nev: nev })
     }
 }
 
@@ -663,6 +973,24 @@ impl Basis {
             matmul(MatMut::from_column_major_slice_mut(w, n, 1), Accum::Add, q, c, -1.0, Par::Seq);
         }
     }
+    /// One classical Gram-Schmidt pass (M inner product): `c = (M Q)^T w`, `w <- w - Q c`, as
+    /// two matrix-vector products over the whole basis at once; returns `||c||^2`, which is
+    /// `||w_before||_M^2 - ||w_after||_M^2` (Q M-orthonormal), for the "twice is enough" test.
+    fn m_project_once(&mut self, w: &mut [f64]) -> f64 {
+        let (n, k) = (self.n, self.len());
+        if k == 0 {
+            return 0.0;
+        }
+        let q = MatRef::from_column_major_slice(&self.q, n, k);
+        let mq = MatRef::from_column_major_slice(&self.mq, n, k);
+        self.c.clear();
+        self.c.resize(k, 0.0);
+        let c = MatMut::from_column_major_slice_mut(&mut self.c, k, 1);
+        matmul(c, Accum::Replace, mq.transpose(), MatRef::from_column_major_slice(w, n, 1), 1.0, Par::Seq);
+        let c = MatRef::from_column_major_slice(&self.c, k, 1);
+        matmul(MatMut::from_column_major_slice_mut(w, n, 1), Accum::Add, q, c, -1.0, Par::Seq);
+        dot(&self.c, &self.c)
+    }
 }
 
 /// Eigenvalues of the symmetric tridiagonal matrix with diagonal `d` and off-diagonal `e`
@@ -782,8 +1110,11 @@ fn lanczos<P: Pencil>(
     locked: &mut Basis,
     seed: u64,
     start: Option<&[f64]>,
+    select: Select,
 ) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
-    let max_steps = n - locked.len();
+    let negative = select == Select::Negative;
+    // the gap route gives up early (its fallback is complete), the others run to n
+    let max_steps = if negative { (4 * want + 20).min(n - locked.len()) } else { n - locked.len() };
     let tol = if want_vectors { TOL } else { VALUE_TOL };
     let cap = (3 * want + 20).min(n);
     let mut basis = Basis { n, q: Vec::with_capacity(n * cap), mq: Vec::with_capacity(n * cap), c: Vec::new() };
@@ -793,7 +1124,9 @@ fn lanczos<P: Pencil>(
     let mut w = vec![0.0; n];
     let mut work = Vec::with_capacity(n);
     let mut restarts = 0u64;
-    let mut next_check = (2 * want + 6).max(3 * want + 3).min(max_steps);
+    let first =
+        if negative { (2 * want + 6).max(3 * want + 3) - GAP_FIRST_CHECK } else { (2 * want + 6).max(3 * want + 3) };
+    let mut next_check = first.min(max_steps);
     let mut last_check: Option<(usize, f64)> = None;
     // first vector
     let mut w0 = match start {
@@ -813,12 +1146,24 @@ fn lanczos<P: Pencil>(
         w.copy_from_slice(basis.mq(j));
         p.solve(&mut w, &mut work);
         alpha.push(dot(basis.mq(j), &w));
-        // full reorthogonalization against every basis vector (removes alpha_j q_j and
-        // beta_{j-1} q_{j-1} as well)
+        // the three-term recurrence, w -= alpha_j q_j + beta_{j-1} q_{j-1}, then full
+        // reorthogonalization against every basis vector: one classical Gram-Schmidt pass, a
+        // second only if it shrank w below 0.7 of its M-norm ("twice is enough", Kahan and
+        // Parlett; the norm before is ||w_after||^2 + ||c||^2, no extra M product)
+        axpy(-alpha[j], basis.q(j), &mut w);
+        if j > 0 {
+            axpy(-beta[j - 1], basis.q(j - 1), &mut w);
+        }
         locked.m_orthogonalize(&mut w);
-        basis.m_orthogonalize(&mut w);
+        let c2 = basis.m_project_once(&mut w);
         p.m_matvec(&w, &mut mw);
-        let b = dot(&w, &mw).max(0.0).sqrt();
+        let mut b2 = dot(&w, &mw).max(0.0);
+        if b2 < 0.49 * (b2 + c2) {
+            basis.m_project_once(&mut w);
+            p.m_matvec(&w, &mut mw);
+            b2 = dot(&w, &mw).max(0.0);
+        }
+        let b = b2.sqrt();
         if !b.is_finite() || !alpha[j].is_finite() {
             return Err(ModalError::NonFinite);
         }
@@ -829,11 +1174,19 @@ fn lanczos<P: Pencil>(
             beta.push(b);
             let (vals, last) = ritz(&alpha, &beta, false)?;
             beta.pop();
-            let mut idx: Vec<usize> = (0..steps).collect();
-            idx.sort_by(|&a, &c| vals[c].partial_cmp(&vals[a]).unwrap_or(std::cmp::Ordering::Equal));
-            idx.truncate(want);
+            let idx: Vec<usize> = if negative {
+                // the negative Ritz values: never more than the operator's negative
+                // eigenvalues (Cauchy interlacing), all wanted
+                (0..steps).filter(|&i| vals[i] < 0.0).collect()
+            } else {
+                let mut idx: Vec<usize> = (0..steps).collect();
+                idx.sort_by(|&a, &c| vals[c].partial_cmp(&vals[a]).unwrap_or(std::cmp::Ordering::Equal));
+                idx.truncate(want);
+                idx
+            };
             let converged = idx.iter().filter(|&&i| b * last[i].abs() <= tol * vals[i].abs()).count();
-            if converged >= want.min(steps) && idx.len() == want {
+            let enough = if negative { converged == want } else { converged >= want.min(steps) };
+            if enough && idx.len() == want {
                 let mut out: Vec<(f64, usize)> = idx.iter().map(|&i| (1.0 / vals[i], i)).collect();
                 out.sort_by(|a, c| a.0.partial_cmp(&c.0).unwrap_or(std::cmp::Ordering::Equal));
                 if out.iter().any(|v| !v.0.is_finite()) {
@@ -868,13 +1221,14 @@ fn lanczos<P: Pencil>(
             // 27.6 steps per PaQuad evaluation, the full prediction 3.8 and 28.1)
             let worst = idx.iter().map(|&i| b * last[i].abs() / (tol * vals[i].abs())).fold(0.0f64, f64::max);
             let skip = match last_check {
+                _ if idx.len() < want => 1,
                 Some((s0, w0)) if w0 > worst && worst > 1.0 => {
                     let rate = (w0 / worst).ln() / (steps - s0) as f64;
                     (worst.ln() / rate).floor().clamp(1.0, 16.0) as usize
                 }
                 _ => 2,
             };
-            last_check = Some((steps, worst));
+            last_check = (idx.len() == want).then_some((steps, worst));
             next_check = steps + skip;
         }
         if breakdown {
@@ -1008,6 +1362,44 @@ mod tests {
         let e = si.eigen(&k, &m, 6, false, 0).unwrap();
         for (a, b) in e.values.iter().zip(&all) {
             assert!((a - b).abs() < 1e-12 * b.abs());
+        }
+    }
+
+    #[test]
+    fn single_pass_reorthogonalization_keeps_the_vectors_m_orthonormal() {
+        // a long run (a fixed-fixed string with a graded mass, 20 of 240 modes, clustered at
+        // the top of the shift-inverted spectrum): the Ritz vectors are combinations of the
+        // whole basis, so X^T M X = I to rounding only if the basis stayed M-orthonormal
+        let n = 240;
+        let (mut tk, mut tm) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            tk.push(faer::sparse::Triplet::new(i, i, 2.0));
+            tm.push(faer::sparse::Triplet::new(i, i, 1.0 + (i % 7) as f64 / 7.0));
+            if i + 1 < n {
+                tk.push(faer::sparse::Triplet::new(i, i + 1, -1.0));
+                tk.push(faer::sparse::Triplet::new(i + 1, i, -1.0));
+            }
+        }
+        let k = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &tk).unwrap();
+        let m = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &tm).unwrap();
+        let nev = 20;
+        let e = ShiftInvert::new().eigen(&k, &m, nev, true, 0).unwrap();
+        let x = e.vectors.expect("asked for");
+        let mut mx = vec![0.0; n];
+        let mut worst = 0.0f64;
+        for a in 0..nev {
+            let xa = x.col(a).try_as_col_major().unwrap().as_slice();
+            matvec(&m, xa, &mut mx);
+            for b in 0..nev {
+                let xb = x.col(b).try_as_col_major().unwrap().as_slice();
+                let g = dot(xb, &mx) - if a == b { 1.0 } else { 0.0 };
+                worst = worst.max(g.abs());
+            }
+        }
+        assert!(worst < 1e-13, "max |X^T M X - I| = {worst:e}");
+        let all = super::super::dense::eigen(&k, &m, n, false, 0).unwrap().values;
+        for (a, b) in e.values.iter().zip(&all) {
+            assert!((a - b).abs() < 1e-11 * b.abs(), "{a} vs {b}");
         }
     }
 

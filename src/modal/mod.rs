@@ -8,7 +8,13 @@
 //!   ([`dense`]: accurate for the lowest eigenvalues of stiff models).
 //! * [`Method::ShiftInvert`]: sparse `L D L^T` of `K - sigma M` ([`ldl`]) and Lanczos in the
 //!   M inner product with full reorthogonalization, checked by a Sturm count ([`lanczos`]);
-//!   the fastest route for FE matrices (RUST-NOTES.md).
+//!   the fastest route for FE matrices (RUST-NOTES.md). A study's [`WarmStart`] fixes its
+//!   start vector and shift `sigma`; its opt-in block variant ([`block`]) starts from the
+//!   nominal modes.
+//!
+//! The dense route loses the low modes' digits on stiff models (its error grows like
+//! `eps * lambda_max / lambda_i`: on the PaQuad, up to 5 % at +-10 % designs); the accurate
+//! dense oracle of the tests is [`dense::lowest_by_inversion`].
 //!
 //! [`ReducedSystem::new`] assembles `K_r` and `M_r` directly on one structural pattern per
 //! model topology ([`reduce`]); the pattern, and the solver's AMD ordering of it, are cached
@@ -32,6 +38,7 @@
 //! [`ModalOptions::max_rigid_modes`] is a [`ModalError::Mechanism`]. Allowed zero modes are
 //! reported among the frequencies (at or near 0 Hz).
 
+pub mod block;
 pub mod dense;
 pub mod evaluator;
 pub mod lanczos;
