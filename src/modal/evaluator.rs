@@ -10,10 +10,11 @@
 //! The arithmetic is the one of [`super::ReducedSystem::new`] followed by
 //! [`super::lanczos::ShiftInvert::eigen_from`] to rounding: the same contributions `t_p v t_q`
 //! (those of the upper triangles, each standing for its transpose too, summed in another
-//! order), the same up-looking factorization, the same Lanczos, Sturm check and deflation
-//! ([`super::lanczos::eigen_pencil`]). What differs is the order of the unknowns (the Lanczos
-//! vectors are permuted) and that exact zeros are carried through the factorization, so the
-//! results agree to rounding (tested against the dense route and the general sparse one in
+//! order), the same shifts, Lanczos, Sturm check and deflation ([`super::lanczos::eigen_pencil`]).
+//! What differs is the factorization (supernodal on the cached structure, [`LdlFactor::factor`],
+//! where the general route factors up-looking), the order of the unknowns (the Lanczos vectors
+//! are permuted) and that exact zeros are carried through the factorization, so the results
+//! agree to rounding (tested against the dense route and the general sparse one in
 //! `tests/mechanism/speed.rs`). The cache is a deterministic function of the topology, so it
 //! cannot make a result depend on what was evaluated before or on which thread.
 
