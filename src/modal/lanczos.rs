@@ -679,9 +679,10 @@ enum Select {
     Negative,
 }
 
-/// The gap route tests convergence first after `2 want + GAP_FIRST_CHECK` steps (the PaQuad's
-/// 6 to 9 pairs below the gap shift take 22-23 steps; a first test after `want + 2` steps took
-/// 22.5 on average, the tests being wasted before, after `2 want + 3` 22.6).
+/// The gap route tests convergence first `GAP_FIRST_CHECK` steps before the other routes do,
+/// i.e. after `max(2 want + 6, 3 want + 3) - GAP_FIRST_CHECK` steps (18 for want = 6; the
+/// PaQuad's 6 to 9 pairs below the gap shift take 22-23 steps; a first test after `want + 2`
+/// steps took 22.5 on average, the tests being wasted before, after `2 want + 3` 22.6).
 const GAP_FIRST_CHECK: usize = 3;
 
 /// Counts beyond `nev` negative pivots of `K - sigma_gap M` for which the gap route still

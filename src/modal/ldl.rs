@@ -940,14 +940,7 @@ impl PermutedPencil {
             }
         }
         e.sort_unstable();
-        let mut cp = vec![0usize; n + 1];
-        for &(c, _, _) in &e {
-            cp[c + 1] += 1;
-        }
-        for c in 0..n {
-            cp[c + 1] += cp[c];
-        }
-        let ri: Vec<u32> = e.iter().map(|x| x.1 as u32).collect();
+        let (cp, ri) = sorted_csc(n, &e);
         let upper_end = (0..n).map(|c| cp[c] + ri[cp[c]..cp[c + 1]].partition_point(|&r| r as usize <= c)).collect();
         let kx = e.iter().map(|x| k.val()[x.2]).collect();
         let mx = e.iter().map(|x| m.val()[x.2]).collect();
@@ -1021,6 +1014,18 @@ fn ereach_path(
     top
 }
 
+/// Column pointers and row indices of sorted `(column, row, _)` entries of an `n x n` matrix.
+fn sorted_csc<T>(n: usize, e: &[(usize, usize, T)]) -> (Vec<usize>, Vec<u32>) {
+    let mut cp = vec![0usize; n + 1];
+    for &(c, _, _) in e {
+        cp[c + 1] += 1;
+    }
+    for c in 0..n {
+        cp[c + 1] += cp[c];
+    }
+    (cp, e.iter().map(|x| x.1 as u32).collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1073,14 +1078,7 @@ mod tests {
                     true
                 }
             });
-            let mut cp = vec![0usize; n + 1];
-            for &(c, _, _) in &e {
-                cp[c + 1] += 1;
-            }
-            for c in 0..n {
-                cp[c + 1] += cp[c];
-            }
-            let ri: Vec<u32> = e.iter().map(|x| x.1 as u32).collect();
+            let (cp, ri) = sorted_csc(n, &e);
             let kx: Vec<f64> = e.iter().map(|x| x.2).collect();
             let mx = vec![0.0; kx.len()];
             let upper: Vec<usize> =

@@ -274,22 +274,9 @@ fn block_route_agrees_with_the_dense_route_from_good_and_poor_start_blocks() {
 
 #[test]
 fn block_route_finds_every_copy_of_a_double_eigenvalue_and_the_sturm_count_catches_a_miss() {
-    use paquad::fe::{Beam, FrameModel, Material, Node, Section};
     use paquad::modal::lanczos::BlockUse;
     use paquad::modal::WarmStart;
-    // a cantilever of square section: every bending frequency is double (y and z)
-    let mut model = FrameModel {
-        materials: vec![Material { name: "s".into(), e: 2.1e11, g: 8.1e10, rho: 7800.0 }],
-        sections: vec![Section::solid_rectangle("sq", 0.04, 0.04)],
-        ..Default::default()
-    };
-    for i in 0..=20 {
-        model.nodes.push(Node { id: i, xyz: [0.1 * i as f64, 0.0, 0.0], frame: None });
-    }
-    for i in 0..20 {
-        model.beams.push(Beam { id: i, nodes: [i, i + 1], section: 0, material: 0, vecxz: [0.0, 0.0, 1.0] });
-    }
-    model.fixed.extend((0..6).map(|d| (0, d)));
+    let model = square_cantilever();
     let sys = ReducedSystem::new(&model).unwrap();
     let n = sys.k.ncols();
     let reference = reference_hz(&sys, 4, 0);
@@ -488,22 +475,9 @@ fn gap_shift_falls_back_when_the_count_is_not_the_wanted_one() {
 
 #[test]
 fn gap_shift_finds_both_copies_of_a_double_eigenvalue_at_the_gap() {
-    use paquad::fe::{Beam, FrameModel, Material, Node, Section};
     use paquad::modal::lanczos::GapUse;
     use paquad::modal::WarmStart;
-    // a cantilever of square section: every bending frequency is double (y and z)
-    let mut model = FrameModel {
-        materials: vec![Material { name: "s".into(), e: 2.1e11, g: 8.1e10, rho: 7800.0 }],
-        sections: vec![Section::solid_rectangle("sq", 0.04, 0.04)],
-        ..Default::default()
-    };
-    for i in 0..=20 {
-        model.nodes.push(Node { id: i, xyz: [0.1 * i as f64, 0.0, 0.0], frame: None });
-    }
-    for i in 0..20 {
-        model.beams.push(Beam { id: i, nodes: [i, i + 1], section: 0, material: 0, vecxz: [0.0, 0.0, 1.0] });
-    }
-    model.fixed.extend((0..6).map(|d| (0, d)));
+    let model = square_cantilever();
     let sys = ReducedSystem::new(&model).unwrap();
     let l = paquad::modal::dense::lowest_by_inversion(&sys.k, &sys.m, 6, 0.0).unwrap();
     assert!((l[3] - l[2]).abs() <= 1e-12 * l[2] && l[4] > 1.01 * l[3], "{l:?}");
@@ -559,4 +533,23 @@ fn gap_shift_results_do_not_depend_on_history_or_thread() {
         assert_eq!(forward[i], backward[3 - i], "design {i} depends on the evaluation order");
     }
     assert_eq!((&fresh[1], &fresh[3], &fresh[0], &fresh[2]), (&forward[0], &forward[1], &forward[2], &forward[3]));
+}
+
+/// A 20-element cantilever of square section, fixed at node 0: every bending frequency is
+/// double (y and z).
+fn square_cantilever() -> paquad::fe::FrameModel {
+    use paquad::fe::{Beam, FrameModel, Material, Node, Section};
+    let mut model = FrameModel {
+        materials: vec![Material { name: "s".into(), e: 2.1e11, g: 8.1e10, rho: 7800.0 }],
+        sections: vec![Section::solid_rectangle("sq", 0.04, 0.04)],
+        ..Default::default()
+    };
+    for i in 0..=20 {
+        model.nodes.push(Node { id: i, xyz: [0.1 * i as f64, 0.0, 0.0], frame: None });
+    }
+    for i in 0..20 {
+        model.beams.push(Beam { id: i, nodes: [i, i + 1], section: 0, material: 0, vecxz: [0.0, 0.0, 1.0] });
+    }
+    model.fixed.extend((0..6).map(|d| (0, d)));
+    model
 }
