@@ -133,16 +133,9 @@ impl Ldl {
             flag[k] = k;
             let kk = perm[k];
             for p in ap[kk]..ap[kk + 1] {
-                let mut i = pinv[ai[p]];
+                let i = pinv[ai[p]];
                 if i < k && (kx[p] != 0.0 || mx[p] != 0.0) {
-                    while flag[i] != k {
-                        if parent[i] == NONE {
-                            parent[i] = k;
-                        }
-                        lnz[i] += 1;
-                        flag[i] = k;
-                        i = parent[i];
-                    }
+                    count_path(i, k, parent, flag, lnz);
                 }
             }
         }
@@ -490,18 +483,11 @@ fn elimination_tree_columns(n: usize, cp: &[usize], ri: &[u32]) -> (Vec<usize>, 
     for k in 0..n {
         flag[k] = k;
         for &r in &ri[cp[k]..cp[k + 1]] {
-            let mut i = r as usize;
+            let i = r as usize;
             if i >= k {
                 break;
             }
-            while flag[i] != k {
-                if parent[i] == NONE {
-                    parent[i] = k;
-                }
-                lnz[i] += 1;
-                flag[i] = k;
-                i = parent[i];
-            }
+            count_path(i, k, &mut parent, &mut flag, &mut lnz);
         }
     }
     let mut lp = Vec::with_capacity(n + 1);
@@ -1012,6 +998,19 @@ fn ereach_path(
         pattern[top] = pattern[len];
     }
     top
+}
+
+/// Row `k`'s walk up the elimination tree from `i` (Davis' `ldl_symbolic`): every column met
+/// and not yet flagged for `k` gains an entry (row `k` of L); a root met gets `k` as its parent.
+fn count_path(mut i: usize, k: usize, parent: &mut [usize], flag: &mut [usize], lnz: &mut [usize]) {
+    while flag[i] != k {
+        if parent[i] == NONE {
+            parent[i] = k;
+        }
+        lnz[i] += 1;
+        flag[i] = k;
+        i = parent[i];
+    }
 }
 
 /// Column pointers and row indices of sorted `(column, row, _)` entries of an `n x n` matrix.

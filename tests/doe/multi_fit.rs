@@ -2,19 +2,11 @@
 //! to the per-response fits, exact on known polynomials of orders 1-4, the same streamed in
 //! several chunks as in one, and bit-identical for any thread count.
 
+use crate::surrogate::coded_design;
 use paquad::doe::surrogate::fit::fit_with;
 use paquad::doe::surrogate::multi::{chunks, CHUNK_ROWS};
-use paquad::doe::{fit_responses, sample, DoeError, PolynomialBasis, ResponseSurface, Sampler, SliceRows};
+use paquad::doe::{fit_responses, DoeError, PolynomialBasis, ResponseSurface, SliceRows};
 use rand::{RngExt, SeedableRng};
-
-fn coded_design(n: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
-    sample(&Sampler::Lhs, n, d, seed)
-        .unwrap()
-        .points
-        .into_iter()
-        .map(|p| p.into_iter().map(|u| 2.0 * u - 1.0).collect())
-        .collect()
-}
 
 /// Three smooth non-polynomial responses (the fits have residuals, PRESS and Q^2 are not trivial).
 fn responses(x: &[Vec<f64>]) -> Vec<Vec<f64>> {

@@ -3,7 +3,8 @@
 use paquad::doe::{fit, sample, DoeError, PolynomialBasis, Sampler};
 use rand::{RngExt, SeedableRng};
 
-fn coded_design(n: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
+/// `n` Latin hypercube points in `[-1, 1]^d` (coded variables).
+pub(crate) fn coded_design(n: usize, d: usize, seed: u64) -> Vec<Vec<f64>> {
     sample(&Sampler::Lhs, n, d, seed)
         .unwrap()
         .points

@@ -228,13 +228,7 @@ fn block_route_agrees_with_the_dense_route_from_good_and_poor_start_blocks() {
     let o = reduced_system(&mech, other).unwrap();
     assert_eq!(o.k.ncols(), n);
     let from_other = WarmStart::from_nominal_with_block(&o.k, &o.m, 6, 6, 8).unwrap();
-    let mut s = 0x2545_f491_4f6c_dd1du64;
-    let mut rnd = || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rnd = xorshift(0x2545_f491_4f6c_dd1du64);
     let random = WarmStart {
         vector: (0..n).map(|_| rnd()).collect(),
         block: (0..8 * n).map(|_| rnd()).collect(),
@@ -284,13 +278,7 @@ fn block_route_finds_every_copy_of_a_double_eigenvalue_and_the_sturm_count_catch
     assert!(max_rel(&reference, &dense) <= 1e-10, "{reference:?} vs dense {dense:?}");
     assert!((reference[1] - reference[0]).abs() <= 1e-12 * reference[0]);
     assert!((reference[3] - reference[2]).abs() <= 1e-12 * reference[2]);
-    let mut s = 0x9e37_79b9_7f4a_7c15u64;
-    let mut rnd = || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rnd = xorshift(0x9e37_79b9_7f4a_7c15u64);
     let vector: Vec<f64> = (0..n).map(|_| rnd()).collect();
     // a pseudo-random block of 6 finds both copies of each of the two lowest frequencies
     let random = WarmStart {
@@ -552,4 +540,14 @@ fn square_cantilever() -> paquad::fe::FrameModel {
     }
     model.fixed.extend((0..6).map(|d| (0, d)));
     model
+}
+
+/// Pseudo-random numbers in [-0.5, 0.5) from a xorshift64 stream started at `seed`.
+fn xorshift(mut s: u64) -> impl FnMut() -> f64 {
+    move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
 }
