@@ -34,7 +34,7 @@ pub use rank::{rank, select, RankBy, RankedVariable, Selection};
 pub use reliability::{
     monte_carlo, reliability, sampled_responses, InputMoments, MomentMethod, MonteCarlo, Reliability,
 };
-pub use sampling::{sample, stream_seed, Criterion, Design, Sampler, SamplerKind};
+pub use sampling::{sample, sample_flat, stream_seed, Criterion, Design, Sampler, SamplerKind};
 pub use scaled::{scaled_sensitivities, Scaled, ScaledSensitivities};
 pub use sobol::{sobol_indices, SobolIndices};
 pub use space::{DesignSpace, Distribution, Parameter};

@@ -21,7 +21,7 @@
 use faer::sparse::SymbolicSparseColMat;
 use faer::Mat;
 
-use super::lanczos::{eigen_pencil, guarded_inertia, GapUse, Pencil, Start, WarmStart};
+use super::lanczos::{eigen_pencil, guarded_inertia, BlockUse, GapUse, Pencil, Start, WarmStart};
 use super::ldl::{amd, gather_dot, LdlFactor, LdlSymbolic};
 use super::{Eigen, Method, ModalError, ModalOptions, ModalResult, AUTO_DENSE_MAX};
 use crate::fe::assemble::{assemble_upper, topology_key, upper_positions};
@@ -141,6 +141,8 @@ pub struct Evaluator {
     pub last_steps: usize,
     /// What the gap shift did in the last evaluation.
     pub last_gap: GapUse,
+    /// What the block route ([`super::block`]) did in the last evaluation.
+    pub last_block: BlockUse,
 }
 
 impl Evaluator {
@@ -272,6 +274,7 @@ impl Evaluator {
             eigen_pencil(&mut pencil, opts.n_modes.min(n), opts.want_shapes, opts.max_rigid_modes, start)?;
         self.last_steps = stats.steps;
         self.last_gap = stats.gap;
+        self.last_block = stats.block;
         let vectors = eig.vectors.map(|v| {
             let mut u = Mat::<f64>::zeros(n, v.ncols());
             for c in 0..v.ncols() {
@@ -326,6 +329,18 @@ impl Evaluator {
     /// One product with `M_r` (the factor's order). For stage benchmarks.
     pub fn matvec_stage(&mut self, x: &[f64], y: &mut [f64]) {
         self.stage_pencil().m_matvec(x, y);
+    }
+
+    /// `Y = M_r X` for `nrhs` row-interleaved vectors (the factor's order), as the block
+    /// Lanczos makes it. For stage benchmarks.
+    pub fn matvec_block_stage(&mut self, x: &[f64], y: &mut [f64], nrhs: usize) {
+        self.stage_pencil().m_matvec_block(x, y, nrhs);
+    }
+
+    /// `nrhs` row-interleaved solves with the factor of [`Evaluator::factor_stage`]. For stage
+    /// benchmarks.
+    pub fn solve_block_stage(&mut self, x: &mut [f64], nrhs: usize) {
+        self.main.solve_compact_block(x, nrhs);
     }
 
     /// The pencil of the last [`Evaluator::reduce_stage`], for the stage benchmarks.
@@ -507,6 +522,22 @@ impl CompactM {
         }
         cpo[n] = q;
     }
+
+    /// `Y = M X` for W row-interleaved vectors, by rows, the W lanes of a row at once.
+    #[inline(always)]
+    fn matvec_lanes<const W: usize>(&self, x: &[f64], y: &mut [f64]) {
+        for (j, yj) in y.chunks_exact_mut(W).enumerate() {
+            let mut acc = [0.0f64; W];
+            for p in self.cp[j]..self.cp[j + 1] {
+                let (a, i) = (self.v[p], self.ri[p] as usize);
+                let xi = &x[i * W..i * W + W];
+                for l in 0..W {
+                    acc[l] += a * xi[l];
+                }
+            }
+            yj.copy_from_slice(&acc);
+        }
+    }
 }
 
 impl PlanPencil<'_> {
@@ -560,6 +591,10 @@ impl Pencil for PlanPencil<'_> {
     fn solve(&self, x: &mut [f64], _work: &mut Vec<f64>) {
         self.main.solve_compact(x);
     }
+    fn solve_block(&self, x: &mut [f64], nrhs: usize) {
+        // each right-hand side gets the arithmetic of `solve` (the same sums in the same order)
+        self.main.solve_compact_block(x, nrhs);
+    }
     fn m_matvec(&self, x: &[f64], y: &mut [f64]) {
         // by rows (the columns of a symmetric matrix), M's exact zeros left out
         let m = self.m_nz;
@@ -569,13 +604,21 @@ impl Pencil for PlanPencil<'_> {
         }
     }
     fn m_matvec_block(&self, x: &[f64], y: &mut [f64], nrhs: usize) {
-        // by rows as `m_matvec`, all right-hand sides of a row at once (contiguous)
-        let m = self.m_nz;
-        for (j, yj) in y.chunks_exact_mut(nrhs).enumerate() {
-            yj.iter_mut().for_each(|v| *v = 0.0);
-            for p in m.cp[j]..m.cp[j + 1] {
-                let (a, i) = (m.v[p], m.ri[p] as usize);
-                yj.iter_mut().zip(&x[i * nrhs..(i + 1) * nrhs]).for_each(|(v, xi)| *v += a * xi);
+        match nrhs {
+            1 => self.m_nz.matvec_lanes::<1>(x, y),
+            2 => self.m_nz.matvec_lanes::<2>(x, y),
+            3 => self.m_nz.matvec_lanes::<3>(x, y),
+            4 => self.m_nz.matvec_lanes::<4>(x, y),
+            _ => {
+                // by rows as `m_matvec`, all right-hand sides of a row at once (contiguous)
+                let m = self.m_nz;
+                for (j, yj) in y.chunks_exact_mut(nrhs).enumerate() {
+                    yj.iter_mut().for_each(|v| *v = 0.0);
+                    for p in m.cp[j]..m.cp[j + 1] {
+                        let (a, i) = (m.v[p], m.ri[p] as usize);
+                        yj.iter_mut().zip(&x[i * nrhs..(i + 1) * nrhs]).for_each(|(v, xi)| *v += a * xi);
+                    }
+                }
             }
         }
     }

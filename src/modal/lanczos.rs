@@ -15,7 +15,9 @@
 //! pivot positive: no eigenvalue below sigma). Otherwise `sigma = 0` unless zero modes are
 //! allowed or K is not positive definite; then `sigma = -1e-8 * max_i K_ii/M_ii`, so
 //! `K - sigma M` is positive definite for any positive semidefinite K. An opt-in block
-//! variant started from the nominal modes lives in [`super::block`]. Hand-written because faer's `partial_self_adjoint_eigen`
+//! variant ([`super::block`], a start block of b fixed sums of the nominal modes, on the gap
+//! route and on the positive definite shift, with multi-RHS solves) measured slower on the
+//! PaQuad for every b tried (2-4, 8): see there. Hand-written because faer's `partial_self_adjoint_eigen`
 //! works in the Euclidean inner product (it needs a Cholesky of M and a dimension above 64)
 //! and this variant measured 3x faster (RUST-NOTES.md).
 //!
@@ -544,13 +546,13 @@ pub(crate) fn eigen_pencil<P: Pencil>(
         return Err(ModalError::MassNotPositiveDefinite);
     }
     // the gap shift: one indefinite factor, its inertia is the Sturm check
-    let (mut gap_steps, mut gap) = (0, GapUse::NotTried);
-    if start.gap_shift > 0.0 && nev == start.gap_nev && nev < n && start.block.is_none() {
+    let (mut gap_steps, mut gap, mut gap_block) = (0, GapUse::NotTried, BlockUse::NotTried);
+    if start.gap_shift > 0.0 && nev == start.gap_nev && nev < n {
         match gap_route(p, nev, want_vectors, start) {
             GapRun::Done(values, vectors, stats) => {
                 return finish(p, values, vectors, nev, scale, max_rigid_modes, stats);
             }
-            GapRun::Fallback(steps) => (gap_steps, gap) = (steps, GapUse::Fallback),
+            GapRun::Fallback(steps, block) => (gap_steps, gap, gap_block) = (steps, GapUse::Fallback, block),
         }
     }
     // the study's shift when `K - shift M` is positive definite (every eigenvalue above it)
@@ -570,11 +572,15 @@ pub(crate) fn eigen_pencil<P: Pencil>(
     let sturm_mu = |top: f64| top + STURM_MARGIN * top.abs().max(tau0);
     // the block route from the per-study start block, accepted only when the Sturm count
     // confirms it (the single-vector route below otherwise)
-    let mut stats = Stats { steps: gap_steps, nnz_l, block: BlockUse::NotTried, gap };
-    if let Some(x0) = start.block.filter(|x| !x.is_empty() && x.len() % n == 0) {
+    let mut stats = Stats { steps: gap_steps, nnz_l, block: gap_block, gap };
+    if let Some(x0) = start.block_of(n) {
         stats.block = BlockUse::Unconverged;
-        if let Some(run) = super::block::block_lanczos(&*p, want, want_vectors, x0) {
-            stats.steps = run.solves;
+        let run = super::block::block_lanczos(&*p, want, want_vectors, x0, Select::Largest);
+        stats.steps += match &run {
+            Ok(run) => run.solves,
+            Err(solves) => *solves,
+        };
+        if let Ok(run) = run {
             let values: Vec<f64> = run.values.iter().map(|&l| l + sigma).collect();
             let count = if want == n { want } else { count_below(p, sturm_mu(values[want - 1]))? };
             if count <= want {
@@ -585,7 +591,8 @@ pub(crate) fn eigen_pencil<P: Pencil>(
         }
     }
     let mut none = Basis::new(n);
-    let (values, vectors, steps) = lanczos(&*p, n, want, want_vectors, &mut none, 1, start.vector, Select::Largest)?;
+    let (values, vectors, steps) =
+        lanczos(&*p, n, want, want_vectors, &mut none, 1, start.vector, Select::Largest, None)?;
     let mut total_steps = steps + stats.steps;
     let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
     // Sturm check: no eigenvalue below the highest one found may be missing (a
@@ -597,7 +604,7 @@ pub(crate) fn eigen_pencil<P: Pencil>(
     } else {
         // deflation: lock the pairs found (the same run again, with vectors) and look for
         // the missing ones M-orthogonal to them, with another start vector
-        let (v0, x0, s0) = lanczos(&*p, n, want, true, &mut none, 1, start.vector, Select::Largest)?;
+        let (v0, x0, s0) = lanczos(&*p, n, want, true, &mut none, 1, start.vector, Select::Largest, None)?;
         total_steps += s0;
         let mut locked = Basis::new(n);
         let mut pairs: Vec<(f64, Vec<f64>)> = Vec::new();
@@ -618,7 +625,7 @@ pub(crate) fn eigen_pencil<P: Pencil>(
             if rounds > 8 || missing == 0 {
                 return Err(ModalError::NoConvergence { converged: pairs.len(), wanted: count, steps: total_steps });
             }
-            let (v, x, st) = lanczos(&*p, n, missing, true, &mut locked, 1 + rounds, None, Select::Largest)?;
+            let (v, x, st) = lanczos(&*p, n, missing, true, &mut locked, 1 + rounds, None, Select::Largest, None)?;
             total_steps += st;
             lock(p, &v, x.as_ref().expect("asked for"), &mut locked, &mut pairs);
             pairs.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
@@ -666,13 +673,14 @@ pub enum GapUse {
 enum GapRun {
     /// The lowest pairs (at least `nev`), complete by the inertia of the gap factor.
     Done(Vec<f64>, Option<Mat<f64>>, Stats),
-    /// Not usable (count below `nev`, a bad pivot, no convergence): the Lanczos steps spent.
-    Fallback(usize),
+    /// Not usable (count below `nev`, a bad pivot, no convergence): the solves spent, and
+    /// what the block route did there.
+    Fallback(usize, BlockUse),
 }
 
-/// Which Ritz pairs [`lanczos`] wants.
+/// Which Ritz pairs [`lanczos`] (and the block route, [`super::block`]) wants.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Select {
+pub(crate) enum Select {
     /// The `want` largest `theta` (the lowest eigenvalues above a shift below them all).
     Largest,
     /// Exactly `want` negative `theta` (the eigenvalues below a shift in a gap).
@@ -701,17 +709,32 @@ fn gap_route<P: Pencil>(p: &mut P, nev: usize, want_vectors: bool, start: Start<
     let sigma = start.gap_shift;
     let c = match p.factor_indefinite(-sigma) {
         Some(c) if c >= nev && c <= nev + GAP_EXTRA && c < n => c,
-        _ => return GapRun::Fallback(0),
+        _ => return GapRun::Fallback(0, BlockUse::NotTried),
     };
-    let mut none = Basis::new(n);
-    match lanczos(&*p, n, c, want_vectors, &mut none, 1, start.vector, Select::Negative) {
-        Ok((values, vectors, steps)) => {
-            let values: Vec<f64> = values.iter().map(|&l| l + sigma).collect();
-            let stats = Stats { steps, nnz_l: p.nnz_l(), block: BlockUse::NotTried, gap: GapUse::Accepted };
-            GapRun::Done(values, vectors, stats)
+    let shifted = |v: Vec<f64>| -> Vec<f64> { v.iter().map(|&l| l + sigma).collect() };
+    // the block route first (exactly the c negative theta), the single-vector one if it fails
+    let (mut spent, mut block) = (0, BlockUse::NotTried);
+    if let Some(x0) = start.block_of(n) {
+        match super::block::block_lanczos(&*p, c, want_vectors, x0, Select::Negative) {
+            Ok(run) => {
+                let stats =
+                    Stats { steps: run.solves, nnz_l: p.nnz_l(), block: BlockUse::Accepted, gap: GapUse::Accepted };
+                return GapRun::Done(shifted(run.values), run.vectors, stats);
+            }
+            Err(solves) => (spent, block) = (solves, BlockUse::Unconverged),
         }
-        Err(ModalError::NoConvergence { steps, .. }) => GapRun::Fallback(steps),
-        Err(_) => GapRun::Fallback(0),
+    }
+    let mut none = Basis::new(n);
+    // values only: the stopping test of the error bound (the positive eigenvalues are all at
+    // least |theta| away from each wanted one), [`gap_allowed_residuals`]
+    let bound = (!want_vectors).then_some(sigma);
+    match lanczos(&*p, n, c, want_vectors, &mut none, 1, start.vector, Select::Negative, bound) {
+        Ok((values, vectors, steps)) => {
+            let stats = Stats { steps: steps + spent, nnz_l: p.nnz_l(), block, gap: GapUse::Accepted };
+            GapRun::Done(shifted(values), vectors, stats)
+        }
+        Err(ModalError::NoConvergence { steps, .. }) => GapRun::Fallback(steps + spent, block),
+        Err(_) => GapRun::Fallback(spent, block),
     }
 }
 
@@ -755,6 +778,13 @@ pub(crate) struct Start<'a> {
     pub gap_nev: usize,
 }
 
+impl<'a> Start<'a> {
+    /// The start block, if it has whole columns of n rows.
+    fn block_of(&self, n: usize) -> Option<&'a [f64]> {
+        self.block.filter(|x| !x.is_empty() && x.len() % n == 0)
+    }
+}
+
 /// Relative margin above the highest eigenvalue found at which the Sturm check counts
 /// (copies of a multiple eigenvalue agree to rounding, ~1e-13).
 pub const STURM_MARGIN: f64 = 1e-7;
@@ -768,9 +798,9 @@ pub const STURM_MARGIN: f64 = 1e-7;
 pub struct WarmStart {
     /// The start vector (reduced DoFs of the nominal design).
     pub vector: Vec<f64>,
-    /// The start block of the block route ([`super::block`]): the nominal design's lowest
-    /// M-orthonormal modes, column-major (`vector.len()` rows); empty (the default,
-    /// [`WarmStart::from_nominal`]) for the single-vector route only
+    /// The start block of the block route ([`super::block`]): b fixed sums of the nominal
+    /// design's lowest M-orthonormal modes, column-major (`vector.len()` rows); empty (the
+    /// default, [`WarmStart::from_nominal`]) for the single-vector route only
     /// ([`WarmStart::from_nominal_with_block`]).
     pub block: Vec<f64>,
     /// The spectral shift `sigma` of the samples' operator `(K - sigma M)^-1 M`:
@@ -821,10 +851,12 @@ impl WarmStart {
         Self::from_nominal_with_block(k, m, nev, max_rigid_modes, 0)
     }
 
-    /// [`WarmStart::from_nominal`] with, for the block route ([`super::block`]), the start
-    /// block of the nominal design's `block_cols` lowest M-orthonormal modes (none for 0). The
+    /// [`WarmStart::from_nominal`] with, for the block route ([`super::block`]), a start block
+    /// of `b = block_cols` columns (none for 0): column c is the sum of the nominal design's
+    /// M-orthonormal modes `c, c + b, c + 2b, ...` among its `max(nev + GUARD, b)` lowest (so
+    /// the b lowest modes themselves when `b >= nev + GUARD`), a block fixed per study. The
     /// block route is opt-in: on the PaQuad model it needs more solves than the single-vector
-    /// Lanczos (see [`super::block`]).
+    /// Lanczos and is slower per evaluation for every b measured (see [`super::block`]).
     pub fn from_nominal_with_block(
         k: &SparseColMat<usize, f64>,
         m: &SparseColMat<usize, f64>,
@@ -839,7 +871,14 @@ impl WarmStart {
         let e = ShiftInvert::new().eigen(k, m, all, true, max_rigid_modes.max(all))?;
         let x = e.vectors.expect("asked for");
         let vector = (0..n).map(|r| (0..p).map(|c| x[(r, c)]).sum()).collect();
-        let block = (0..nb).flat_map(|c| (0..n).map(move |r| (r, c))).map(|(r, c)| x[(r, c)]).collect();
+        // column c: the sum of the modes i = c, c + b, c + 2b, ... (the b lowest for b >= p)
+        let mut block = vec![0.0; nb * n];
+        if nb > 0 {
+            for i in 0..all {
+                let c = i % nb;
+                block[c * n..(c + 1) * n].iter_mut().enumerate().for_each(|(r, v)| *v += x[(r, i)]);
+            }
+        }
         // no shift next to zero modes (their eigenvalues are rounding noise)
         let l1 = e.values.first().copied().unwrap_or(0.0);
         let elastic = l1 >= ZERO_TOL * lambda_scale(k, m);
@@ -1095,6 +1134,60 @@ fn ritz(alpha: &[f64], beta: &[f64], full: bool) -> Result<(Vec<f64>, Vec<f64>),
     Ok((d, z))
 }
 
+/// Largest relative residual a values-only pair of the gap route may keep, however wide its gap.
+pub const GAP_RESIDUAL_CAP: f64 = 1e-6;
+/// Relative error of an eigenvalue that the gap route's values-only stopping test allows.
+pub const GAP_VALUE_ERROR: f64 = 1e-12;
+/// Relative spacing below which neighbouring Ritz values of the gap route count as one cluster.
+pub const GAP_CLUSTER: f64 = 1e-2;
+
+/// The residual each wanted Ritz pair `theta_i = vals[idx[k]]` (all negative) of the gap route
+/// may keep when only eigenvalues are wanted (one entry per `idx`), from the error bound of
+/// Kato and Temple for a cluster (Parlett, *The Symmetric Eigenvalue Problem*, 11.5-11.7):
+/// the Ritz values of a cluster C whose residuals `r_i` are M-norms are each within
+/// `sum_C r_i^2 / gap_C` of an eigenvalue, `gap_C` the distance from C to the eigenvalues
+/// outside it. On the gap route that distance is rigorous on one side: every unwanted
+/// eigenvalue of the operator is positive, so at least `min_C |theta|` away; on the other it
+/// is the distance to the neighbouring wanted Ritz values (converged themselves when the test
+/// passes). Clusters join neighbours closer than [`GAP_CLUSTER`] relative. The eigenvalue
+/// `lambda = sigma + 1 / theta` then moves by `|d theta| / (theta^2 lambda)` relative, so
+/// every member of C passes when `r_i <= sqrt(GAP_VALUE_ERROR min_C(theta^2 lambda) gap_C /
+/// |C|)`, and never above [`GAP_RESIDUAL_CAP`] `|theta_i|`. A pair with `lambda <= 0` keeps
+/// the fixed test `tol |theta_i|`. (On the PaQuad, `paquad bench --json`: 21.9 steps per
+/// evaluation on average instead of 22.8, the cap never binding (21.9 with it at 1e-4 too); the
+/// frequencies of `studies/paper.toml` move by at most 2.2e-12 relative.)
+fn gap_allowed_residuals(vals: &[f64], idx: &[usize], sigma: f64, tol: f64) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..idx.len()).collect();
+    order.sort_by(|&a, &b| vals[idx[a]].partial_cmp(&vals[idx[b]]).unwrap_or(std::cmp::Ordering::Equal));
+    let theta = |k: usize| vals[idx[order[k]]];
+    let mut allowed: Vec<f64> = idx.iter().map(|&i| tol * vals[i].abs()).collect();
+    let mut a = 0;
+    while a < order.len() {
+        let mut b = a + 1;
+        while b < order.len() && (theta(b) - theta(b - 1)).abs() <= GAP_CLUSTER * theta(b).abs().max(theta(b - 1).abs())
+        {
+            b += 1;
+        }
+        // cluster order[a..b]: its gap, rigorous towards the positive side
+        let mut gap = (a..b).map(|k| theta(k).abs()).fold(f64::INFINITY, f64::min);
+        if a > 0 {
+            gap = gap.min(theta(a) - theta(a - 1));
+        }
+        if b < order.len() {
+            gap = gap.min(theta(b) - theta(b - 1));
+        }
+        let weight = (a..b).map(|k| theta(k) * theta(k) * (sigma + 1.0 / theta(k))).fold(f64::INFINITY, f64::min);
+        if weight > 0.0 && weight.is_finite() && gap > 0.0 {
+            let r = (GAP_VALUE_ERROR * weight * gap / (b - a) as f64).sqrt();
+            for k in a..b {
+                allowed[order[k]] = r.min(GAP_RESIDUAL_CAP * theta(k).abs()).max(tol * theta(k).abs());
+            }
+        }
+        a = b;
+    }
+    allowed
+}
+
 /// Returns the `want` lowest values `1/theta` of the shift-inverted problem, ascending,
 /// optional vectors (columns, M-orthonormal) and the number of Lanczos steps.
 ///
@@ -1112,6 +1205,7 @@ fn lanczos<P: Pencil>(
     seed: u64,
     start: Option<&[f64]>,
     select: Select,
+    gap_bound: Option<f64>,
 ) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
     let negative = select == Select::Negative;
     // the gap route gives up early (its fallback is complete), the others run to n
@@ -1185,7 +1279,12 @@ fn lanczos<P: Pencil>(
                 idx.truncate(want);
                 idx
             };
-            let converged = idx.iter().filter(|&&i| b * last[i].abs() <= tol * vals[i].abs()).count();
+            // the largest residual each wanted pair may keep
+            let allowed: Vec<f64> = match gap_bound {
+                Some(sigma) if negative => gap_allowed_residuals(&vals, &idx, sigma, tol),
+                _ => idx.iter().map(|&i| tol * vals[i].abs()).collect(),
+            };
+            let converged = idx.iter().zip(&allowed).filter(|&(&i, &a)| b * last[i].abs() <= a).count();
             let enough = if negative { converged == want } else { converged >= want.min(steps) };
             if enough && idx.len() == want {
                 let mut out: Vec<(f64, usize)> = idx.iter().map(|&i| (1.0 / vals[i], i)).collect();
@@ -1220,7 +1319,7 @@ fn lanczos<P: Pencil>(
             // geometrically, faster as they converge); check again when it predicts convergence
             // (a test costs about as much as a step: 0.7 of the prediction took 5.1 tests and
             // 27.6 steps per PaQuad evaluation, the full prediction 3.8 and 28.1)
-            let worst = idx.iter().map(|&i| b * last[i].abs() / (tol * vals[i].abs())).fold(0.0f64, f64::max);
+            let worst = idx.iter().zip(&allowed).map(|(&i, &a)| b * last[i].abs() / a).fold(0.0f64, f64::max);
             let skip = match last_check {
                 _ if idx.len() < want => 1,
                 Some((s0, w0)) if w0 > worst && worst > 1.0 => {
@@ -1255,6 +1354,37 @@ fn lanczos<P: Pencil>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn gap_allowed_residuals_follow_the_cluster_bound() {
+        // sigma = 10; lambda = 2, 2.0001 (a cluster), 5, 9 -> theta = 1 / (lambda - sigma) < 0
+        let sigma = 10.0;
+        let lambdas = [9.0, 2.0, 5.0, 2.0001];
+        let vals: Vec<f64> = lambdas.iter().map(|l| 1.0 / (l - sigma)).chain([0.3, 1e-3]).collect();
+        let idx = [0usize, 1, 2, 3];
+        let tol = 1e-8;
+        let a = gap_allowed_residuals(&vals, &idx, sigma, tol);
+        let theta = |k: usize| vals[idx[k]];
+        for k in 0..4 {
+            // never stricter than the fixed test, never above the cap
+            assert!(a[k] >= tol * theta(k).abs() && a[k] <= GAP_RESIDUAL_CAP * theta(k).abs() * (1.0 + 1e-15));
+        }
+        // the pair 2, 2.0001 is one cluster: both get the same bound, from the gap to 5 (0.075)
+        // or to the positive side (|theta| of its members, 0.125), shared by two
+        assert_eq!(a[1], a[3]);
+        let gap = theta(1).abs().min(theta(3).abs()).min(theta(1).min(theta(3)) - theta(2));
+        let w = [1, 3].iter().map(|&k| theta(k) * theta(k) * lambdas[k]).fold(f64::INFINITY, f64::min);
+        let r = (GAP_VALUE_ERROR * w * gap / 2.0).sqrt();
+        assert!((a[1] - r.min(GAP_RESIDUAL_CAP * theta(1).abs()).max(tol * theta(1).abs())).abs() <= 1e-15 * a[1]);
+        // the bound it stands for: sum r^2 / gap over theta^2 lambda is at most the target
+        assert!(2.0 * a[1] * a[1] / gap / w <= GAP_VALUE_ERROR * (1.0 + 1e-12));
+        // an isolated pair next to the positive side: its own |theta| is the gap
+        let r9 = (GAP_VALUE_ERROR * theta(0) * theta(0) * 9.0 * theta(0).abs().min(theta(2) - theta(0))).sqrt();
+        assert!((a[0] - r9.min(GAP_RESIDUAL_CAP * theta(0).abs()).max(tol * theta(0).abs())).abs() <= 1e-15 * a[0]);
+        // lambda <= 0 keeps the fixed test
+        let v2 = [1.0 / (-1.0 - sigma)];
+        assert_eq!(gap_allowed_residuals(&v2, &[0], sigma, tol)[0], tol * v2[0].abs());
+    }
 
     #[test]
     fn tridiagonal_eigen_matches_a_dense_solver() {

@@ -544,11 +544,12 @@ struct Compact {
     cum: Vec<u32>,
 }
 
-/// Lines (rows or columns) of a triangle: pointers, end of the old part, indices, values.
+/// Lines (rows or columns) of a triangle: per line its start, the end of its dot-product part
+/// and its end (`[start, split, end]`, positions in `idx`/`val`: one load per line in the
+/// solves), indices, values.
 #[derive(Debug, Clone, Default)]
 struct Tri {
-    p: Vec<usize>,
-    split: Vec<usize>,
+    line: Vec<[u32; 3]>,
     idx: Vec<u32>,
     val: Vec<f64>,
 }
@@ -641,7 +642,7 @@ impl LdlFactor {
     /// gets exactly the arithmetic of a single solve (the same sums in the same order), in
     /// groups of up to eight.
     pub fn solve_compact_block(&self, x: &mut [f64], nrhs: usize) {
-        let n = self.compact.fwd.split.len();
+        let n = self.compact.fwd.line.len();
         assert_eq!(x.len(), n * nrhs, "x must hold n * nrhs values");
         let mut off = 0;
         while off < nrhs {
@@ -664,7 +665,7 @@ impl LdlFactor {
     #[inline(always)]
     fn solve_lanes<const W: usize>(&self, x: &mut [f64], stride: usize, off: usize) {
         let c = &self.compact;
-        let n = c.fwd.split.len();
+        let n = c.fwd.line.len();
         for k in 0..n {
             solve_line::<W>(&c.fwd, k, x, stride, off);
         }
@@ -805,7 +806,7 @@ fn apply_update(ldd: &[f64], ld: &[f64], md: usize, rel: &[u32], a: usize, b: us
 /// sums, then the odd entry) and then `x_k -= l x` for each new entry in order.
 #[inline(always)]
 fn solve_line<const W: usize>(t: &Tri, k: usize, x: &mut [f64], stride: usize, off: usize) {
-    let (p0, ps, p1) = (t.p[k], t.split[k], t.p[k + 1]);
+    let [p0, ps, p1] = t.line[k].map(|v| v as usize);
     let (old_i, new_i) = t.idx[p0..p1].split_at(ps - p0);
     let (old_v, new_v) = t.val[p0..p1].split_at(ps - p0);
     let mut acc = [[0.0f64; W]; 2];
@@ -813,7 +814,7 @@ fn solve_line<const W: usize>(t: &Tri, k: usize, x: &mut [f64], stride: usize, o
     let (ri, rv) = (ci.remainder(), cv.remainder());
     for (i2, v2) in ci.zip(cv) {
         for l in 0..2 {
-            let xi = &x[i2[l] as usize * stride + off..][..W];
+            let xi = lanes::<W>(x, i2[l] as usize * stride + off);
             for w in 0..W {
                 acc[l][w] += v2[l] * xi[w];
             }
@@ -824,17 +825,17 @@ fn solve_line<const W: usize>(t: &Tri, k: usize, x: &mut [f64], stride: usize, o
         s[w] = acc[0][w] + acc[1][w];
     }
     for (&i, &v) in ri.iter().zip(rv) {
-        let xi = &x[i as usize * stride + off..][..W];
+        let xi = lanes::<W>(x, i as usize * stride + off);
         for w in 0..W {
             s[w] += v * xi[w];
         }
     }
-    let xk = &x[k * stride + off..][..W];
+    let xk = lanes::<W>(x, k * stride + off);
     for w in 0..W {
         s[w] = xk[w] - s[w];
     }
     for (&i, &v) in new_i.iter().zip(new_v) {
-        let xi = &x[i as usize * stride + off..][..W];
+        let xi = lanes::<W>(x, i as usize * stride + off);
         for w in 0..W {
             s[w] -= v * xi[w];
         }
@@ -842,13 +843,26 @@ fn solve_line<const W: usize>(t: &Tri, k: usize, x: &mut [f64], stride: usize, o
     x[k * stride + off..][..W].copy_from_slice(&s);
 }
 
+/// The W values of a right-hand side block at `at` (row times stride plus lane). For one
+/// right-hand side with one bounds check: `x[at..][..1]` made two per entry, and the single
+/// solve ran 13 % more instructions (callgrind, `paquad bench`); for several, as
+/// `x[at..][..W]` (`x[at..at + W]` measured 6 % slower for eight, `ldl_min block8`). The same
+/// arithmetic either way, so the same bits.
+#[inline(always)]
+fn lanes<const W: usize>(x: &[f64], at: usize) -> &[f64; W] {
+    if W == 1 {
+        x[at..at + W].try_into().expect("W lanes")
+    } else {
+        x[at..][..W].try_into().expect("W lanes")
+    }
+}
+
 /// The entries of a solve order whose value in the blocks `l` is not zero, in one branch-free
 /// pass over all lines (every entry is written, the count advances past the nonzero ones; a
 /// loop per line measured 35 % slower, its exits mispredicted), then the lines' bounds.
 fn compact_order(o: &SolveOrder, l: &[f64], t: &mut Tri, cum: &mut Vec<u32>) {
     let (n, total) = (o.split.len(), o.idx.len());
-    t.p.resize(n + 1, 0);
-    t.split.resize(n, 0);
+    t.line.resize(n, [0; 3]);
     t.idx.resize(total, 0);
     t.val.resize(total, 0.0);
     cum.resize(total + 1, 0);
@@ -862,11 +876,13 @@ fn compact_order(o: &SolveOrder, l: &[f64], t: &mut Tri, cum: &mut Vec<u32>) {
         q += (v != 0.0) as usize;
     }
     cum[total] = q as u32;
-    for ((p, sp), (&op, &os)) in t.p.iter_mut().zip(t.split.iter_mut()).zip(o.p.iter().zip(&o.split)) {
-        *p = cum[op] as usize;
-        *sp = cum[os] as usize;
+    // each line starts where the previous one ends
+    let mut start = 0;
+    for ((line, &os), &oe) in t.line.iter_mut().zip(&o.split).zip(&o.p[1..]) {
+        let end = cum[oe];
+        *line = [start, cum[os], end];
+        start = end;
     }
-    t.p[n] = q;
 }
 
 /// `sum_t val[t] * x[idx[t]]` with four independent partial sums (a fixed order: the result

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use super::config::{MomentsSource, StudyConfig};
 use super::design::StudyDesign;
-use super::records::{Record, Status};
+use super::records::RecordTable;
 
 /// Stream of the Monte Carlo check's seed.
 pub(crate) const MONTE_CARLO_STREAM: u64 = 1_000_003;
@@ -181,7 +181,8 @@ pub(crate) fn sobol_of_fits(
     fits: &[FitSummary],
     surfaces: &[Option<ResponseSurface>],
 ) -> Vec<SobolSummary> {
-    fits.iter()
+    // Independent per surface: computed side by side, collected in fit order.
+    fits.par_iter()
         .zip(surfaces)
         .filter_map(|(f, s)| {
             s.as_ref().map(|s| SobolSummary {
@@ -232,8 +233,6 @@ pub struct Analysis {
 pub struct AnalysisDetail {
     /// Surfaces, parallel to `Analysis::fits` (None when skipped).
     pub surfaces: Vec<Option<ResponseSurface>>,
-    /// Validation (actual, predicted) pairs, parallel to `Analysis::fits`.
-    pub validation: Vec<Vec<(f64, f64)>>,
     /// The surrogate responses of the Monte Carlo check's draws, in draw order (empty without
     /// a check); the reliability figure shows them.
     pub reliability_samples: Vec<f64>,
@@ -258,10 +257,10 @@ fn summary(method: &str, r: &Reliability) -> ReliabilitySummary {
     ReliabilitySummary { method: method.into(), mu_g: r.mu_g, sigma_g: r.sigma_g, beta: r.beta, rp: r.rp }
 }
 
-/// The fits of one order, per response: its summary, its surface (None when skipped) and the
-/// validation (actual, predicted) pairs.
+/// The fits of one order, per response: its summary and its surface (None when skipped). The
+/// validation (actual, predicted) pairs are not kept (the figure computes those it draws).
 struct OrderFits {
-    fits: Vec<(FitSummary, Option<ResponseSurface>, Vec<(f64, f64)>)>,
+    fits: Vec<(FitSummary, Option<ResponseSurface>)>,
 }
 
 /// The training rows of one order: the ok points of its training set, coded when a chunk
@@ -269,7 +268,7 @@ struct OrderFits {
 struct StudyRows<'a> {
     index: Vec<usize>,
     design: &'a StudyDesign,
-    records: &'a [Record],
+    records: &'a RecordTable,
     responses: usize,
 }
 
@@ -288,23 +287,21 @@ impl TrainingRows for StudyRows<'_> {
     fn row(&self, i: usize, x: &mut [f64], y: &mut [f64]) {
         let k = self.index[i];
         x.copy_from_slice(&coded_point(self.design, k));
-        y.copy_from_slice(&self.records[k].y);
+        y.copy_from_slice(self.records.y(k));
     }
 }
 
 /// Fits every response on the training set of `order` (one QR, [`crate::doe::fit_responses`])
 /// and predicts its validation set (each point's basis evaluated once for all responses, in
 /// parallel; the same sums as [`ResponseSurface::predict`]).
-fn fit_order(cfg: &StudyConfig, design: &StudyDesign, records: &[Record], order: u8) -> Result<OrderFits, String> {
+fn fit_order(cfg: &StudyConfig, design: &StudyDesign, records: &RecordTable, order: u8) -> Result<OrderFits, String> {
     let dim = design.space.dim();
     let (train, val) = match (design.set(&format!("train_{order}")), design.set(&format!("val_{order}"))) {
         (Some(t), Some(v)) => (t, v),
         _ => return Err(format!("order {order} has no design sets in this results directory")),
     };
     let ok = |set: &super::design::DesignSet| {
-        (set.first_index..set.first_index + set.spec.size)
-            .filter(|i| records[*i].status == Status::Ok)
-            .collect::<Vec<usize>>()
+        (set.first_index..set.first_index + set.spec.size).filter(|&i| records.is_ok(i)).collect::<Vec<usize>>()
     };
     let rows = StudyRows { index: ok(train), design, records, responses: cfg.responses.len() };
     let val_index = ok(val);
@@ -316,19 +313,20 @@ fn fit_order(cfg: &StudyConfig, design: &StudyDesign, records: &[Record], order:
     } else {
         fit_responses(&basis, &rows)
     };
-    // Validation predictions: row v, response j.
-    let predicted: Vec<Vec<Option<f64>>> = val_index
-        .par_iter()
-        .with_min_len(256)
-        .map(|&i| {
-            let mut phi = vec![0.0; basis.n_terms()];
-            basis.eval(&coded_point(design, i), &mut phi);
-            results
-                .iter()
-                .map(|r| r.as_ref().ok().map(|s| phi.iter().zip(&s.coefficients).map(|(a, b)| a * b).sum()))
-                .collect()
-        })
-        .collect();
+    // Validation predictions, row v and response j at v * m + j (NaN for a response not fitted),
+    // in one vector: no allocation per point.
+    let mut predicted = vec![f64::NAN; val_index.len() * m];
+    predicted.par_chunks_mut(m.max(1)).zip(val_index.par_iter()).with_min_len(256).for_each_init(
+        || vec![0.0; basis.n_terms()],
+        |phi, (out, &i)| {
+            basis.eval(&coded_point(design, i), phi);
+            for (o, r) in out.iter_mut().zip(&results) {
+                if let Ok(s) = r {
+                    *o = phi.iter().zip(&s.coefficients).map(|(a, b)| a * b).sum();
+                }
+            }
+        },
+    );
     let mut fits = Vec::with_capacity(m);
     for (ri, (response, res)) in cfg.responses.iter().zip(results).enumerate() {
         let mut f = FitSummary {
@@ -349,20 +347,16 @@ fn fit_order(cfg: &StudyConfig, design: &StudyDesign, records: &[Record], order:
         };
         match res {
             Ok(s) => {
-                let pairs: Vec<(f64, f64)> = val_index
-                    .iter()
-                    .zip(&predicted)
-                    .map(|(&i, p)| (records[i].y[ri], p[ri].expect("fitted")))
-                    .collect();
-                if !pairs.is_empty() {
-                    let (a, b): (Vec<f64>, Vec<f64>) = pairs.iter().copied().unzip();
+                if !val_index.is_empty() {
+                    let a: Vec<f64> = val_index.iter().map(|&i| records.y(i)[ri]).collect();
+                    let b: Vec<f64> = (0..val_index.len()).map(|v| predicted[v * m + ri]).collect();
                     f.accuracy = Some(accuracy(&a, &b));
                 }
                 f.condition_number = Some(s.condition_number);
                 f.press = Some(s.press);
                 f.q2 = Some(s.q2);
                 f.train_rmse = Some(s.train_rmse);
-                fits.push((f, Some(s), pairs));
+                fits.push((f, Some(s)));
             }
             Err(e) => {
                 let msg = format!(
@@ -372,24 +366,23 @@ fn fit_order(cfg: &StudyConfig, design: &StudyDesign, records: &[Record], order:
                     train.spec.size - rows.index.len()
                 );
                 f.skipped = Some(msg);
-                fits.push((f, None, Vec::new()));
+                fits.push((f, None));
             }
         }
     }
     Ok(OrderFits { fits })
 }
 
-/// Run the analysis. `records[i]` is the record of design point `i`.
+/// Run the analysis. Slot `i` of `records` is the record of design point `i`.
 pub fn analyze(
     cfg: &StudyConfig,
     design: &StudyDesign,
-    records: &[Record],
+    records: &RecordTable,
 ) -> Result<(Analysis, AnalysisDetail), String> {
     let t0 = std::time::Instant::now();
     let space = &design.space;
     let mut fits = Vec::new();
     let mut surfaces = Vec::new();
-    let mut validation = Vec::new();
     let mut notes = Vec::new();
     let mut selected = Vec::new();
     // One streamed QR per order (all responses at once), the orders in parallel.
@@ -402,13 +395,12 @@ pub fn analyze(
     for (ri, response) in cfg.responses.iter().enumerate() {
         let first_fit = fits.len();
         for of in &per_order {
-            let (f, s, pairs) = &of.fits[ri];
+            let (f, s) = &of.fits[ri];
             if let Some(msg) = &f.skipped {
                 notes.push(msg.clone());
             }
             fits.push(f.clone());
             surfaces.push(s.clone());
-            validation.push(pairs.clone());
         }
         let choice = choose_order(cfg, response, &fits[first_fit..], &mut notes);
         if let Some(o) = choice {
@@ -457,13 +449,7 @@ pub fn analyze(
             settings_from: None,
             tracking,
         },
-        AnalysisDetail {
-            surfaces,
-            validation,
-            reliability_samples,
-            fit_seconds,
-            sensitivity_seconds: t1.elapsed().as_secs_f64(),
-        },
+        AnalysisDetail { surfaces, reliability_samples, fit_seconds, sensitivity_seconds: t1.elapsed().as_secs_f64() },
     ))
 }
 

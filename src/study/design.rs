@@ -7,7 +7,7 @@
 //! the parameters' distributions. Every design point has a global index: the sets are laid end
 //! to end in the order `train_1, val_1, train_2, val_2, ...` (increasing order).
 
-use crate::doe::{sample, stream_seed, Criterion, DesignSpace, DoeError, Parameter, Sampler};
+use crate::doe::{sample_flat, stream_seed, Criterion, DesignSpace, DoeError, Parameter, Sampler};
 
 use super::config::{SetSpec, StudyConfig};
 
@@ -20,10 +20,25 @@ pub struct DesignSet {
     pub first_index: usize,
     /// Seed of its design.
     pub seed: u64,
-    /// The points in physical units, `spec.size` rows of `dim` values.
-    pub points: Vec<Vec<f64>>,
+    /// The points in physical units, `spec.size` rows of `dim` values laid end to end (row `k`
+    /// at `k * dim..(k + 1) * dim`; [`DesignSet::point`]): one allocation per set, not per point.
+    pub points: Vec<f64>,
+    /// Values per point (the design space's dimension).
+    pub dim: usize,
     /// The optimized samplers' criterion (before/after).
     pub criterion: Option<Criterion>,
+}
+
+impl DesignSet {
+    /// Point `k` of the set (0-based within the set).
+    pub fn point(&self, k: usize) -> &[f64] {
+        &self.points[k * self.dim..(k + 1) * self.dim]
+    }
+
+    /// The points, one row at a time.
+    pub fn rows(&self) -> std::slice::Chunks<'_, f64> {
+        self.points.chunks(self.dim.max(1))
+    }
 }
 
 /// The design space and all the sets of a study.
@@ -69,9 +84,15 @@ impl StudyDesign {
         let mut first = 0;
         for spec in &cfg.design.sets {
             let seed = stream_seed(cfg.seed, set_stream(spec));
-            let d = sample(&sampler, spec.size, space.dim(), seed)?;
-            let points = d.points.iter().map(|u| space.map_unit(u)).collect();
-            sets.push(DesignSet { spec: spec.clone(), first_index: first, seed, points, criterion: d.criterion });
+            let dim = space.dim();
+            let (mut points, criterion) = sample_flat(&sampler, spec.size, dim, seed)?;
+            // Mapped in place, coordinate by coordinate as `DesignSpace::map_unit` maps a row.
+            for row in points.chunks_mut(dim) {
+                for (p, u) in space.parameters.iter().zip(row.iter_mut()) {
+                    *u = p.distribution.quantile(*u);
+                }
+            }
+            sets.push(DesignSet { spec: spec.clone(), first_index: first, seed, points, dim, criterion });
             first += spec.size;
         }
         Ok(StudyDesign { space, sets })
@@ -90,7 +111,7 @@ impl StudyDesign {
     /// The set and the point of a global index.
     pub fn point(&self, index: usize) -> Option<(&DesignSet, &[f64])> {
         let s = self.sets.iter().find(|s| index >= s.first_index && index < s.first_index + s.spec.size)?;
-        Some((s, &s.points[index - s.first_index]))
+        Some((s, s.point(index - s.first_index)))
     }
 
     /// The set with this name.

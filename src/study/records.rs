@@ -51,6 +51,150 @@ pub struct Record {
     pub tracking: Option<crate::models::tracking::TrackRecord>,
 }
 
+/// The records of a study's design points held compactly, slot `i` for design point `i` (what
+/// the analysis and the tables read once every record is back from the records files): a status
+/// byte and the responses of every point in one vector (`responses` values per point, NaN when
+/// not ok), the rare error messages and tracked assignments beside them. The set name and the
+/// parameter values are the design's (checked against each record when it is read back), so a
+/// point costs `1 + 8 * responses` bytes here instead of a [`Record`] with its allocations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordTable {
+    responses: usize,
+    /// 0: no record, 1: ok, 2: failed.
+    status: Vec<u8>,
+    y: Vec<f64>,
+    errors: std::collections::BTreeMap<usize, Option<String>>,
+    tracking: std::collections::BTreeMap<usize, crate::models::tracking::TrackRecord>,
+}
+
+const NONE: u8 = 0;
+const OK: u8 = 1;
+const FAILED: u8 = 2;
+
+impl RecordTable {
+    /// `n` empty slots for records of `responses` responses.
+    pub fn new(n: usize, responses: usize) -> Self {
+        RecordTable {
+            responses,
+            status: vec![NONE; n],
+            y: vec![f64::NAN; n * responses],
+            errors: Default::default(),
+            tracking: Default::default(),
+        }
+    }
+
+    /// A complete table of these records (`records[i].index == i`, tests and callers that hold
+    /// records in memory).
+    pub fn from_records(records: Vec<Record>, responses: usize) -> Self {
+        let mut t = RecordTable::new(records.len(), responses);
+        for r in records {
+            t.insert(r);
+        }
+        t
+    }
+
+    /// Slots (design points).
+    pub fn len(&self) -> usize {
+        self.status.len()
+    }
+
+    /// True without slots.
+    pub fn is_empty(&self) -> bool {
+        self.status.is_empty()
+    }
+
+    /// Responses per point.
+    pub fn responses(&self) -> usize {
+        self.responses
+    }
+
+    /// Store record `r` in slot `r.index` unless it has one already (the first valid record
+    /// wins); true when stored. An ok record must hold `responses` values (the caller checks).
+    pub fn insert(&mut self, r: Record) -> bool {
+        let i = r.index;
+        if self.status[i] != NONE {
+            return false;
+        }
+        match r.status {
+            Status::Ok => {
+                self.status[i] = OK;
+                self.y[i * self.responses..(i + 1) * self.responses].copy_from_slice(&r.y[..self.responses]);
+            }
+            Status::Failed => {
+                self.status[i] = FAILED;
+                self.errors.insert(i, r.error);
+            }
+        }
+        if let Some(t) = r.tracking {
+            self.tracking.insert(i, t);
+        }
+        true
+    }
+
+    /// The status of point `i` (None: no record).
+    pub fn status(&self, i: usize) -> Option<Status> {
+        match self.status[i] {
+            OK => Some(Status::Ok),
+            FAILED => Some(Status::Failed),
+            _ => None,
+        }
+    }
+
+    /// True when point `i` has a record.
+    pub fn has(&self, i: usize) -> bool {
+        self.status[i] != NONE
+    }
+
+    /// True when point `i` was evaluated ok.
+    pub fn is_ok(&self, i: usize) -> bool {
+        self.status[i] == OK
+    }
+
+    /// True when point `i` failed.
+    pub fn is_failed(&self, i: usize) -> bool {
+        self.status[i] == FAILED
+    }
+
+    /// The responses of point `i` (empty unless ok).
+    pub fn y(&self, i: usize) -> &[f64] {
+        if self.status[i] == OK {
+            &self.y[i * self.responses..(i + 1) * self.responses]
+        } else {
+            &[]
+        }
+    }
+
+    /// The error message of a failed point `i`.
+    pub fn error(&self, i: usize) -> Option<&str> {
+        self.errors.get(&i).and_then(|s| s.as_deref())
+    }
+
+    /// The tracked assignment of point `i`, if recorded.
+    pub fn tracking(&self, i: usize) -> Option<&crate::models::tracking::TrackRecord> {
+        self.tracking.get(&i)
+    }
+
+    /// The failed points, ascending, with their messages.
+    pub fn failed(&self) -> impl Iterator<Item = (usize, Option<&str>)> + '_ {
+        self.errors.iter().map(|(i, e)| (*i, e.as_deref()))
+    }
+
+    /// Number of failed points.
+    pub fn n_failed(&self) -> usize {
+        self.errors.len()
+    }
+
+    /// Points without a record, ascending.
+    pub fn missing(&self) -> impl Iterator<Item = usize> + '_ {
+        self.status.iter().enumerate().filter(|(_, s)| **s == NONE).map(|(i, _)| i)
+    }
+
+    /// Number of points without a record.
+    pub fn n_missing(&self) -> usize {
+        self.status.iter().filter(|s| **s == NONE).count()
+    }
+}
+
 /// Path of shard `k` of `n`'s records file inside a results directory.
 pub fn part_path(dir: &Path, k: usize, n: usize) -> PathBuf {
     dir.join("records").join(format!("part-{k}-of-{n}.jsonl"))
@@ -253,6 +397,36 @@ mod tests {
             y: if i % 3 == 2 { vec![] } else { vec![1.0 / (i as f64 + 1.0)] },
             error: if i % 3 == 2 { Some("boom \"quoted\"".into()) } else { None },
             tracking: None,
+        }
+    }
+
+    #[test]
+    fn table_keeps_the_first_record_of_each_slot_compactly() {
+        let mut t = RecordTable::new(6, 1);
+        assert_eq!((t.len(), t.n_missing(), t.n_failed()), (6, 6, 0));
+        for i in [4, 0, 2, 5] {
+            assert!(t.insert(rec(i)));
+        }
+        // A second record of a slot is not kept.
+        let mut again = rec(0);
+        again.y = vec![9.0];
+        assert!(!t.insert(again));
+        assert_eq!(t.y(0), &[1.0]);
+        assert_eq!(t.y(4), &[0.2]);
+        assert!(t.is_ok(4) && t.has(4) && !t.is_failed(4));
+        // rec(2) and rec(5) failed: no responses, their messages in index order.
+        assert!(t.is_failed(2) && t.y(2).is_empty() && t.status(2) == Some(Status::Failed));
+        assert_eq!(t.failed().collect::<Vec<_>>(), vec![(2, Some("boom \"quoted\"")), (5, Some("boom \"quoted\""))]);
+        assert_eq!(t.error(5), Some("boom \"quoted\""));
+        assert_eq!(t.missing().collect::<Vec<_>>(), vec![1, 3]);
+        assert_eq!(t.status(1), None);
+        assert!(t.y(1).is_empty() && t.error(1).is_none() && t.tracking(1).is_none());
+        let full = RecordTable::from_records((0..6).map(rec).collect(), 1);
+        assert_eq!(full.n_missing(), 0);
+        assert_eq!(full.n_failed(), 2);
+        for i in 0..6 {
+            assert_eq!(full.status(i), Some(rec(i).status));
+            assert_eq!(full.y(i), rec(i).y.as_slice());
         }
     }
 

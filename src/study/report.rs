@@ -18,7 +18,7 @@ use crate::models::Reference;
 use super::analysis::{input_moments, Analysis, AnalysisDetail, FitSummary, MONTE_CARLO_STREAM};
 use super::config::StudyConfig;
 use super::design::StudyDesign;
-use super::records::{Record, Status};
+use super::records::RecordTable;
 
 fn g(v: Option<f64>) -> String {
     match v {
@@ -50,9 +50,9 @@ pub fn reference_for(cfg: &StudyConfig) -> Option<Reference> {
 }
 
 /// The report text (deterministic: no timings, no dates).
-pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Analysis) -> String {
+pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &RecordTable, a: &Analysis) -> String {
     let mut s = String::new();
-    let n_failed = recs.iter().filter(|r| r.status == Status::Failed).count();
+    let n_failed = recs.n_failed();
     let _ = writeln!(s, "# Study `{}`\n", cfg.name);
     if !cfg.description.is_empty() {
         let _ = writeln!(s, "{}\n", cfg.description.trim());
@@ -75,15 +75,15 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &[Record], a: &Anal
     }
     let _ = writeln!(s, "| set | points | ok | failed |\n|---|---|---|---|");
     for set in &design.sets {
-        let r = &recs[set.first_index..set.first_index + set.spec.size];
-        let ok = r.iter().filter(|r| r.status == Status::Ok).count();
+        let ok = (set.first_index..set.first_index + set.spec.size).filter(|&i| recs.is_ok(i)).count();
         let _ = writeln!(s, "| {} | {} | {} | {} |", set.spec.name, set.spec.size, ok, set.spec.size - ok);
     }
     let _ = writeln!(s);
     if n_failed > 0 {
         let _ = writeln!(s, "Failed samples (first 10):\n");
-        for r in recs.iter().filter(|r| r.status == Status::Failed).take(10) {
-            let _ = writeln!(s, "- {} ({}): {}", r.index, r.set, r.error.clone().unwrap_or_default());
+        for (i, e) in recs.failed().take(10) {
+            let set = design.point(i).map(|(set, _)| set.spec.name.as_str()).unwrap_or_default();
+            let _ = writeln!(s, "- {i} ({set}): {}", e.unwrap_or_default());
         }
         let _ = writeln!(s);
     }
@@ -374,21 +374,24 @@ pub fn accuracy_panels(fits: &[&FitSummary], paper: Option<&Reference>) -> Vec<M
         .collect()
 }
 
-/// (actual, predicted) of the training points of `fit` on `surface`.
-fn training_pairs(
+/// (actual, predicted) of the ok points of set `set` (`train_o` or `val_o`) of `fit` on `surface`,
+/// in design order (the validation pairs are the ones the accuracy was computed on: the same
+/// sums as the analysis).
+fn set_pairs(
     cfg: &StudyConfig,
     design: &StudyDesign,
-    recs: &[Record],
+    recs: &RecordTable,
     fit: &FitSummary,
     surface: &crate::doe::ResponseSurface,
+    set: &str,
 ) -> Vec<(f64, f64)> {
     let ri = cfg.responses.iter().position(|r| r == &fit.response).unwrap_or(0);
-    let Some(set) = design.set(&format!("train_{}", fit.order)) else { return Vec::new() };
+    let Some(set) = design.set(&format!("{set}_{}", fit.order)) else { return Vec::new() };
     (set.first_index..set.first_index + set.spec.size)
         .into_par_iter()
         .with_min_len(1024)
-        .filter(|&i| recs[i].status == Status::Ok)
-        .filter_map(|i| design.point(i).map(|(_, x)| (recs[i].y[ri], surface.predict(&design.space.code(x)))))
+        .filter(|&i| recs.is_ok(i))
+        .filter_map(|i| design.point(i).map(|(_, x)| (recs.y(i)[ri], surface.predict(&design.space.code(x)))))
         .collect()
 }
 
@@ -400,7 +403,7 @@ pub fn write_plots(
     dir: &Path,
     cfg: &StudyConfig,
     design: &StudyDesign,
-    recs: &[Record],
+    recs: &RecordTable,
     a: &Analysis,
     d: &AnalysisDetail,
 ) -> Result<(), String> {
@@ -443,7 +446,7 @@ fn response_plots(
     dir: &Path,
     cfg: &StudyConfig,
     design: &StudyDesign,
-    recs: &[Record],
+    recs: &RecordTable,
     a: &Analysis,
     d: &AnalysisDetail,
     resp: &str,
@@ -463,7 +466,8 @@ fn response_plots(
     let Some(o) = sel else { return Ok(()) };
     let Some(k) = a.fits.iter().position(|f| f.response == resp && f.order == o) else { return Ok(()) };
     let f = &a.fits[k];
-    let training = d.surfaces[k].as_ref().map(|s| training_pairs(cfg, design, recs, f, s)).unwrap_or_default();
+    let pairs = |set: &str| d.surfaces[k].as_ref().map(|s| set_pairs(cfg, design, recs, f, s, set)).unwrap_or_default();
+    let (training, validation) = (pairs("train"), pairs("val"));
     let note = match &f.accuracy {
         Some(x) => format!("order {o}: RS = {}, RAAE = {} (validation set)", g(Some(x.rs)), g(Some(x.raae))),
         None => format!("order {o} (no validation points)"),
@@ -474,7 +478,7 @@ fn response_plots(
         &with_unit(cfg, resp),
         &note,
         &training,
-        &d.validation[k],
+        &validation,
     )
 }
 

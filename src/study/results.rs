@@ -30,7 +30,7 @@ use super::config::StudyConfig;
 use super::design::StudyDesign;
 use super::evaluate::{evaluate, EvaluateError};
 use super::lock::{lock_dir, lock_part, DIR_LOCK};
-use super::records::{self, part_path, Record, RecordsWriter, Status};
+use super::records::{self, part_path, Record, RecordTable, RecordsWriter, Status};
 
 use super::error::{inconsistent, io_err};
 pub use super::error::{ResumePoint, StudyError};
@@ -281,7 +281,7 @@ pub(crate) fn collect_records(
     dir: &Path,
     design: &StudyDesign,
     n_responses: usize,
-) -> Result<(Vec<Option<Record>>, usize), StudyError> {
+) -> Result<(RecordTable, usize), StudyError> {
     let files: Vec<PathBuf> = list_records(dir, "part-", ".jsonl").into_iter().map(|(p, _, _)| p).collect();
     read_records(&files, design, n_responses)
 }
@@ -307,20 +307,20 @@ pub(crate) fn list_records(dir: &Path, prefix: &str, suffix: &str) -> Vec<(PathB
 }
 
 /// The records of these files, one slot per design point (first valid record wins), and the
-/// number of dropped lines. Each record's `x` is checked against the design point and then
-/// dropped (left empty): the design holds it.
+/// number of dropped lines. Each record's `x` and set are checked against the design point and
+/// then dropped: the design holds them ([`RecordTable`] keeps the status and the responses).
 pub(crate) fn read_records(
     files: &[PathBuf],
     design: &StudyDesign,
     n_responses: usize,
-) -> Result<(Vec<Option<Record>>, usize), StudyError> {
-    let mut out: Vec<Option<Record>> = vec![None; design.len()];
+) -> Result<(RecordTable, usize), StudyError> {
+    let mut out = RecordTable::new(design.len(), n_responses);
     let mut dropped = 0;
     for f in files {
         // A record that does not fit the design stops the reading (carried out as an I/O error
         // of kind Other holding the message, told apart from a real one by `bad`).
         let mut bad: Option<StudyError> = None;
-        let mut each = |mut r: Record| -> std::io::Result<()> {
+        let mut each = |r: Record| -> std::io::Result<()> {
             let fail = |msg: String, bad: &mut Option<StudyError>| {
                 *bad = Some(inconsistent(f, msg));
                 Err(std::io::Error::other("inconsistent record"))
@@ -343,16 +343,7 @@ pub(crate) fn read_records(
                     &mut bad,
                 );
             }
-            let slot = &mut out[r.index];
-            if slot.is_none() {
-                // Checked against the design above, which holds the point: not kept twice. What
-                // is kept is copied out of the decoding's allocations (made beside its
-                // temporaries on the decoding threads), so that freeing those leaves whole pages.
-                r.x = Vec::new();
-                r.y = r.y.as_slice().to_vec();
-                r.set = r.set.as_str().to_string();
-                *slot = Some(r);
-            }
+            out.insert(r);
             Ok(())
         };
         let rep = records::read_each(f, &mut each);
@@ -365,27 +356,10 @@ pub(crate) fn read_records(
     Ok((out, dropped))
 }
 
-/// A design point's slot in the manifest's counts: a record (complete directory) or maybe one.
-trait RecordSlot {
-    fn get(&self) -> Option<&Record>;
-}
-
-impl RecordSlot for Record {
-    fn get(&self) -> Option<&Record> {
-        Some(self)
-    }
-}
-
-impl RecordSlot for Option<Record> {
-    fn get(&self) -> Option<&Record> {
-        self.as_ref()
-    }
-}
-
-fn manifest_for<R: RecordSlot>(
+fn manifest_for(
     cfg: &StudyConfig,
     design: &StudyDesign,
-    recs: &[R],
+    recs: &RecordTable,
     threads: usize,
     shards: usize,
     dropped: usize,
@@ -394,23 +368,25 @@ fn manifest_for<R: RecordSlot>(
 ) -> Manifest {
     let mut sets = Vec::new();
     for s in &design.sets {
-        let r: Vec<&Record> = recs[s.first_index..s.first_index + s.spec.size].iter().filter_map(R::get).collect();
+        let range = s.first_index..s.first_index + s.spec.size;
         sets.push(SetManifest {
             name: s.spec.name.clone(),
             order: s.spec.order,
             size: s.spec.size,
             seed: s.seed,
-            ok: r.iter().filter(|r| r.status == Status::Ok).count(),
-            failed: r.iter().filter(|r| r.status == Status::Failed).count(),
+            ok: range.clone().filter(|&i| recs.is_ok(i)).count(),
+            failed: range.filter(|&i| recs.is_failed(i)).count(),
             criterion: s.criterion.clone(),
         });
     }
     let failed_samples: Vec<FailedSample> = recs
-        .iter()
-        .filter_map(R::get)
-        .filter(|r| r.status == Status::Failed)
+        .failed()
         .take(1000)
-        .map(|r| FailedSample { index: r.index, set: r.set.clone(), error: r.error.clone().unwrap_or_default() })
+        .map(|(i, e)| FailedSample {
+            index: i,
+            set: design.point(i).map(|(s, _)| s.spec.name.clone()).unwrap_or_default(),
+            error: e.unwrap_or_default().to_string(),
+        })
         .collect();
     let n_ok = sets.iter().map(|s| s.ok).sum();
     let n_failed = sets.iter().map(|s| s.failed).sum();
@@ -431,7 +407,7 @@ fn manifest_for<R: RecordSlot>(
         n_points: design.len(),
         n_ok,
         n_failed,
-        n_missing: recs.iter().filter(|r| r.get().is_none()).count(),
+        n_missing: recs.n_missing(),
         failed_samples,
         dropped_records: dropped,
         timings,
@@ -468,7 +444,7 @@ pub const SETTINGS_FILE: &str = "analysis-settings.toml";
 struct PartWork<'a> {
     design: &'a StudyDesign,
     model: &'a dyn Model,
-    recs: &'a [Option<Record>],
+    recs: &'a RecordTable,
     k: usize,
     n: usize,
     part: &'a Path,
@@ -476,8 +452,8 @@ struct PartWork<'a> {
 
 impl PartWork<'_> {
     /// Evaluates the missing samples in parallel, appending their records to the part file;
-    /// returns the evaluation time in seconds. An interruption names `resume`, the command that
-    /// continues.
+    /// returns the evaluation time in seconds and the part file's sync to disk, which runs on
+    /// beside what follows. An interruption names `resume`, the command that continues.
     fn evaluate(
         &self,
         label: &str,
@@ -485,20 +461,66 @@ impl PartWork<'_> {
         threads: usize,
         progress: &dyn Progress,
         stop: &AtomicBool,
-    ) -> Result<f64, StudyError> {
+    ) -> Result<(f64, RecordsSync), StudyError> {
         let (k, n) = (self.k, self.n);
-        let todo: Vec<usize> = (0..self.design.len()).filter(|i| i % n == k && self.recs[*i].is_none()).collect();
+        let todo: Vec<usize> = (0..self.design.len()).filter(|&i| i % n == k && !self.recs.has(i)).collect();
         let mine = (0..self.design.len()).filter(|i| i % n == k).count();
         let writer = RecordsWriter::open(self.part).map_err(|e| io_fail(self.part, e))?;
         progress.start(label, mine as u64, (mine - todo.len()) as u64);
         let res = evaluate(self.design, self.model, &todo, &writer, threads, progress, stop);
         progress.finish();
-        let _ = writer.sync();
+        drop(writer);
         match res {
-            Ok(s) => Ok(s.seconds),
-            Err(EvaluateError::Interrupted { done }) => Err(StudyError::Interrupted { done, resume: resume.clone() }),
-            Err(e) => Err(StudyError::Evaluation(e.to_string())),
+            Ok(s) => Ok((s.seconds, RecordsSync::start(self.part))),
+            Err(e) => {
+                RecordsSync::start(self.part).wait();
+                match e {
+                    EvaluateError::Interrupted { done } => {
+                        Err(StudyError::Interrupted { done, resume: resume.clone() })
+                    }
+                    e => Err(StudyError::Evaluation(e.to_string())),
+                }
+            }
         }
+    }
+}
+
+/// The sync to disk of a records file just written, on a thread of its own (it waits on the
+/// disk while the records are read back and analyzed); [`RecordsSync::wait`] comes before any
+/// manifest is written, so that a manifest never counts records that are not on disk.
+struct RecordsSync(Option<std::thread::JoinHandle<()>>);
+
+impl RecordsSync {
+    /// Start syncing the records file `part` (best effort, as its appends are: a failure to
+    /// sync leaves the records as the OS holds them).
+    fn start(part: &Path) -> Self {
+        let sync = |p: &Path| {
+            let _ = std::fs::File::open(p).and_then(|f| f.sync_all());
+        };
+        let p = part.to_path_buf();
+        match std::thread::Builder::new().name("paquad-records-sync".into()).spawn(move || sync(&p)) {
+            Ok(h) => RecordsSync(Some(h)),
+            Err(_) => {
+                sync(part);
+                RecordsSync(None)
+            }
+        }
+    }
+
+    fn wait(&mut self) {
+        if let Some(h) = self.0.take() {
+            let _ = h.join();
+        }
+    }
+
+    fn none() -> Self {
+        RecordsSync(None)
+    }
+}
+
+impl Drop for RecordsSync {
+    fn drop(&mut self) {
+        self.wait();
     }
 }
 
@@ -610,7 +632,8 @@ pub fn run(
     let resume = ResumePoint { study: cfg.path.clone(), out: dir.clone(), shard: None };
     let part = part_path(dir, k, n);
     let todo = PartWork { design: &design, model: model.as_ref(), recs: &recs, k, n, part: &part };
-    timings.evaluation = todo.evaluate("evaluating", &resume, opts.threads, progress, stop)?;
+    let (seconds, synced) = todo.evaluate("evaluating", &resume, opts.threads, progress, stop)?;
+    timings.evaluation = seconds;
     // The records are read again, whole, below: this first reading goes before.
     drop(recs);
 
@@ -619,11 +642,12 @@ pub fn run(
         .num_threads(opts.threads.max(1))
         .build()
         .map_err(|e| StudyError::Evaluation(format!("cannot start {} threads: {e}", opts.threads)))?;
-    pool.install(|| after_evaluation(cfg, &design, dir, opts.threads, n, timings, t_all))
+    pool.install(|| after_evaluation(cfg, &design, dir, opts.threads, n, timings, t_all, synced))
 }
 
 /// The end of [`run`] once this invocation's samples are recorded: analyze and write when every
 /// sample has a record.
+#[allow(clippy::too_many_arguments)]
 fn after_evaluation(
     cfg: &StudyConfig,
     design: &StudyDesign,
@@ -632,18 +656,18 @@ fn after_evaluation(
     n: usize,
     timings: Timings,
     t_all: Instant,
+    mut synced: RecordsSync,
 ) -> Result<Manifest, StudyError> {
     let (recs, dropped) = collect_records(dir, design, cfg.responses.len())?;
-    let missing = recs.iter().filter(|r| r.is_none()).count();
-    if missing > 0 {
+    if recs.n_missing() > 0 {
         // A shard: the others are not done (analyze combines them).
+        synced.wait();
         let mut m = manifest_for(cfg, design, &recs, threads, n, dropped, timings.clone(), false);
         m.timings.total = t_all.elapsed().as_secs_f64();
         write_manifest(dir, &m)?;
         return Ok(m);
     }
-    let recs: Vec<Record> = recs.into_iter().map(|r| r.expect("complete")).collect();
-    let m = finish(cfg, design, &recs, dir, threads, n, dropped, timings, t_all, None)?;
+    let m = finish(cfg, design, &recs, dir, threads, n, dropped, timings, t_all, None, synced)?;
     if m.n_ok == 0 && m.n_points > 0 {
         return Err(StudyError::AllFailed {
             n: m.n_points,
@@ -659,7 +683,7 @@ fn after_evaluation(
 fn finish(
     cfg: &StudyConfig,
     design: &StudyDesign,
-    recs: &[Record],
+    recs: &RecordTable,
     dir: &Path,
     threads: usize,
     shards: usize,
@@ -667,6 +691,7 @@ fn finish(
     mut timings: Timings,
     t_all: Instant,
     settings: Option<&StudyConfig>,
+    mut synced: RecordsSync,
 ) -> Result<Manifest, StudyError> {
     // The directory says which settings its analysis files follow: another study file's
     // (`analyze --study`), copied beside study.toml, or study.toml's (a stale copy goes).
@@ -681,12 +706,17 @@ fn finish(
     timings.fitting = detail.fit_seconds;
     timings.sensitivity = detail.sensitivity_seconds;
     let t = Instant::now();
+    // The files' syncs overlap each other and the writing (`io::tables::SyncScope`); every
+    // output is on disk before the manifest says the directory is complete.
+    let syncs = crate::io::tables::defer_syncs(dir);
     write_outputs(cfg, design, recs, &analysis, &detail, dir)?;
+    syncs.settle().map_err(tw)?;
+    synced.wait();
     timings.writing = t.elapsed().as_secs_f64();
     timings.total = t_all.elapsed().as_secs_f64();
     let m = manifest_for(cfg, design, recs, threads, shards, dropped, timings, true);
     write_manifest(dir, &m)?;
-    // The page embeds the manifest, so it comes last.
+    // The page embeds the manifest (read back from its file), so it comes last.
     super::report::write_html(dir, &m).map_err(StudyError::Output)?;
     Ok(m)
 }
@@ -759,23 +789,21 @@ pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>, out: Option<&Pa
         cfg.export = o.export.clone();
     }
     let (recs, dropped) = collect_records(dir, &design, cfg.responses.len())?;
-    let missing: Vec<usize> = recs.iter().enumerate().filter(|(_, r)| r.is_none()).map(|(i, _)| i).collect();
-    if !missing.is_empty() {
+    if let Some(first) = recs.missing().next() {
         return Err(StudyError::Incomplete {
             dir: dir.to_path_buf(),
-            missing: missing.len(),
+            missing: recs.n_missing(),
             total: recs.len(),
-            first: missing[0],
-            part: sharded.map(|n| (missing[0] % n, n)),
+            first,
+            part: sharded.map(|n| (first % n, n)),
         });
     }
-    let recs: Vec<Record> = recs.into_iter().map(|r| r.expect("complete")).collect();
     match (out_lock.as_mut(), lock.as_mut()) {
         (Some(l), _) | (None, Some(l)) => l.stamp()?,
         (None, None) => {}
     }
     let timings = Timings { evaluation: 0.0, ..Default::default() };
-    finish(&cfg, &design, &recs, target, threads, shards, dropped, timings, t_all, override_cfg)
+    finish(&cfg, &design, &recs, target, threads, shards, dropped, timings, t_all, override_cfg, RecordsSync::none())
 }
 
 /// Whether two paths name the same directory (both existing), or are equal.
@@ -900,17 +928,19 @@ fn run_shard(
     atomic_write_bytes(&own_study, cfg.text.as_bytes()).map_err(|e| io_err(&own_study, e))?;
     copy_inputs(dir, &cfg.model.inputs())?;
     let (recs, dropped) = read_records(std::slice::from_ref(&own), &design, cfg.responses.len())?;
-    let shard_manifest = |recs: &[Option<Record>], dropped, timings: Timings| {
+    let shard_manifest = |recs: &RecordTable, dropped, timings: Timings| {
         let mut m = manifest_for(cfg, &design, recs, opts.threads, n, dropped, timings, false);
         m.shard = k;
-        m.n_missing = (0..design.len()).filter(|i| i % n == k && recs[*i].is_none()).count();
+        m.n_missing = (0..design.len()).filter(|&i| i % n == k && !recs.has(i)).count();
         m
     };
     write_json(&own_manifest, &shard_manifest(&recs, dropped, timings.clone()))?;
     let resume = ResumePoint { study: cfg.path.clone(), out: dir.clone(), shard: Some((k, n)) };
     let todo = PartWork { design: &design, model: model.as_ref(), recs: &recs, k, n, part: &own };
-    timings.evaluation = todo.evaluate(&format!("shard {k}/{n}"), &resume, opts.threads, progress, stop)?;
+    let (seconds, mut synced) = todo.evaluate(&format!("shard {k}/{n}"), &resume, opts.threads, progress, stop)?;
+    timings.evaluation = seconds;
     let (recs, dropped) = read_records(std::slice::from_ref(&own), &design, cfg.responses.len())?;
+    synced.wait();
     timings.total = t_all.elapsed().as_secs_f64();
     let m = shard_manifest(&recs, dropped, timings);
     write_json(&own_manifest, &m)?;
@@ -990,7 +1020,7 @@ fn tw(e: crate::io::tables::TableError) -> StudyError {
 pub(crate) fn write_outputs(
     cfg: &StudyConfig,
     design: &StudyDesign,
-    recs: &[Record],
+    recs: &RecordTable,
     analysis: &Analysis,
     detail: &AnalysisDetail,
     dir: &Path,
@@ -1020,28 +1050,29 @@ pub const SAMPLES_BATCH: usize = 16384;
 fn write_samples(
     cfg: &StudyConfig,
     design: &StudyDesign,
-    recs: &[Record],
+    recs: &RecordTable,
     analysis: &Analysis,
     dir: &Path,
 ) -> Result<(), StudyError> {
     let batch = |b: usize| {
-        let recs = &recs[(b * SAMPLES_BATCH).min(recs.len())..((b + 1) * SAMPLES_BATCH).min(recs.len())];
+        let rows = (b * SAMPLES_BATCH).min(recs.len())..((b + 1) * SAMPLES_BATCH).min(recs.len());
+        let points: Vec<(&super::design::DesignSet, &[f64])> =
+            rows.clone().map(|i| design.point(i).expect("in design")).collect();
         let mut t = Table::new("samples")
-            .u64("index", recs.iter().map(|r| r.index as u64).collect())
-            .str("set", recs.iter().map(|r| r.set.clone()).collect());
+            .u64("index", rows.clone().map(|i| i as u64).collect())
+            .str("set", points.iter().map(|(s, _)| s.spec.name.clone()).collect());
         for (j, p) in cfg.parameters.iter().enumerate() {
-            t = t.f64(&p.name, recs.iter().map(|r| design.point(r.index).expect("in design").1[j]).collect());
+            t = t.f64(&p.name, points.iter().map(|(_, x)| x[j]).collect());
         }
         for (k, name) in cfg.responses.iter().enumerate() {
-            t = t
-                .opt_f64(name, recs.iter().map(|r| if r.status == Status::Ok { Some(r.y[k]) } else { None }).collect());
+            t = t.opt_f64(name, rows.clone().map(|i| recs.is_ok(i).then(|| recs.y(i)[k])).collect());
         }
-        t = super::tracking::with_mac_columns(t, analysis, recs);
+        t = super::tracking::with_mac_columns(t, analysis, recs, rows.clone());
         t.str(
             "status",
-            recs.iter().map(|r| if r.status == Status::Ok { "ok".to_string() } else { "failed".to_string() }).collect(),
+            rows.clone().map(|i| if recs.is_ok(i) { "ok".to_string() } else { "failed".to_string() }).collect(),
         )
-        .opt_str("error", recs.iter().map(|r| r.error.clone()).collect())
+        .opt_str("error", rows.map(|i| recs.error(i).map(str::to_string)).collect())
     };
     let n_batches = recs.len().div_ceil(SAMPLES_BATCH);
     crate::io::tables::write_batched(&dir.join("samples.parquet"), &dir.join("samples.csv"), n_batches, batch)
@@ -1053,7 +1084,7 @@ fn write_samples(
 fn write_tables(
     cfg: &StudyConfig,
     design: &StudyDesign,
-    recs: &[Record],
+    recs: &RecordTable,
     analysis: &Analysis,
     detail: &AnalysisDetail,
     dir: &Path,

@@ -18,7 +18,7 @@ use crate::models::tracking::{ModalResponse, PoseReference, TrackingPlan};
 
 use super::analysis::{input_moments, FitSummary, MONTE_CARLO_STREAM};
 use super::config::StudyConfig;
-use super::records::{Record, Status};
+use super::records::RecordTable;
 use super::warnings::Warning;
 
 /// How a sorted response behaved over the design.
@@ -108,7 +108,7 @@ fn min_opt(a: Option<f64>, b: f64) -> Option<f64> {
     Some(a.map_or(b, |a| a.min(b)))
 }
 
-fn sorted_summary(name: &str, pose: usize, k: usize, records: &[Record]) -> SortedSummary {
+fn sorted_summary(name: &str, pose: usize, k: usize, records: &RecordTable) -> SortedSummary {
     let mut s = SortedSummary {
         response: name.to_string(),
         pose,
@@ -121,8 +121,8 @@ fn sorted_summary(name: &str, pose: usize, k: usize, records: &[Record]) -> Sort
         min_gap_above: None,
         kinked: false,
     };
-    for r in records.iter().filter(|r| r.status == Status::Ok) {
-        let Some(p) = r.tracking.as_ref().and_then(|t| t.poses.get(pose)) else { continue };
+    for r in (0..records.len()).filter(|&i| records.is_ok(i)) {
+        let Some(p) = records.tracking(r).and_then(|t| t.poses.get(pose)) else { continue };
         let i = k - 1;
         if i >= p.f.len() {
             continue;
@@ -148,7 +148,7 @@ fn sorted_summary(name: &str, pose: usize, k: usize, records: &[Record]) -> Sort
 pub fn summarize(
     cfg: &StudyConfig,
     space: &DesignSpace,
-    records: &[Record],
+    records: &RecordTable,
     fits: &[FitSummary],
     surfaces: &[Option<ResponseSurface>],
     selected: &[(String, Option<u8>)],
@@ -180,8 +180,8 @@ pub fn summarize(
         });
     }
     let mut lowest_mac = Vec::new();
-    for r in records.iter().filter(|r| r.status == Status::Ok) {
-        let Some(t) = &r.tracking else { continue };
+    for r in (0..records.len()).filter(|&i| records.is_ok(i)) {
+        let Some(t) = records.tracking(r) else { continue };
         let mut low = f64::INFINITY;
         for (p, rec) in t.poses.iter().enumerate() {
             for &i in plan.poses.get(p).map(|r| r.tracked.as_slice()).unwrap_or(&[]) {
@@ -189,7 +189,7 @@ pub fn summarize(
             }
         }
         if low.is_finite() {
-            lowest_mac.push((r.index, low));
+            lowest_mac.push((r, low));
         }
     }
     let flagged: Vec<(usize, f64)> = lowest_mac.iter().copied().filter(|(_, m)| *m < plan.spec.min_mac).collect();
@@ -505,17 +505,22 @@ fn series_section(s: &mut String, a: &super::analysis::Analysis, se: &SeriesSumm
 
 /// `mac_min` and one `mac_modeK` column per tracked reference mode (`@p` with several poses)
 /// for `samples.csv`/`samples.parquet` (no columns when the study tracks no modes).
-pub fn with_mac_columns(mut t: Table, a: &super::analysis::Analysis, recs: &[Record]) -> Table {
+pub fn with_mac_columns(
+    mut t: Table,
+    a: &super::analysis::Analysis,
+    recs: &RecordTable,
+    rows: std::ops::Range<usize>,
+) -> Table {
     let Some(tr) = &a.tracking else { return t };
     let several = tr.poses.len() > 1;
     let low: std::collections::BTreeMap<usize, f64> = tr.lowest_mac.iter().copied().collect();
-    t = t.opt_f64("mac_min", recs.iter().map(|r| low.get(&r.index).copied()).collect());
+    t = t.opt_f64("mac_min", rows.clone().map(|i| low.get(&i).copied()).collect());
     for (p, pr) in tr.poses.iter().enumerate() {
         for &i in &pr.tracked {
             let name = if several { format!("mac_mode{}@{}", i + 1, p + 1) } else { format!("mac_mode{}", i + 1) };
-            let v = recs
-                .iter()
-                .map(|r| r.tracking.as_ref().and_then(|t| t.poses.get(p)).and_then(|q| q.mac.get(i).copied()))
+            let v = rows
+                .clone()
+                .map(|r| recs.tracking(r).and_then(|t| t.poses.get(p)).and_then(|q| q.mac.get(i).copied()))
                 .collect();
             t = t.opt_f64(&name, v);
         }

@@ -495,11 +495,17 @@ fn gap_shift_finds_both_copies_of_a_double_eigenvalue_at_the_gap() {
 
 #[test]
 fn gap_shift_results_do_not_depend_on_history_or_thread() {
-    use paquad::mechanism::{evaluate_with_start, warm_start, EvalOptions};
     let mech = Mechanism::default();
+    let warm = paquad::mechanism::warm_start(&mech, poses()[1], 6).unwrap();
+    assert_history_and_thread_independent(&mech, &warm, 9);
+}
+
+/// Four +-10 % designs (seed `seed`) at pose II with `warm`, evaluated forward, backward after
+/// another topology, and on a fresh thread in a third order: bit-identical frequencies.
+fn assert_history_and_thread_independent(mech: &Mechanism, warm: &paquad::modal::WarmStart, seed: u64) {
+    use paquad::mechanism::{evaluate_with_start, EvalOptions};
     let pose = poses()[1];
-    let warm = warm_start(&mech, pose, 6).unwrap();
-    let designs: Vec<Vec<(&str, f64)>> = paquad::workbench::bench::random_designs(&mech, 4, 9, 0.1)
+    let designs: Vec<Vec<(&str, f64)>> = paquad::workbench::bench::random_designs(mech, 4, seed, 0.1)
         .iter()
         .map(|d| paquad::mechanism::params::TABLE3.iter().zip(d).map(|(q, &v)| (q.name, v)).collect())
         .collect();
@@ -508,13 +514,13 @@ fn gap_shift_results_do_not_depend_on_history_or_thread() {
         order
             .iter()
             .map(|&i| {
-                let f = evaluate_with_start(&mech, &designs[i], pose, opts, Some(&warm)).unwrap().frequencies_hz;
+                let f = evaluate_with_start(mech, &designs[i], pose, opts, Some(warm)).unwrap().frequencies_hz;
                 f.iter().map(|v| v.to_bits()).collect()
             })
             .collect()
     };
     let forward = run(&[0, 1, 2, 3]);
-    let _ = evaluate(&mech, &[("h_ip2", 0.38)], poses()[2], 6).unwrap(); // another topology between
+    let _ = evaluate(mech, &[("h_ip2", 0.38)], poses()[2], 6).unwrap(); // another topology between
     let backward = run(&[3, 2, 1, 0]);
     let fresh = std::thread::scope(|s| s.spawn(|| run(&[2, 0, 3, 1])).join().unwrap());
     for i in 0..4 {
@@ -550,4 +556,211 @@ fn xorshift(mut s: u64) -> impl FnMut() -> f64 {
         s ^= s << 17;
         (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     }
+}
+
+/// The small-block route (`modal::block`, b = 2, 3 or 4 columns, each a fixed sum of the
+/// nominal design's modes): on the gap route and on the positive definite shift, with and
+/// without vectors, through the general solver and the evaluator's cached plan (multi-RHS
+/// solves), the frequencies agree with the dense oracle, with today's single-vector solver and
+/// with the cold start to 1e-10 relative; the vectors are M-orthonormal eigenvectors.
+#[test]
+fn small_block_route_agrees_with_the_oracle_and_the_single_vector_solver_over_designs_and_poses() {
+    use paquad::mechanism::{reduced_system, warm_start};
+    use paquad::modal::evaluator::Evaluator;
+    use paquad::modal::lanczos::{BlockUse, GapUse};
+    use paquad::modal::{ModalOptions, WarmStart};
+    let mech = Mechanism::default();
+    let (mut runs, mut accepted, mut gap_accepted) = (0, 0, 0);
+    let mut si = ShiftInvert::new();
+    let mut ev = Evaluator::new();
+    for (p, pose) in poses().into_iter().enumerate() {
+        let nominal = reduced_system(&mech, pose).unwrap();
+        let n = nominal.n();
+        // the study's default start has no block (the block route is opt-in)
+        assert!(warm_start(&mech, pose, 6).unwrap().block.is_empty());
+        let single = WarmStart::from_nominal_with_block(&nominal.k, &nominal.m, 6, 6, 0).unwrap();
+        assert!(single.block.is_empty());
+        for b in [2, 3, 4] {
+            let warm = WarmStart::from_nominal_with_block(&nominal.k, &nominal.m, 6, 6, b).unwrap();
+            assert_eq!((warm.block.len(), &warm.vector, warm.gap_shift), (b * n, &single.vector, single.gap_shift));
+            let pd = WarmStart { gap_shift: 0.0, ..warm.clone() };
+            for d in paquad::workbench::bench::random_designs(&mech, 3, 61 + 7 * p as u64 + b as u64, 0.1) {
+                let names: Vec<(&str, f64)> =
+                    paquad::mechanism::params::TABLE3.iter().zip(&d).map(|(q, &v)| (q.name, v)).collect();
+                let design = mech.with_design(&names).unwrap();
+                let sys = reduced_system(&design, pose).unwrap();
+                let model = build(&design, pose).unwrap().model;
+                let oracle = hz(&paquad::modal::dense::lowest_by_inversion(&sys.k, &sys.m, 6, 0.0).unwrap());
+                let reference = reference_hz(&sys, 6, 6);
+                let today =
+                    hz(&ShiftInvert::new().eigen_from(&sys.k, &sys.m, 6, false, 6, Some(&single)).unwrap().values);
+                for (route, w) in [("gap", &warm), ("pd", &pd)] {
+                    for shapes in [false, true] {
+                        let e = si.eigen_from(&sys.k, &sys.m, 6, shapes, 6, Some(w)).unwrap();
+                        let f = hz(&e.values);
+                        let what = format!("{pose:?} b {b} {route} shapes {shapes}");
+                        assert!(max_rel(&f, &oracle) <= 1e-10, "{what}: {f:?} vs oracle {oracle:?}");
+                        assert!(max_rel(&f, &reference) <= 1e-10, "{what}: {f:?} vs {reference:?}");
+                        assert!(max_rel(&f, &today) <= 1e-10, "{what}: {f:?} vs single-vector {today:?}");
+                        assert_ne!(si.last_block, BlockUse::NotTried, "{what}");
+                        runs += 1;
+                        accepted += (si.last_block == BlockUse::Accepted) as usize;
+                        gap_accepted +=
+                            (si.last_block == BlockUse::Accepted && si.last_gap == GapUse::Accepted) as usize;
+                        if let Some(x) = e.vectors.as_ref() {
+                            let (orth, _) = pair_errors(&sys, &e.values, x);
+                            let res = relative_residual(&sys, &e.values, x);
+                            let r = ShiftInvert::new().eigen(&sys.k, &sys.m, 6, true, 6).unwrap();
+                            let span = outside_span(&sys, x, r.vectors.as_ref().unwrap());
+                            assert!(orth < 1e-10 && res < 1e-7, "{what}: X^T M X - I {orth:e}, residual {res:e}");
+                            assert!(span < 1e-6, "{what}: modes {span:e} outside the reference's span");
+                        }
+                        // the evaluator's route: the block solves of the cached factor
+                        let opts = ModalOptions {
+                            n_modes: 6,
+                            want_shapes: shapes,
+                            method: Method::ShiftInvert,
+                            max_rigid_modes: 6,
+                        };
+                        let g = ev.solve(&model, &opts, Some(w)).unwrap().frequencies_hz;
+                        assert!(max_rel(&g, &oracle) <= 1e-10, "{what} evaluator: {g:?} vs oracle {oracle:?}");
+                        assert!(max_rel(&g, &today) <= 1e-10, "{what} evaluator: {g:?} vs {today:?}");
+                        assert_ne!(ev.last_block, BlockUse::NotTried);
+                    }
+                }
+            }
+        }
+    }
+    // the block route itself (not its fallback) gave most of these, on both routes
+    assert!(accepted * 10 >= runs * 9, "the block route was accepted {accepted} times of {runs}");
+    assert!(gap_accepted * 4 >= runs, "the block route on the gap shift: {gap_accepted} of {runs}");
+}
+
+/// The small block finds both copies of the square cantilever's double eigenvalues directly,
+/// with the shift below the spectrum (confirmed by the Sturm count) and with the gap shift
+/// between a double pair and the next eigenvalue (4 below it: both copies are needed).
+#[test]
+fn small_block_finds_both_copies_of_double_eigenvalues() {
+    use paquad::modal::lanczos::{BlockUse, GapUse};
+    use paquad::modal::WarmStart;
+    let sys = ReducedSystem::new(&square_cantilever()).unwrap();
+    let l = paquad::modal::dense::lowest_by_inversion(&sys.k, &sys.m, 6, 0.0).unwrap();
+    assert!((l[1] - l[0]).abs() <= 1e-12 * l[0] && (l[3] - l[2]).abs() <= 1e-12 * l[2] && l[4] > 1.01 * l[3]);
+    let mut si = ShiftInvert::new();
+    for b in [2, 3] {
+        // from the model's own modes (as a study would) and from a pseudo-random block
+        let own = WarmStart::from_nominal_with_block(&sys.k, &sys.m, 4, 0, b).unwrap();
+        let mut rnd = xorshift(0x5851_f42d_4c95_7f2du64 + b as u64);
+        let random = WarmStart { block: (0..b * sys.n()).map(|_| rnd()).collect(), ..own.clone() };
+        for (name, w) in [("own", &own), ("random", &random)] {
+            for gap_shift in [0.0, 0.5 * (l[3] + l[4])] {
+                let w = WarmStart { gap_shift, gap_nev: 4, ..w.clone() };
+                for vectors in [false, true] {
+                    let e = si.eigen_from(&sys.k, &sys.m, 4, vectors, 0, Some(&w)).unwrap();
+                    let what = format!("b {b} {name} gap shift {gap_shift}");
+                    assert_eq!(si.last_block, BlockUse::Accepted, "{what}");
+                    let route = if gap_shift > 0.0 { GapUse::Accepted } else { GapUse::NotTried };
+                    assert_eq!(si.last_gap, route, "{what}");
+                    assert!(max_rel(&e.values, &l[..4]) <= 1e-10, "{what}: {:?} vs oracle {:?}", e.values, &l[..4]);
+                    if let Some(x) = e.vectors.as_ref() {
+                        let (orth, _) = pair_errors(&sys, &e.values, x);
+                        let r = ShiftInvert::new().eigen(&sys.k, &sys.m, 4, true, 0).unwrap();
+                        // the residual test is on the shift-inverted operator: near the gap
+                        // shift the pencil's relative residual is looser (2.4e-7 for b = 3)
+                        let res = relative_residual(&sys, &e.values, x);
+                        assert!(orth < 1e-10 && res < 1e-6, "{what}: X^T M X - I {orth:e}, residual {res:e}");
+                        assert!(outside_span(&sys, x, r.vectors.as_ref().unwrap()) < 1e-6, "{what}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Every fallback of the small-block route returns the oracle's values: a start block in an
+/// invariant subspace (x-y bending only) converges to the wrong modes with the shift below the
+/// spectrum (the Sturm count rejects it, the single-vector route with deflation runs) and never
+/// reaches the gap shift's count (the single-vector gap route runs); a block of two equal
+/// columns is rank deficient (the single-vector route runs at once).
+#[test]
+fn small_block_falls_back_when_it_fails() {
+    use paquad::modal::lanczos::{BlockUse, GapUse};
+    use paquad::modal::WarmStart;
+    let sys = ReducedSystem::new(&square_cantilever()).unwrap();
+    let n = sys.n();
+    let l = paquad::modal::dense::lowest_by_inversion(&sys.k, &sys.m, 6, 0.0).unwrap();
+    let own = WarmStart::from_nominal_with_block(&sys.k, &sys.m, 4, 0, 0).unwrap();
+    let dof: Vec<usize> = sys.reduction.free.iter().map(|&g| g % 6).collect();
+    let mut rnd = xorshift(0x2545_f491_4f6c_dd1du64);
+    let planar: Vec<f64> =
+        (0..3).flat_map(|_| 0..n).map(|r| if dof[r] == 1 || dof[r] == 5 { rnd() } else { 0.0 }).collect();
+    let col: Vec<f64> = (0..n).map(|_| rnd()).collect();
+    let twice: Vec<f64> = col.iter().chain(&col).copied().collect();
+    let gap_shift = 0.5 * (l[3] + l[4]);
+    let cases = [
+        (planar.clone(), 0.0, BlockUse::Rejected, GapUse::NotTried),
+        (planar, gap_shift, BlockUse::Unconverged, GapUse::Accepted),
+        (twice.clone(), 0.0, BlockUse::Unconverged, GapUse::NotTried),
+        (twice, gap_shift, BlockUse::Unconverged, GapUse::Accepted),
+    ];
+    let mut si = ShiftInvert::new();
+    for (block, gap_shift, block_use, gap_use) in cases {
+        let w = WarmStart { block, gap_shift, gap_nev: 4, ..own.clone() };
+        for vectors in [false, true] {
+            let e = si.eigen_from(&sys.k, &sys.m, 4, vectors, 0, Some(&w)).unwrap();
+            assert_eq!((si.last_block, si.last_gap), (block_use, gap_use), "gap shift {gap_shift}");
+            assert!(max_rel(&e.values, &l[..4]) <= 1e-10, "{:?} vs oracle {:?}", e.values, &l[..4]);
+        }
+    }
+}
+
+/// The block route's solves per evaluation and how often each route ran, over 100 +-10 %
+/// designs at each pose, for b = 2, 3, 4 (a measurement: `cargo test --release --test
+/// mechanism block_route_statistics -- --ignored --nocapture`), each result checked against
+/// today's single-vector solver.
+#[test]
+#[ignore]
+fn block_route_statistics() {
+    use paquad::mechanism::reduced_system;
+    use paquad::modal::evaluator::Evaluator;
+    use paquad::modal::{ModalOptions, WarmStart};
+    let mech = Mechanism::default();
+    let opts = ModalOptions { n_modes: 6, want_shapes: false, method: Method::ShiftInvert, max_rigid_modes: 6 };
+    for pose in poses() {
+        let nominal = reduced_system(&mech, pose).unwrap();
+        let designs = paquad::workbench::bench::random_designs(&mech, 100, 1, 0.1);
+        let models: Vec<_> = designs
+            .iter()
+            .map(|d| {
+                let names: Vec<(&str, f64)> =
+                    paquad::mechanism::params::TABLE3.iter().zip(d).map(|(q, &v)| (q.name, v)).collect();
+                build(&mech.with_design(&names).unwrap(), pose).unwrap().model
+            })
+            .collect();
+        let single = WarmStart::from_nominal_with_block(&nominal.k, &nominal.m, 6, 6, 0).unwrap();
+        let mut ev = Evaluator::new();
+        let today: Vec<Vec<f64>> =
+            models.iter().map(|m| ev.solve(m, &opts, Some(&single)).unwrap().frequencies_hz).collect();
+        for b in [0, 2, 3, 4] {
+            let warm = WarmStart::from_nominal_with_block(&nominal.k, &nominal.m, 6, 6, b).unwrap();
+            let (mut solves, mut counts) = (0, std::collections::BTreeMap::new());
+            for (m, t) in models.iter().zip(&today) {
+                let f = ev.solve(m, &opts, Some(&warm)).unwrap().frequencies_hz;
+                assert!(max_rel(&f, t) <= 1e-10, "b {b}: {f:?} vs {t:?}");
+                solves += ev.last_steps;
+                *counts.entry(format!("{:?}/{:?}", ev.last_gap, ev.last_block)).or_insert(0) += 1;
+            }
+            eprintln!("{pose:?} b {b}: {:.2} solves per evaluation; gap/block: {counts:?}", solves as f64 / 100.0);
+        }
+    }
+}
+
+/// The block route's results are bit-identical whatever the evaluation order, what was
+/// evaluated before (another topology) or the thread.
+#[test]
+fn small_block_results_do_not_depend_on_history_or_thread() {
+    let mech = Mechanism::default();
+    let nominal = paquad::mechanism::reduced_system(&mech, poses()[1]).unwrap();
+    let warm = paquad::modal::WarmStart::from_nominal_with_block(&nominal.k, &nominal.m, 6, 6, 2).unwrap();
+    assert_history_and_thread_independent(&mech, &warm, 19);
 }

@@ -13,6 +13,7 @@ mod html;
 mod mechanism_file;
 mod plan;
 mod rankings;
+mod readback;
 mod records;
 mod report;
 mod streamed;

@@ -114,6 +114,32 @@ pub fn sample(sampler: &Sampler, n: usize, dim: usize, seed: u64) -> Result<Desi
     })
 }
 
+/// [`sample`] with the points laid end to end (`n * dim` values, row `i` at
+/// `i * dim..(i + 1) * dim`): the same design, bit for bit. Plain LHS is drawn flat
+/// ([`lhs::lhs_flat`]) so that a large design never exists as one allocation per point; the
+/// optimizers work on rows and are flattened after.
+pub fn sample_flat(
+    sampler: &Sampler,
+    n: usize,
+    dim: usize,
+    seed: u64,
+) -> Result<(Vec<f64>, Option<Criterion>), DoeError> {
+    if n == 0 || dim == 0 {
+        return Err(DoeError::InvalidDesignSize { points: n, dim });
+    }
+    use rand::SeedableRng;
+    match sampler {
+        Sampler::Lhs => {
+            let mut rng = DoeRng::seed_from_u64(seed);
+            Ok((lhs::lhs_flat(n, dim, &mut rng), None))
+        }
+        _ => {
+            let d = sample(sampler, n, dim, seed)?;
+            Ok((d.points.concat(), d.criterion))
+        }
+    }
+}
+
 /// SplitMix64 finalizer (Steele, Lea, Flood 2014): a bijective 64-bit mixer.
 fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
