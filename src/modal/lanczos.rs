@@ -687,11 +687,39 @@ pub(crate) enum Select {
     Negative,
 }
 
-/// The gap route tests convergence first `GAP_FIRST_CHECK` steps before the other routes do,
-/// i.e. after `max(2 want + 6, 3 want + 3) - GAP_FIRST_CHECK` steps (18 for want = 6; the
-/// PaQuad's 6 to 9 pairs below the gap shift take 22-23 steps; a first test after `want + 2`
-/// steps took 22.5 on average, the tests being wasted before, after `2 want + 3` 22.6).
+/// The gap route with vectors tests convergence first `GAP_FIRST_CHECK` steps before the
+/// other routes do, i.e. after `max(2 want + 6, 3 want + 3) - GAP_FIRST_CHECK` steps (18 for
+/// want = 6; the PaQuad's 6 to 9 pairs below the gap shift take 22-23 steps; a first test
+/// after `want + 2` steps took 22.5 on average, the tests being wasted before, after
+/// `2 want + 3` 22.6). Values only, it tests first after [`GapStop::first_check`] steps.
 const GAP_FIRST_CHECK: usize = 3;
+
+/// The values-only stopping rule of the gap route ([`lanczos`]'s `gap`): the gap shift, for
+/// the error bound of [`gap_allowed_residuals`], and the number of pairs the caller wants
+/// (`nev`, at most the `c` negative ones converged), for the first convergence test.
+#[derive(Debug, Clone, Copy)]
+struct GapStop {
+    sigma: f64,
+    nev: usize,
+}
+
+impl GapStop {
+    /// Steps before the first convergence test: `3 nev + 3`, whatever the count `c` of
+    /// pairs below the gap. The pairs beyond the `nev` lowest are those next to the gap
+    /// shift, at the far end of the spectrum of `theta`, converged first; with a first test
+    /// after `max(2 c + 6, 3 c + 3) - GAP_FIRST_CHECK` steps, every PaQuad sample with
+    /// c = 8 (a quarter, pose I) took exactly those 24 steps, converged at the first test.
+    /// `paquad bench --evaluations 2000 --json` (pose I, seed 1), steps and convergence tests
+    /// per evaluation: 21.90 and 2.12 with the c-dependent rule; 21.30 and 3.05 with a first
+    /// test after 18 steps for every c, 21.68 and 1.86 after 20, 21.80 and 1.43 after 21
+    /// (this rule), 22.23 and 1.17 after 22 (a test, the QL of a 21 x 21 tridiagonal, costs
+    /// about 1.5 Lanczos steps: 8 % of the profile for 2.1 tests, about 7.5 us, against
+    /// about 5 us a step). At poses (0.9, 0.1, 0.05, 0) and (1, 0.1, -0.1, 0.3): 22.10 and
+    /// 2.22 -> 22.07 and 1.61; 21.90 and 2.15 -> 21.81 and 1.42.
+    fn first_check(&self) -> usize {
+        3 * self.nev + 3
+    }
+}
 
 /// Counts beyond `nev` negative pivots of `K - sigma_gap M` for which the gap route still
 /// converges all of them (more means the sample's spectrum moved far from the nominal one).
@@ -727,8 +755,8 @@ fn gap_route<P: Pencil>(p: &mut P, nev: usize, want_vectors: bool, start: Start<
     let mut none = Basis::new(n);
     // values only: the stopping test of the error bound (the positive eigenvalues are all at
     // least |theta| away from each wanted one), [`gap_allowed_residuals`]
-    let bound = (!want_vectors).then_some(sigma);
-    match lanczos(&*p, n, c, want_vectors, &mut none, 1, start.vector, Select::Negative, bound) {
+    let stop = (!want_vectors).then_some(GapStop { sigma, nev });
+    match lanczos(&*p, n, c, want_vectors, &mut none, 1, start.vector, Select::Negative, stop) {
         Ok((values, vectors, steps)) => {
             let stats = Stats { steps: steps + spent, nnz_l: p.nnz_l(), block, gap: GapUse::Accepted };
             GapRun::Done(shifted(values), vectors, stats)
@@ -1195,7 +1223,8 @@ fn gap_allowed_residuals(vals: &[f64], idx: &[usize], sigma: f64, tol: f64) -> V
 /// converged the PaQuad model's 7 lowest pairs from a random start; from the per-study warm
 /// start its 6 lowest take 18 steps at the nominal design, 27.5 on average over +-10 %
 /// designs), then at steps predicted from the decay of the residuals (each test costs O(m^2)
-/// with the last-row QL of [`tridiagonal_eigen`], about one Lanczos step here).
+/// with the last-row QL of [`tridiagonal_eigen`], about 1.5 Lanczos steps here). The gap
+/// route's values-only solve (`gap`) tests first after [`GapStop::first_check`] steps.
 fn lanczos<P: Pencil>(
     p: &P,
     n: usize,
@@ -1205,7 +1234,7 @@ fn lanczos<P: Pencil>(
     seed: u64,
     start: Option<&[f64]>,
     select: Select,
-    gap_bound: Option<f64>,
+    gap: Option<GapStop>,
 ) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
     let negative = select == Select::Negative;
     // the gap route gives up early (its fallback is complete), the others run to n
@@ -1219,8 +1248,11 @@ fn lanczos<P: Pencil>(
     let mut w = vec![0.0; n];
     let mut work = Vec::with_capacity(n);
     let mut restarts = 0u64;
-    let first =
-        if negative { (2 * want + 6).max(3 * want + 3) - GAP_FIRST_CHECK } else { (2 * want + 6).max(3 * want + 3) };
+    let first = match gap {
+        Some(g) => g.first_check(),
+        None if negative => (2 * want + 6).max(3 * want + 3) - GAP_FIRST_CHECK,
+        None => (2 * want + 6).max(3 * want + 3),
+    };
     let mut next_check = first.min(max_steps);
     let mut last_check: Option<(usize, f64)> = None;
     // first vector
@@ -1280,8 +1312,8 @@ fn lanczos<P: Pencil>(
                 idx
             };
             // the largest residual each wanted pair may keep
-            let allowed: Vec<f64> = match gap_bound {
-                Some(sigma) if negative => gap_allowed_residuals(&vals, &idx, sigma, tol),
+            let allowed: Vec<f64> = match gap {
+                Some(g) if negative => gap_allowed_residuals(&vals, &idx, g.sigma, tol),
                 _ => idx.iter().map(|&i| tol * vals[i].abs()).collect(),
             };
             let converged = idx.iter().zip(&allowed).filter(|&(&i, &a)| b * last[i].abs() <= a).count();
