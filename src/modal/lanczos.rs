@@ -694,14 +694,32 @@ pub(crate) enum Select {
 /// `2 want + 3` 22.6). Values only, it tests first after [`GapStop::first_check`] steps.
 const GAP_FIRST_CHECK: usize = 3;
 
-/// The values-only stopping rule of the gap route ([`lanczos`]'s `gap`): the gap shift, for
-/// the error bound of [`gap_allowed_residuals`], and the number of pairs the caller wants
-/// (`nev`, at most the `c` negative ones converged), for the first convergence test.
+/// The gap route's rules in [`lanczos`] (its `gap`): the gap shift, for the rounding test of
+/// [`GAP_ROUNDING`] and, values only, the error bound of [`gap_allowed_residuals`]; the
+/// number of pairs the caller wants (`nev`, at most the `c` negative ones converged), for the
+/// first convergence test of a values-only solve; and whether the solve is values only.
 #[derive(Debug, Clone, Copy)]
 struct GapStop {
     sigma: f64,
     nev: usize,
+    values_only: bool,
 }
+
+/// Relative error of an eigenvalue that the rounding of the gap route's operator may cause
+/// before the route gives up for the positive definite shift. The operator
+/// `(K - sigma M)^-1 M` is applied with an error of about `eps max|theta|` (its norm: the
+/// eigenvalue nearest the gap shift), and `lambda = sigma + 1/theta` turns an error `d theta`
+/// into `d theta / (theta^2 lambda)` relative, so a wanted pair far from the shift (the
+/// lowest) loses `eps max|theta| / (theta_i^2 lambda_i)`. A sample whose eigenvalue falls
+/// right next to the gap shift makes that large: in `studies/paper-tracked.toml` (10 modes),
+/// a design whose `lambda_10` lay 9.5e-7 (relative) below the shift, the factor's pivots all
+/// passing [`PIVOT_TOL`], had f1 off the dense oracle by 2.5e-11 and, after a change of the
+/// products' summation order only, 3.2e-10; the estimate there is 1.4e-9 relative for
+/// `lambda_1` (`tests/mechanism/speed.rs`, `gap_shift_next_to_an_eigenvalue_...`: 5.3e-10
+/// measured for an estimate of 1e-9). At 1e-11, a shift in the middle of the nominal PaQuad's
+/// gap between `lambda_10` and `lambda_11` (0.2 % wide) is kept (estimated 1.2e-12, measured
+/// 9.6e-12 from the oracle, the oracle's own error included).
+pub const GAP_ROUNDING: f64 = 1e-11;
 
 impl GapStop {
     /// Steps before the first convergence test: `3 nev + 3`, whatever the count `c` of
@@ -755,7 +773,7 @@ fn gap_route<P: Pencil>(p: &mut P, nev: usize, want_vectors: bool, start: Start<
     let mut none = Basis::new(n);
     // values only: the stopping test of the error bound (the positive eigenvalues are all at
     // least |theta| away from each wanted one), [`gap_allowed_residuals`]
-    let stop = (!want_vectors).then_some(GapStop { sigma, nev });
+    let stop = Some(GapStop { sigma, nev, values_only: !want_vectors });
     match lanczos(&*p, n, c, want_vectors, &mut none, 1, start.vector, Select::Negative, stop) {
         Ok((values, vectors, steps)) => {
             let stats = Stats { steps: steps + spent, nnz_l: p.nnz_l(), block, gap: GapUse::Accepted };
@@ -1249,9 +1267,9 @@ fn lanczos<P: Pencil>(
     let mut work = Vec::with_capacity(n);
     let mut restarts = 0u64;
     let first = match gap {
-        Some(g) => g.first_check(),
-        None if negative => (2 * want + 6).max(3 * want + 3) - GAP_FIRST_CHECK,
-        None => (2 * want + 6).max(3 * want + 3),
+        Some(g) if g.values_only => g.first_check(),
+        _ if negative => (2 * want + 6).max(3 * want + 3) - GAP_FIRST_CHECK,
+        _ => (2 * want + 6).max(3 * want + 3),
     };
     let mut next_check = first.min(max_steps);
     let mut last_check: Option<(usize, f64)> = None;
@@ -1313,12 +1331,21 @@ fn lanczos<P: Pencil>(
             };
             // the largest residual each wanted pair may keep
             let allowed: Vec<f64> = match gap {
-                Some(g) if negative => gap_allowed_residuals(&vals, &idx, g.sigma, tol),
+                Some(g) if negative && g.values_only => gap_allowed_residuals(&vals, &idx, g.sigma, tol),
                 _ => idx.iter().map(|&i| tol * vals[i].abs()).collect(),
             };
             let converged = idx.iter().zip(&allowed).filter(|&(&i, &a)| b * last[i].abs() <= a).count();
             let enough = if negative { converged == want } else { converged >= want.min(steps) };
             if enough && idx.len() == want {
+                if let Some(g) = gap.filter(|_| negative) {
+                    // the rounding of the gap operator ([`GAP_ROUNDING`]): the largest |theta|
+                    // (converged first, the eigenvalue nearest the shift, on either side)
+                    let top = vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                    let lost = idx.iter().map(|&i| top / (vals[i] * vals[i] * (g.sigma + 1.0 / vals[i]).abs()));
+                    if lost.fold(0.0f64, f64::max) * f64::EPSILON > GAP_ROUNDING {
+                        return Err(ModalError::NoConvergence { converged, wanted: want, steps });
+                    }
+                }
                 let mut out: Vec<(f64, usize)> = idx.iter().map(|&i| (1.0 / vals[i], i)).collect();
                 out.sort_by(|a, c| a.0.partial_cmp(&c.0).unwrap_or(std::cmp::Ordering::Equal));
                 if out.iter().any(|v| !v.0.is_finite()) {

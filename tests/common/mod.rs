@@ -112,6 +112,22 @@ pub fn output_hashes(dir: &Path) -> BTreeMap<String, String> {
         .collect()
 }
 
+/// [`output_hashes`] of the files a study's analysis writes: every file under `dir` but
+/// manifest.json (timings, thread count) and records/ (completion order).
+pub fn analysis_outputs(dir: &Path) -> BTreeMap<String, String> {
+    output_hashes(dir).into_iter().filter(|(k, _)| k != "manifest.json" && !k.starts_with("records/")).collect()
+}
+
+/// A fresh directory for `tag` ([`fresh`], created) holding the study file `name` with
+/// `text`: (the directory, the study file's path).
+pub fn study_in(tag: &str, name: &str, text: &str) -> (PathBuf, PathBuf) {
+    let dir = fresh(tag);
+    std::fs::create_dir_all(&dir).unwrap();
+    let study = dir.join(name);
+    std::fs::write(&study, text).unwrap();
+    (dir, study)
+}
+
 /// Copy the directory tree `from` to `to` (created).
 pub fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();

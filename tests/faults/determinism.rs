@@ -5,16 +5,7 @@
 //! `--threads 1`, `--threads 2` and a second `--threads 2` run. The check walks the whole
 //! directory, so a new table or plot is covered without being listed here.
 
-use std::collections::BTreeMap;
-use std::path::Path;
-
-use crate::common::{cmd, fresh, output_hashes};
-
-/// Relative path -> SHA-256 of every file under `dir` but manifest.json and records/;
-/// report.html without its provenance section (which holds the manifest).
-fn outputs(dir: &Path) -> BTreeMap<String, String> {
-    output_hashes(dir).into_iter().filter(|(k, _)| k != "manifest.json" && !k.starts_with("records/")).collect()
-}
+use crate::common::{analysis_outputs as outputs, cmd, fresh};
 
 fn check(study: &str, must_have: &[&str]) {
     let tmp = fresh(&format!("fault-det-{}", study.replace('/', "_")));

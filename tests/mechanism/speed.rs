@@ -461,6 +461,36 @@ fn gap_shift_falls_back_when_the_count_is_not_the_wanted_one() {
     assert!(max_rel(&hz(&e.values), &oracle) <= 1e-10);
 }
 
+/// An eigenvalue right next to the gap shift (the count is the wanted one and every pivot
+/// passes the guard): the rounding of the gap operator would cost the lowest eigenvalues
+/// about `eps max|theta| / (theta^2 lambda)` relative (1e-9 here, above `GAP_ROUNDING`), so the
+/// route falls back to the positive definite shift and keeps the oracle's values (1.2e-11
+/// off it, as the positive definite shift alone; 9.6e-12 mid-gap). Without that test, the gap
+/// route returned them 5.3e-10 (values only) and 3.9e-10 (with vectors) off at 1e-6 above
+/// lambda_10.
+#[test]
+fn gap_shift_next_to_an_eigenvalue_falls_back_and_keeps_the_accuracy() {
+    use paquad::mechanism::reduced_system;
+    use paquad::modal::lanczos::GapUse;
+    use paquad::modal::WarmStart;
+    let sys = reduced_system(&Mechanism::default(), poses()[0]).unwrap();
+    let l = paquad::modal::dense::lowest_by_inversion(&sys.k, &sys.m, 11, 0.0).unwrap();
+    // the nominal PaQuad's lambda_10 and lambda_11 are 0.2 % apart: 10 pairs below the shift
+    assert!(l[10] > 1.0015 * l[9], "{l:?}");
+    let warm = WarmStart::from_nominal(&sys.k, &sys.m, 10, 0).unwrap();
+    let mut si = ShiftInvert::new();
+    // 1e-6 above lambda_10 (relative): falls back; 1e-3 (mid-gap, an estimated 1.2e-12): kept
+    for (above, expect) in [(1e-6, GapUse::Fallback), (1e-3, GapUse::Accepted)] {
+        let w = WarmStart { gap_shift: l[9] * (1.0 + above), gap_nev: 10, ..warm.clone() };
+        for vectors in [false, true] {
+            let e = si.eigen_from(&sys.k, &sys.m, 10, vectors, 0, Some(&w)).unwrap();
+            assert_eq!(si.last_gap, expect, "{above} above lambda_10, vectors {vectors}");
+            let err = max_rel(&e.values, &l[..10]);
+            assert!(err <= 1e-10, "{above} above lambda_10, vectors {vectors}: {err:e}");
+        }
+    }
+}
+
 #[test]
 fn gap_shift_finds_both_copies_of_a_double_eigenvalue_at_the_gap() {
     use paquad::modal::lanczos::GapUse;

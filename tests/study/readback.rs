@@ -6,7 +6,7 @@
 
 use paquad::study::records::{decode, encode};
 
-use crate::common::{fresh, ok, output_hashes, paquad};
+use crate::common::{analysis_outputs, ok, paquad, study_in};
 
 const STUDY: &str = r#"
 [study]
@@ -40,10 +40,7 @@ orders = [1, 2]
 
 #[test]
 fn records_in_any_order_with_duplicates_give_the_same_analysis_files() {
-    let dir = fresh("readback-order");
-    std::fs::create_dir_all(&dir).unwrap();
-    let study = dir.join("readback.toml");
-    std::fs::write(&study, STUDY).unwrap();
+    let (dir, study) = study_in("readback-order", "readback.toml", STUDY);
     let a = dir.join("a");
     ok(&paquad(&["run", study.to_str().unwrap(), "--out", a.to_str().unwrap(), "--quiet", "--threads", "2"]));
     let b = dir.join("b");
@@ -67,13 +64,7 @@ fn records_in_any_order_with_duplicates_give_the_same_analysis_files() {
     std::fs::write(&part, reordered.concat()).unwrap();
     // The analysis again, from the reordered records.
     ok(&paquad(&["analyze", b.to_str().unwrap(), "--quiet"]));
-    let outputs = |d: &std::path::Path| {
-        output_hashes(d)
-            .into_iter()
-            .filter(|(k, _)| k != "manifest.json" && !k.starts_with("records/"))
-            .collect::<Vec<_>>()
-    };
-    let (ha, hb) = (outputs(&a), outputs(&b));
+    let (ha, hb) = (analysis_outputs(&a), analysis_outputs(&b));
     assert!(ha.iter().any(|(k, _)| k == "samples.parquet") && ha.iter().any(|(k, _)| k == "coefficients.csv"));
     assert_eq!(ha, hb, "outputs differ after reading the records back in another order");
     let m: serde_json::Value =

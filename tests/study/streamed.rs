@@ -4,7 +4,7 @@
 
 use paquad::doe::surrogate::multi::CHUNK_ROWS;
 
-use crate::common::{csv, fresh, num, ok, output_hashes, paquad};
+use crate::common::{analysis_outputs, csv, num, ok, paquad, study_in};
 
 const STUDY: &str = r#"
 [study]
@@ -43,20 +43,12 @@ orders = [1, 2]
 #[test]
 fn a_study_of_several_chunks_is_identical_for_any_thread_count_and_exact_for_its_quadratic() {
     assert!(9000 >= 2 * CHUNK_ROWS, "the training sets must span several chunks");
-    let dir = fresh("streamed-study");
-    std::fs::create_dir_all(&dir).unwrap();
-    let study = dir.join("streamed.toml");
-    std::fs::write(&study, STUDY).unwrap();
+    let (dir, study) = study_in("streamed-study", "streamed.toml", STUDY);
     let mut hashes = Vec::new();
     for threads in ["1", "3"] {
         let out = dir.join(format!("t{threads}"));
         ok(&paquad(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--threads", threads]));
-        hashes.push(
-            output_hashes(&out)
-                .into_iter()
-                .filter(|(k, _)| k != "manifest.json" && !k.starts_with("records/"))
-                .collect::<Vec<_>>(),
-        );
+        hashes.push(analysis_outputs(&out));
     }
     assert!(hashes[0].iter().any(|(k, _)| k == "coefficients.csv"));
     assert_eq!(hashes[0], hashes[1], "outputs differ between 1 and 3 threads");
@@ -83,10 +75,7 @@ fn samples_tables_written_in_batches_hold_every_row_in_order() {
     use polars::prelude::*;
     let n = 19000;
     assert!(n > SAMPLES_BATCH, "the study must span several batches");
-    let dir = fresh("streamed-samples");
-    std::fs::create_dir_all(&dir).unwrap();
-    let study = dir.join("streamed.toml");
-    std::fs::write(&study, STUDY).unwrap();
+    let (dir, study) = study_in("streamed-samples", "streamed.toml", STUDY);
     let out = dir.join("out");
     ok(&paquad(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--threads", "2"]));
     let (_, rows) = csv(&out.join("samples.csv"));
