@@ -31,9 +31,11 @@
 //! - Solves ([`LdlFactor::compact`], [`LdlFactor::solve_compact`]): L's exact zeros left out,
 //!   forward by rows and backward by columns, each line's entries but its last two as one
 //!   dot product with two partial sums and the last two (the latest unknowns, those of its own
-//!   supernode) one by one; the block solve ([`LdlFactor::solve_compact_block`]) runs the same
-//!   kernel for up to eight row-interleaved right-hand sides at once, the same sums in the same
-//!   order for each.
+//!   supernode) one by one, the very last (the neighbour's, the unknown finished just before)
+//!   with that unknown's value carried in registers from the previous line rather than read
+//!   back from x; the block solve ([`LdlFactor::solve_compact_block`]) runs the same kernel for
+//!   up to eight row-interleaved right-hand sides at once, the same sums in the same order for
+//!   each.
 //!
 //! On the PaQuad PM's reduced pencil (n 315, nnz(A) 6829, nnz(L) 3989; best of batches,
 //! `cargo bench --bench ldl_min`, on a loaded 2-core machine) one factorization takes 20-22 us
@@ -52,9 +54,12 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
 
 const NONE: usize = usize::MAX;
 
-/// Entries at the end of a line of the triangular solves subtracted one by one (the latest
-/// unknowns), after the dot product of the others.
-const TAIL: usize = 2;
+/// Entries of a line of the triangular solves subtracted one by one after the dot product of
+/// the others (the latest unknowns read from x), before the neighbour's ([`SolveOrder::nb`]).
+const TAIL: usize = 1;
+
+/// No neighbour entry ([`SolveOrder::nb`]).
+const NO_NB: u32 = u32::MAX;
 
 /// `P A P^T = L D L^T` of a symmetric matrix (both triangles stored, any row order).
 #[derive(Debug, Clone, Default)]
@@ -313,12 +318,24 @@ struct Update {
 /// first those of other supernodes ("old": increasing index), then those of the row's or
 /// column's own supernode ("new": in the order the solve finishes them, the latest last), with
 /// each entry's position in the blocks.
+///
+/// The latest new entry, the neighbour's (`L[k, k - 1]` of row k forward, `L[j + 1, j]` of
+/// column j backward: the unknown the solve finished just before), is kept apart (`nb`: its
+/// position in the blocks, [`NO_NB`] for the first line of a supernode) and subtracted last
+/// with the neighbour's value held in registers, not read back from x: the chain of dependent
+/// operations from one unknown to the next is then a product and a subtraction, without the
+/// store-to-load forwarding of x between them. The same operations in the same order as when
+/// the neighbour's entry was the last of the one-by-one tail, so the same bits (but for an
+/// exact zero there, now subtracted as `0 * x`). Measured (`cargo bench --bench ldl_min --
+/// solve`, alternating with the version before, 3 runs each): 2.22-2.23 us against
+/// 2.32-2.33 us; two neighbours kept so (`L[k, k - 2]` too): 2.41-2.45 us.
 #[derive(Debug, Clone, Default)]
 struct SolveOrder {
     p: Vec<usize>,
     split: Vec<usize>,
     idx: Vec<u32>,
     src: Vec<u32>,
+    nb: Vec<u32>,
 }
 
 impl LdlSymbolic {
@@ -434,7 +451,7 @@ impl LdlSymbolic {
     /// reversed).
     fn order(&self, e: &[(u32, u32, u32)], bound: impl Fn(&Self, usize) -> usize, backward: bool) -> SolveOrder {
         let n = self.n;
-        let mut o = SolveOrder { p: vec![0; n + 1], split: vec![0; n], ..Default::default() };
+        let mut o = SolveOrder { p: vec![0; n + 1], split: vec![0; n], nb: vec![NO_NB; n], ..Default::default() };
         let mut q = 0;
         for line in 0..n {
             let start = q;
@@ -447,10 +464,14 @@ impl LdlSymbolic {
             o.p[line] = o.idx.len();
             o.idx.extend(old.iter().map(|x| x.1));
             o.src.extend(old.iter().map(|x| x.2));
-            let new: Vec<_> = if backward { new.into_iter().rev().collect() } else { new };
+            let mut new: Vec<_> = if backward { new.into_iter().rev().collect() } else { new };
+            if let Some(last) = new.pop() {
+                debug_assert_eq!(last.1 as usize, if backward { line + 1 } else { line - 1 });
+                o.nb[line] = last.2;
+            }
             o.idx.extend(new.iter().map(|x| x.1));
             o.src.extend(new.iter().map(|x| x.2));
-            // the last two (the latest unknowns) one by one, the others as one dot product
+            // the neighbour apart, the last TAIL one by one, the others as one dot product
             o.split[line] = o.idx.len().saturating_sub(TAIL).max(o.p[line]);
         }
         o.p[n] = o.idx.len();
@@ -552,6 +573,8 @@ struct Tri {
     line: Vec<[u32; 3]>,
     idx: Vec<u32>,
     val: Vec<f64>,
+    /// Per line, the neighbour's entry ([`SolveOrder::nb`]; zero if none).
+    nbv: Vec<f64>,
 }
 
 impl LdlFactor {
@@ -666,14 +689,17 @@ impl LdlFactor {
     fn solve_lanes<const W: usize>(&self, x: &mut [f64], stride: usize, off: usize) {
         let c = &self.compact;
         let n = c.fwd.line.len();
+        // the unknown finished last, for the next line's neighbour entry
+        let mut prev = [0.0f64; W];
         for k in 0..n {
-            solve_line::<W>(&c.fwd, k, x, stride, off);
+            prev = solve_line::<W>(&c.fwd, k, x, stride, off, &prev);
         }
         for (k, di) in self.dinv[..n].iter().enumerate() {
             x[k * stride + off..][..W].iter_mut().for_each(|v| *v *= di);
         }
+        let mut prev = [0.0f64; W];
         for k in (0..n).rev() {
-            solve_line::<W>(&c.bwd, k, x, stride, off);
+            prev = solve_line::<W>(&c.bwd, k, x, stride, off, &prev);
         }
     }
 
@@ -803,9 +829,18 @@ fn apply_update(ldd: &[f64], ld: &[f64], md: usize, rel: &[u32], a: usize, b: us
 }
 
 /// One line of a triangular solve for W right-hand sides: `x_k -= sum_old l x` (two partial
-/// sums, then the odd entry) and then `x_k -= l x` for each new entry in order.
+/// sums, then the odd entry), then `x_k -= l x` for each new entry in order, then the
+/// neighbour's `x_k -= l prev` (`prev`: the unknown the previous line finished, in registers;
+/// `l` zero if the line has none). Returns x_k.
 #[inline(always)]
-fn solve_line<const W: usize>(t: &Tri, k: usize, x: &mut [f64], stride: usize, off: usize) {
+fn solve_line<const W: usize>(
+    t: &Tri,
+    k: usize,
+    x: &mut [f64],
+    stride: usize,
+    off: usize,
+    prev: &[f64; W],
+) -> [f64; W] {
     let [p0, ps, p1] = t.line[k].map(|v| v as usize);
     let (old_i, new_i) = t.idx[p0..p1].split_at(ps - p0);
     let (old_v, new_v) = t.val[p0..p1].split_at(ps - p0);
@@ -840,7 +875,12 @@ fn solve_line<const W: usize>(t: &Tri, k: usize, x: &mut [f64], stride: usize, o
             s[w] -= v * xi[w];
         }
     }
+    let v = t.nbv[k];
+    for w in 0..W {
+        s[w] -= v * prev[w];
+    }
     x[k * stride + off..][..W].copy_from_slice(&s);
+    s
 }
 
 /// The W values of a right-hand side block at `at` (row times stride plus lane). For one
@@ -863,6 +903,8 @@ fn lanes<const W: usize>(x: &[f64], at: usize) -> &[f64; W] {
 fn compact_order(o: &SolveOrder, l: &[f64], t: &mut Tri, cum: &mut Vec<u32>) {
     let (n, total) = (o.split.len(), o.idx.len());
     t.line.resize(n, [0; 3]);
+    t.nbv.clear();
+    t.nbv.extend(o.nb.iter().map(|&s| if s == NO_NB { 0.0 } else { l[s as usize] }));
     t.idx.resize(total, 0);
     t.val.resize(total, 0.0);
     cum.resize(total + 1, 0);
