@@ -44,6 +44,22 @@
 //! side for eight. A supernodal solve on the dense blocks (zeros included) measured twice as
 //! slow as the compact one at this size. The structure costs about 0.45 ms, once per topology.
 //!
+//! On the faster host of session 7 (same bench, alternating with the version before, two full
+//! runs each): one solve 2.23 us with the neighbour's unknown carried in registers against
+//! 2.33 us before, the copy without zeros 4.74-4.75 us against 4.98-5.05 us (the neighbours'
+//! entries left out of its pass), one factorization 9.9 us and the block solve of eight
+//! 0.74-0.75 us per right-hand side (both unchanged); `paquad bench --evaluations 2000
+//! --threads 1`, 9 alternating pairs: median 179.7 us per evaluation against 183.0 us, 21.8985
+//! Lanczos steps both. Measured to lose there: precomputing at [`LdlFactor::compact`] each
+//! supernode's `inv(L_SS)` so that a solve's dependent chain is one short dense product per
+//! supernode rather than one product per unknown (dense blocks, the rows below scattered
+//! forward and gathered backward, the widths 1, 6 and 12 unrolled): its best variant solved in
+//! 2.20-2.31 us against 2.33-2.43 us, but the inverses cost as much as the copy they replaced
+//! and `paquad bench` ran 1-1.5 % slower (186-187 against 184-185 us); the old solve runs near
+//! the instruction throughput (callgrind: ~78 000 instructions in 2.33 us), so the shorter
+//! chain bought little and the dense blocks' zeros (~24 % of L's 3721 entries in
+//! `paquad bench`'s designs) and the per-supernode set-up cost more.
+//!
 //! Hand-written because faer's sparse Cholesky, on the 316-DoF PaQuad model whose factor has
 //! only ~3000 nonzeros, spent ~75 us in the symbolic analysis and ~35 us in the numeric
 //! factorization (fixed per-call costs), against a few microseconds of arithmetic; and because
