@@ -943,27 +943,6 @@ fn compact_order(o: &SolveOrder, l: &[f64], t: &mut Tri, cum: &mut Vec<u32>) {
     }
 }
 
-/// `sum_t val[t] * x[idx[t]]` with four independent partial sums (a fixed order: the result
-/// depends on the data only), so that a row of a few dozen entries is not one chain of
-/// dependent additions.
-#[inline]
-pub fn gather_dot(idx: &[u32], val: &[f64], x: &[f64]) -> f64 {
-    debug_assert_eq!(idx.len(), val.len());
-    let mut acc = [0.0f64; 4];
-    let (ci, cv) = (idx.chunks_exact(4), val.chunks_exact(4));
-    let (ri, rv) = (ci.remainder(), cv.remainder());
-    for (i, v) in ci.zip(cv) {
-        for l in 0..4 {
-            acc[l] += v[l] * x[i[l] as usize];
-        }
-    }
-    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
-    for (&i, &v) in ri.iter().zip(rv) {
-        s += v * x[i as usize];
-    }
-    s
-}
-
 /// A pencil `K`, `M` (one pattern, both triangles) in a symmetric order, as the inputs of
 /// [`LdlSymbolic::new`] and [`LdlFactor::factor`]: `P K P^T` and `P M P^T` by columns with
 /// sorted rows (`cp`, `ri`), the end of each column's entries with row <= column
