@@ -341,8 +341,11 @@ struct Update {
 /// with the neighbour's value held in registers, not read back from x: the chain of dependent
 /// operations from one unknown to the next is then a product and a subtraction, without the
 /// store-to-load forwarding of x between them. The same operations in the same order as when
-/// the neighbour's entry was the last of the one-by-one tail, so the same bits (but for an
-/// exact zero there, now subtracted as `0 * x`). Measured (`cargo bench --bench ldl_min --
+/// the neighbour's entry was the last of the one-by-one tail, so the same bits, but for the
+/// lines whose neighbour entry is an exact zero: the copy without zeros used to drop it, so
+/// the entry before it was the tail's last and the split between the dot product and the
+/// one-by-one tail moves by one there (the committed results moved by at most 1.6e-11
+/// relative in the paper study's frequencies). Measured (`cargo bench --bench ldl_min --
 /// solve`, alternating with the version before, 3 runs each): 2.22-2.23 us against
 /// 2.32-2.33 us; two neighbours kept so (`L[k, k - 2]` too): 2.41-2.45 us.
 #[derive(Debug, Clone, Default)]
