@@ -812,33 +812,27 @@ mod tests {
     /// one, which any other group size takes; both match the dense product to rounding.
     #[test]
     fn group_products_agree_for_every_group_size() {
-        let mut s = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let x: Vec<f64> = (0..40).map(|_| rnd()).collect();
+        let x = super::super::lanczos::start_vector(40, 1);
+        let pool = super::super::lanczos::start_vector(12 * 13, 2);
         for h in 1..=12usize {
             for ncols in [0usize, 1, 3, 4, 7, 13] {
                 let cols: Vec<u32> = (0..ncols).map(|c| (3 * c % 40) as u32).collect();
-                let vals: Vec<f64> = (0..h * ncols).map(|_| rnd()).collect();
+                let vals = &pool[..h * ncols];
                 let dense: Vec<f64> =
                     (0..h).map(|r| (0..ncols).map(|c| vals[c * h + r] * x[cols[c] as usize]).sum()).collect();
                 let mut rows = vec![f64::NAN; h];
-                group_product_rows(h, &cols, &vals, &x, &mut rows);
+                group_product_rows(h, &cols, vals, &x, &mut rows);
                 for (a, b) in rows.iter().zip(&dense) {
                     assert!((a - b).abs() <= 1e-15 * (1.0 + b.abs()), "h {h} ncols {ncols}: {a} vs {b}");
                 }
                 let mut fast = vec![f64::NAN; h];
                 match h {
-                    1 => group_product::<1>(&cols, &vals, &x, &mut fast),
-                    2 => group_product::<2>(&cols, &vals, &x, &mut fast),
-                    3 => group_product::<3>(&cols, &vals, &x, &mut fast),
-                    4 => group_product::<4>(&cols, &vals, &x, &mut fast),
-                    5 => group_product::<5>(&cols, &vals, &x, &mut fast),
-                    6 => group_product::<6>(&cols, &vals, &x, &mut fast),
+                    1 => group_product::<1>(&cols, vals, &x, &mut fast),
+                    2 => group_product::<2>(&cols, vals, &x, &mut fast),
+                    3 => group_product::<3>(&cols, vals, &x, &mut fast),
+                    4 => group_product::<4>(&cols, vals, &x, &mut fast),
+                    5 => group_product::<5>(&cols, vals, &x, &mut fast),
+                    6 => group_product::<6>(&cols, vals, &x, &mut fast),
                     _ => continue,
                 }
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();

@@ -1001,8 +1001,8 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     y.iter_mut().zip(x).for_each(|(u, v)| *u += a * v);
 }
 
-/// Deterministic pseudo-random start vector (xorshift; no global RNG).
-fn start_vector(n: usize, seed: u64) -> Vec<f64> {
+/// Deterministic pseudo-random start vector (xorshift; no global RNG), values in [0.5, 1.5).
+pub(super) fn start_vector(n: usize, seed: u64) -> Vec<f64> {
     let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
     (0..n)
         .map(|_| {

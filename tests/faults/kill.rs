@@ -7,7 +7,7 @@
 use std::path::Path;
 use std::time::Duration;
 
-use crate::common::{cmd, file_hashes, fresh, output_hashes, root};
+use crate::common::{analysis_outputs, cmd, file_hashes, fresh, root};
 
 const STUDY: &str = "studies/faults/kill.toml";
 
@@ -89,8 +89,8 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_tables() {
     }
     let o = run(&out, &["--resume", "--threads", "2"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (a, b) = (output_hashes(&full), output_hashes(&out));
-    let tables: Vec<&String> = a.keys().filter(|k| *k != "manifest.json" && !k.starts_with("records/")).collect();
+    let (a, b) = (analysis_outputs(&full), analysis_outputs(&out));
+    let tables: Vec<&String> = a.keys().collect();
     assert!(tables.len() >= 12, "{tables:?}");
     for k in tables {
         assert_eq!(a.get(k), b.get(k), "{k} differs after the kills and resumes");
