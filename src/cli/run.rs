@@ -34,6 +34,11 @@ pub struct RunArgs {
     /// Validate everything and print the plan (design, model, estimated time); write nothing.
     #[arg(long, conflicts_with_all = ["force", "resume"])]
     pub dry_run: bool,
+    /// Arrays of the study (design points, responses) larger than this many bytes wait in
+    /// scratch files in the temporary directory ($TMPDIR) instead of memory, so that memory
+    /// stays flat in the number of samples; 0 spills every array. The results are the same bits.
+    #[arg(long, value_name = "BYTES", default_value_t = paquad::study::results::Spill::DEFAULT_BYTES)]
+    pub spill_above: usize,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -118,7 +123,8 @@ pub fn run(args: RunArgs) -> CliResult {
         None => (0, 1),
     };
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
-    let opts = RunOptions { out: out.clone(), threads, force: args.force, resume: args.resume, shard };
+    let spill = paquad::study::results::Spill::above(args.spill_above);
+    let opts = RunOptions { out: out.clone(), threads, force: args.force, resume: args.resume, shard, spill };
     let progress = progress_for(args.quiet);
     let stop = interrupt_flag();
     let m = run_study(&cfg, &opts, progress.as_ref(), &stop).map_err(cli_error)?;

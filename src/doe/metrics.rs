@@ -76,9 +76,106 @@ pub struct Accuracy {
     pub nrmse: f64,
 }
 
-/// Computes [`Accuracy`] for actual `y` and predicted `yhat` (same length, m >= 2).
+/// Computes [`Accuracy`] for actual `y` and predicted `yhat` (same length, m >= 2): the two
+/// passes of [`AccuracySums`] over the slices, the same bits as [`rs`], [`raae`], [`rmae`],
+/// [`rmse`] and [`nrmse`] one by one.
 pub fn accuracy(y: &[f64], yhat: &[f64]) -> Accuracy {
-    Accuracy { rs: rs(y, yhat), raae: raae(y, yhat), rmae: rmae(y, yhat), rmse: rmse(y, yhat), nrmse: nrmse(y, yhat) }
+    let mut mean = Mean::default();
+    y.iter().for_each(|a| mean.push(*a));
+    let mut sums = AccuracySums::new(mean.mean());
+    y.iter().zip(yhat).for_each(|(a, b)| sums.push(*a, *b));
+    sums.accuracy()
+}
+
+/// The zero a float sum starts from (`Iterator::sum` of f64), so that a running sum gives the
+/// bits of `iter().sum()` over the same values in the same order.
+fn sum_start() -> f64 {
+    std::iter::empty::<f64>().sum()
+}
+
+/// A running mean, fed one value at a time: ybar = sum y_i / m, the bits of `mean` over a slice
+/// in the same order (the first pass of a streamed [`accuracy`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Mean {
+    sum: f64,
+    n: usize,
+}
+
+impl Default for Mean {
+    fn default() -> Self {
+        Mean { sum: sum_start(), n: 0 }
+    }
+}
+
+impl Mean {
+    /// Adds a value.
+    pub fn push(&mut self, y: f64) {
+        self.sum += y;
+        self.n += 1;
+    }
+
+    /// The mean so far (NaN without values).
+    pub fn mean(&self) -> f64 {
+        self.sum / self.n as f64
+    }
+}
+
+/// The sums of eqs. (40)-(42) over a validation set fed one (actual, predicted) pair at a time,
+/// given the actual mean ybar from a first pass ([`Mean`]): sum (y_i - yhat_i)^2,
+/// sum (y_i - ybar)^2, sum |y_i - yhat_i|, sum |y_i - ybar| and max |y_i - yhat_i|, so that a
+/// validation set of any size is scored in memory that does not depend on its size. Fed in the
+/// order of a slice, [`AccuracySums::accuracy`] gives the bits of [`accuracy`] on that slice.
+#[derive(Debug, Clone, Copy)]
+pub struct AccuracySums {
+    ybar: f64,
+    n: usize,
+    sse: f64,
+    sst: f64,
+    abs_err: f64,
+    abs_dev: f64,
+    max_err: f64,
+}
+
+impl AccuracySums {
+    /// Empty sums about the actual mean `ybar`.
+    pub fn new(ybar: f64) -> Self {
+        let z = sum_start();
+        AccuracySums { ybar, n: 0, sse: z, sst: z, abs_err: z, abs_dev: z, max_err: 0.0 }
+    }
+
+    /// Adds one point: actual `y`, predicted `yhat`.
+    pub fn push(&mut self, y: f64, yhat: f64) {
+        let (e, d) = (y - yhat, y - self.ybar);
+        self.sse += e * e;
+        self.sst += d * d;
+        self.abs_err += e.abs();
+        self.abs_dev += d.abs();
+        self.max_err = self.max_err.max(e.abs());
+        self.n += 1;
+    }
+
+    /// Points added.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// True before the first point.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// RS, RAAE, RMAE, RMSE and NRMSE of the points added (each as its function computes it).
+    pub fn accuracy(&self) -> Accuracy {
+        let m = self.n as f64;
+        let rmse = (self.sse / m).sqrt();
+        Accuracy {
+            rs: 1.0 - self.sse / self.sst,
+            raae: self.abs_err / self.abs_dev,
+            rmae: self.max_err / (self.abs_dev / m),
+            rmse,
+            nrmse: rmse / (self.sst / m).sqrt(),
+        }
+    }
 }
 
 /// Acceptance levels of Table 4: RS > 0.9, RAAE < 0.2, RMAE < 0.3, RMSE < 0.2 (applied to the

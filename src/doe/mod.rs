@@ -28,13 +28,14 @@ pub mod surrogate;
 
 pub use error::DoeError;
 pub use metrics::{
-    accuracy, select_order, smallest_rmse, Accuracy, AccuracyFlags, OrderSelection, SelectionRule, Thresholds,
+    accuracy, select_order, smallest_rmse, Accuracy, AccuracyFlags, AccuracySums, Mean, OrderSelection, SelectionRule,
+    Thresholds,
 };
 pub use rank::{rank, select, RankBy, RankedVariable, Selection};
 pub use reliability::{
     monte_carlo, reliability, sampled_responses, InputMoments, MomentMethod, MonteCarlo, Reliability,
 };
-pub use sampling::{sample, sample_flat, stream_seed, Criterion, Design, Sampler, SamplerKind};
+pub use sampling::{sample, sample_columns, sample_flat, stream_seed, Criterion, Design, Sampler, SamplerKind};
 pub use scaled::{scaled_sensitivities, Scaled, ScaledSensitivities};
 pub use sobol::{sobol_indices, SobolIndices};
 pub use space::{DesignSpace, Distribution, Parameter};

@@ -185,6 +185,15 @@ impl DesignSpace {
             .collect()
     }
 
+    /// [`DesignSpace::code`] in place (the same arithmetic, the same bits): `x` holds
+    /// physical values and then their coded ones.
+    pub fn code_in_place(&self, x: &mut [f64]) {
+        for (j, v) in x.iter_mut().enumerate().take(self.dim()) {
+            let (s, o) = self.coding_affine(j);
+            *v = (*v - o) / s;
+        }
+    }
+
     /// Coded values back to physical ones (inverse of [`DesignSpace::code`]).
     pub fn decode(&self, c: &[f64]) -> Vec<f64> {
         (0..self.dim().min(c.len()))

@@ -339,26 +339,124 @@ pub fn predicted_vs_actual(
     training: &[(f64, f64)],
     validation: &[(f64, f64)],
 ) -> Result<(), String> {
+    let (mut t, mut v) = (Thinning::default(), Thinning::default());
+    training.iter().for_each(|p| t.count(*p));
+    validation.iter().for_each(|p| v.count(*p));
+    let (mut ts, mut vs) = (t.selector(), v.selector());
+    training.iter().for_each(|p| ts.offer(*p));
+    validation.iter().for_each(|p| vs.offer(*p));
+    predicted_vs_actual_thinned(path, title, label, note, &ts.finish(), &vs.finish())
+}
+
+/// A series of [`predicted_vs_actual`] as it is drawn: at most [`MAX_MARKERS`] of its finite
+/// points, how many there were, and the range its points span.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThinnedSeries {
+    /// The points drawn.
+    pub points: Vec<(f64, f64)>,
+    /// Finite points of the series.
+    pub total: usize,
+    /// Least and largest coordinate of its finite points (+inf, -inf without points).
+    pub range: (f64, f64),
+}
+
+/// The first of the two passes that thin a series of any length to a [`ThinnedSeries`] without
+/// holding it ([`Thinning::count`] every point, then [`Thinning::selector`] and
+/// [`Selector::offer`] every point again in the same order): its count and range.
+#[derive(Debug, Clone, Copy)]
+pub struct Thinning {
+    total: usize,
+    lo: f64,
+    hi: f64,
+}
+
+impl Default for Thinning {
+    fn default() -> Self {
+        Thinning { total: 0, lo: f64::INFINITY, hi: f64::NEG_INFINITY }
+    }
+}
+
+impl Thinning {
+    /// First pass: counts a point (non-finite points are not drawn and not counted).
+    pub fn count(&mut self, (a, p): (f64, f64)) {
+        if a.is_finite() && p.is_finite() {
+            self.total += 1;
+            self.lo = self.lo.min(a.min(p));
+            self.hi = self.hi.max(a.max(p));
+        }
+    }
+
+    /// Merges the counts of two parts of a series (min and max are exact in any order).
+    pub fn merge(self, o: Thinning) -> Thinning {
+        Thinning { total: self.total + o.total, lo: self.lo.min(o.lo), hi: self.hi.max(o.hi) }
+    }
+
+    /// The second pass.
+    pub fn selector(&self) -> Selector {
+        Selector { thinning: *self, seen: 0, next: 0, points: Vec::with_capacity(self.total.min(MAX_MARKERS)) }
+    }
+}
+
+/// The second pass of [`Thinning`]: keeps the finite points of rank j n / [`MAX_MARKERS`]
+/// (all of them up to [`MAX_MARKERS`]).
+#[derive(Debug, Clone)]
+pub struct Selector {
+    thinning: Thinning,
+    seen: usize,
+    next: usize,
+    points: Vec<(f64, f64)>,
+}
+
+impl Selector {
+    /// Offers the next point of the series.
+    pub fn offer(&mut self, (a, p): (f64, f64)) {
+        if !(a.is_finite() && p.is_finite()) {
+            return;
+        }
+        let n = self.thinning.total;
+        let wanted = if n <= MAX_MARKERS { self.next } else { self.next * n / MAX_MARKERS };
+        if self.next < MAX_MARKERS.min(n) && self.seen == wanted {
+            self.points.push((a, p));
+            self.next += 1;
+        }
+        self.seen += 1;
+    }
+
+    /// The series to draw.
+    pub fn finish(self) -> ThinnedSeries {
+        ThinnedSeries { points: self.points, total: self.thinning.total, range: (self.thinning.lo, self.thinning.hi) }
+    }
+}
+
+/// [`predicted_vs_actual`] of series thinned already ([`Thinning`]), so that the points of a
+/// large study need not be held to draw them.
+pub fn predicted_vs_actual_thinned(
+    path: &Path,
+    title: &str,
+    label: &str,
+    note: &str,
+    training: &ThinnedSeries,
+    validation: &ThinnedSeries,
+) -> Result<(), String> {
     register_fonts();
-    let finite = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &(a, p) in training.iter().chain(validation).filter(finite) {
-        lo = lo.min(a.min(p));
-        hi = hi.max(a.max(p));
-    }
-    if !lo.is_finite() {
-        (lo, hi) = (0.0, 1.0);
-    }
+    let lo = training.range.0.min(validation.range.0);
+    let hi = training.range.1.max(validation.range.1);
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
     let pad = ((hi - lo) * 0.06).max(1e-9 * hi.abs().max(1.0));
     let (lo, hi) = (lo - pad, hi + pad);
-    let training = thinned(training.iter().copied().filter(|p| finite(&p)).collect());
-    let validation = thinned(validation.iter().copied().filter(|p| finite(&p)).collect());
+    let legend_count = |s: &ThinnedSeries| {
+        if s.total <= MAX_MARKERS {
+            s.total.to_string()
+        } else {
+            format!("{}, {MAX_MARKERS} drawn", s.total)
+        }
+    };
     let legend = vec![
-        (Mark::Circle(style::TRAINING), format!("training points ({})", training.1)),
-        (Mark::Triangle(style::VALIDATION), format!("validation points ({})", validation.1)),
+        (Mark::Circle(style::TRAINING), format!("training points ({})", legend_count(training))),
+        (Mark::Triangle(style::VALIDATION), format!("validation points ({})", legend_count(validation))),
         (Mark::Line(style::BLACK), "y = x".to_string()),
     ];
-    let (training, validation) = (training.0, validation.0);
+    let (training, validation) = (&training.points, &validation.points);
     let (w, ph) = (600u32, 560u32);
     let lh = legend_height(w, &legend);
     let mut svg = String::new();
@@ -401,17 +499,6 @@ pub fn predicted_vs_actual(
 
 /// Most markers of one series drawn in [`predicted_vs_actual`]: a larger series is thinned.
 pub const MAX_MARKERS: usize = 5000;
-
-/// The points to draw of a series and its legend count: all of up to [`MAX_MARKERS`] points, or
-/// [`MAX_MARKERS`] of them evenly spaced in their order (point j n / MAX_MARKERS), so that a
-/// figure's size does not grow with the number of samples; the axes still span every point.
-fn thinned(points: Vec<(f64, f64)>) -> (Vec<(f64, f64)>, String) {
-    let n = points.len();
-    if n <= MAX_MARKERS {
-        return (points, n.to_string());
-    }
-    ((0..MAX_MARKERS).map(|j| points[j * n / MAX_MARKERS]).collect(), format!("{n}, {MAX_MARKERS} drawn"))
-}
 
 /// One panel of [`sensitivity_panels`]: a title, the index axis label (what the index is and
 /// how it is normalized), and per parameter (name, this study's index, the paper's if known).
@@ -827,6 +914,43 @@ pub(crate) fn draw_heat_map<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The two streamed passes of [`Thinning`] keep what thinning the whole series keeps: its
+    /// finite points j n / MAX_MARKERS (all of them up to MAX_MARKERS), the count, the range.
+    #[test]
+    fn streamed_thinning_keeps_the_points_of_the_whole_series() {
+        for n in [0, 1, 7, MAX_MARKERS - 1, MAX_MARKERS, MAX_MARKERS + 1, 12_345] {
+            // Every 97th pair is not finite (a NaN or an infinity): not drawn, not counted.
+            let series: Vec<(f64, f64)> = (0..n + n / 96)
+                .map(|i| match i % 97 {
+                    13 => (f64::NAN, 1.0),
+                    50 => (2.0, f64::INFINITY),
+                    _ => ((i as f64).sin() * 30.0, (i as f64 * 0.7).cos() * 20.0 + 5.0),
+                })
+                .collect();
+            let finite: Vec<(f64, f64)> =
+                series.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+            let m = finite.len();
+            let want: Vec<(f64, f64)> = if m <= MAX_MARKERS {
+                finite.clone()
+            } else {
+                (0..MAX_MARKERS).map(|j| finite[j * m / MAX_MARKERS]).collect()
+            };
+            // Counted in two halves and merged, as blocks of a study are.
+            let (a, b) = series.split_at(series.len() / 3);
+            let (mut t1, mut t2) = (Thinning::default(), Thinning::default());
+            a.iter().for_each(|p| t1.count(*p));
+            b.iter().for_each(|p| t2.count(*p));
+            let mut sel = t1.merge(t2).selector();
+            series.iter().for_each(|p| sel.offer(*p));
+            let got = sel.finish();
+            assert_eq!(got.total, m);
+            assert_eq!(got.points, want, "n = {n}");
+            let lo = finite.iter().fold(f64::INFINITY, |l, p| l.min(p.0.min(p.1)));
+            let hi = finite.iter().fold(f64::NEG_INFINITY, |h, p| h.max(p.0.max(p.1)));
+            assert_eq!(got.range, (lo, hi));
+        }
+    }
 
     #[test]
     fn tick_labels_are_short_and_log_axes_label_1_2_5_only() {

@@ -5,16 +5,16 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::doe::{fit_responses, sobol_indices, SobolIndices, TrainingRows};
 use crate::doe::{
-    accuracy, rank, reliability, sampled_responses, select, select_order, smallest_rmse, stream_seed, Accuracy,
+    rank, reliability, sampled_responses, select, select_order, smallest_rmse, stream_seed, Accuracy, AccuracySums,
     DesignSpace, InputMoments, MomentMethod, MonteCarlo, OrderSelection, PolynomialBasis, RankedVariable, Reliability,
     ResponseSurface, Selection, SelectionRule, Thresholds,
 };
-use crate::doe::{fit_responses, sobol_indices, SobolIndices, TrainingRows};
 use rayon::prelude::*;
 
 use super::config::{MomentsSource, StudyConfig};
-use super::design::StudyDesign;
+use super::design::{DesignSet, StudyDesign};
 use super::records::RecordTable;
 
 /// Stream of the Monte Carlo check's seed.
@@ -263,33 +263,78 @@ struct OrderFits {
     fits: Vec<(FitSummary, Option<ResponseSurface>)>,
 }
 
-/// The training rows of one order: the ok points of its training set, coded when a chunk
-/// asks for them (no coded copy of the design is kept), with every response.
+/// The training rows of one order: the ok points of its training set, read from the design
+/// and the records when a chunk asks for them (coded then; no copy of the design is kept), with
+/// every response. Row r is the r-th ok point of the set: what maps r to its design point is
+/// the list of the set's points that are not ok (failed or without a record), so the rows
+/// cost memory in the number of failures, not of points.
 struct StudyRows<'a> {
-    index: Vec<usize>,
+    set: &'a DesignSet,
+    /// The set's global indices that are not ok, ascending.
+    skipped: Vec<usize>,
     design: &'a StudyDesign,
     records: &'a RecordTable,
     responses: usize,
 }
 
-/// The coded point of design point `i` (`DesignSpace::code`).
-fn coded_point(design: &StudyDesign, i: usize) -> Vec<f64> {
-    design.space.code(design.point(i).expect("in the design").1)
+impl<'a> StudyRows<'a> {
+    fn new(set: &'a DesignSet, design: &'a StudyDesign, records: &'a RecordTable, responses: usize) -> Self {
+        let skipped = set.indices().filter(|&i| !records.is_ok(i)).collect();
+        StudyRows { set, skipped, design, records, responses }
+    }
+
+    /// The global index of row `r`: the set's first index, plus r, plus the points skipped
+    /// before it (skipped point s has s - first - j ok points before it, j its rank among the
+    /// skipped, a non-decreasing count).
+    fn global(&self, r: usize) -> usize {
+        let first = self.set.first_index;
+        let (mut lo, mut hi) = (0, self.skipped.len());
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if self.skipped[mid] - first - mid <= r {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        first + r + lo
+    }
 }
 
 impl TrainingRows for StudyRows<'_> {
     fn len(&self) -> usize {
-        self.index.len()
+        self.set.spec.size - self.skipped.len()
     }
     fn responses(&self) -> usize {
         self.responses
     }
     fn row(&self, i: usize, x: &mut [f64], y: &mut [f64]) {
-        let k = self.index[i];
-        x.copy_from_slice(&coded_point(self.design, k));
-        y.copy_from_slice(self.records.y(k));
+        let k = self.global(i);
+        self.set.read_point(k - self.set.first_index, x);
+        self.design.space.code_in_place(x);
+        self.records.read_y(k, y);
+    }
+    fn rows(&self, start: usize, k: usize, x: &mut [f64], y: &mut [f64]) {
+        let (g0, g1) = (self.global(start), self.global(start + k - 1));
+        if g1 - g0 + 1 != k {
+            // Skipped points inside: one row at a time.
+            let d = self.design.space.dim();
+            for r in 0..k {
+                self.row(start + r, &mut x[r * d..(r + 1) * d], &mut y[r * self.responses..(r + 1) * self.responses]);
+            }
+            return;
+        }
+        self.set.read_points(g0 - self.set.first_index, x);
+        let d = self.design.space.dim();
+        for row in x.chunks_mut(d.max(1)) {
+            self.design.space.code_in_place(row);
+        }
+        self.records.read_block(g0, y);
     }
 }
+
+/// Validation points scored at a time (predicted in parallel, summed in design order).
+const SCORE_BLOCK: usize = 4096;
 
 /// Fits every response on the training set of `order` (one QR, [`crate::doe::fit_responses`])
 /// and predicts its validation set (each point's basis evaluated once for all responses, in
@@ -300,43 +345,28 @@ fn fit_order(cfg: &StudyConfig, design: &StudyDesign, records: &RecordTable, ord
         (Some(t), Some(v)) => (t, v),
         _ => return Err(format!("order {order} has no design sets in this results directory")),
     };
-    let ok = |set: &super::design::DesignSet| {
-        (set.first_index..set.first_index + set.spec.size).filter(|&i| records.is_ok(i)).collect::<Vec<usize>>()
-    };
-    let rows = StudyRows { index: ok(train), design, records, responses: cfg.responses.len() };
-    let val_index = ok(val);
+    let rows = StudyRows::new(train, design, records, cfg.responses.len());
+    let n_train = rows.len();
+    let n_val = val.indices().filter(|&i| records.is_ok(i)).count();
     let n_terms = PolynomialBasis::n_terms_for(order, dim);
     let basis = PolynomialBasis::new(order, dim).map_err(|e| e.to_string())?;
     let m = cfg.responses.len();
-    let results = if rows.index.is_empty() {
+    let results = if n_train == 0 {
         (0..m).map(|_| Err(crate::doe::DoeError::TooFewPoints { points: 0, terms: n_terms })).collect()
     } else {
         fit_responses(&basis, &rows)
     };
-    // Validation predictions, row v and response j at v * m + j (NaN for a response not fitted),
-    // in one vector: no allocation per point.
-    let mut predicted = vec![f64::NAN; val_index.len() * m];
-    predicted.par_chunks_mut(m.max(1)).zip(val_index.par_iter()).with_min_len(256).for_each_init(
-        || vec![0.0; basis.n_terms()],
-        |phi, (out, &i)| {
-            basis.eval(&coded_point(design, i), phi);
-            for (o, r) in out.iter_mut().zip(&results) {
-                if let Ok(s) = r {
-                    *o = phi.iter().zip(&s.coefficients).map(|(a, b)| a * b).sum();
-                }
-            }
-        },
-    );
+    let scores = score_validation(design, records, val, &basis, &results, m);
     let mut fits = Vec::with_capacity(m);
     for (ri, (response, res)) in cfg.responses.iter().zip(results).enumerate() {
         let mut f = FitSummary {
             response: response.clone(),
             order,
             n_terms,
-            n_train: rows.index.len(),
-            n_validation: val_index.len(),
-            failed_train: train.spec.size - rows.index.len(),
-            failed_validation: val.spec.size - val_index.len(),
+            n_train,
+            n_validation: n_val,
+            failed_train: train.spec.size - n_train,
+            failed_validation: val.spec.size - n_val,
             accuracy: None,
             condition_number: None,
             press: None,
@@ -347,10 +377,8 @@ fn fit_order(cfg: &StudyConfig, design: &StudyDesign, records: &RecordTable, ord
         };
         match res {
             Ok(s) => {
-                if !val_index.is_empty() {
-                    let a: Vec<f64> = val_index.iter().map(|&i| records.y(i)[ri]).collect();
-                    let b: Vec<f64> = (0..val_index.len()).map(|v| predicted[v * m + ri]).collect();
-                    f.accuracy = Some(accuracy(&a, &b));
+                if n_val > 0 {
+                    f.accuracy = Some(scores[ri].accuracy());
                 }
                 f.condition_number = Some(s.condition_number);
                 f.press = Some(s.press);
@@ -361,9 +389,9 @@ fn fit_order(cfg: &StudyConfig, design: &StudyDesign, records: &RecordTable, ord
             Err(e) => {
                 let msg = format!(
                     "order {order} skipped for {response}: {e} ({} of {} training points usable, {} failed)",
-                    rows.index.len(),
+                    n_train,
                     train.spec.size,
-                    train.spec.size - rows.index.len()
+                    train.spec.size - n_train
                 );
                 f.skipped = Some(msg);
                 fits.push((f, None));
@@ -371,6 +399,67 @@ fn fit_order(cfg: &StudyConfig, design: &StudyDesign, records: &RecordTable, ord
         }
     }
     Ok(OrderFits { fits })
+}
+
+/// The accuracy sums of every response on the ok points of validation set `val`, in two
+/// streamed passes over it ([`crate::doe::Mean`], then [`AccuracySums`]): the actual means, then
+/// each block of [`SCORE_BLOCK`] points predicted in parallel (each point's basis evaluated
+/// once for all responses, the sums of [`ResponseSurface::predict`]) and summed in design
+/// order, so that the result is the bits of [`crate::doe::accuracy`] on the whole set held in
+/// memory, for any thread count, in memory that does not grow with the set. A response not
+/// fitted scores NaN predictions (its sums are not used).
+fn score_validation(
+    design: &StudyDesign,
+    records: &RecordTable,
+    val: &DesignSet,
+    basis: &PolynomialBasis,
+    results: &[Result<ResponseSurface, crate::doe::DoeError>],
+    m: usize,
+) -> Vec<AccuracySums> {
+    let dim = design.space.dim();
+    let mut means = vec![crate::doe::Mean::default(); m];
+    let (mut x, mut y) = (vec![0.0; SCORE_BLOCK * dim], vec![0.0; SCORE_BLOCK * m]);
+    let blocks = || (val.first_index..val.first_index + val.spec.size).step_by(SCORE_BLOCK);
+    let block_len = |start: usize| SCORE_BLOCK.min(val.first_index + val.spec.size - start);
+    for start in blocks() {
+        let k = block_len(start);
+        records.read_block(start, &mut y[..k * m]);
+        for q in (0..k).filter(|q| records.is_ok(start + q)) {
+            for (mean, v) in means.iter_mut().zip(&y[q * m..(q + 1) * m]) {
+                mean.push(*v);
+            }
+        }
+    }
+    let mut sums: Vec<AccuracySums> = means.iter().map(|mean| AccuracySums::new(mean.mean())).collect();
+    let mut predicted = vec![f64::NAN; SCORE_BLOCK * m];
+    for start in blocks() {
+        let k = block_len(start);
+        val.read_points(start - val.first_index, &mut x[..k * dim]);
+        records.read_block(start, &mut y[..k * m]);
+        predicted[..k * m]
+            .par_chunks_mut(m.max(1))
+            .zip(x[..k * dim].par_chunks_mut(dim.max(1)))
+            .with_min_len(256)
+            .for_each_init(
+                || vec![0.0; basis.n_terms()],
+                |phi, (out, xq)| {
+                    design.space.code_in_place(xq);
+                    basis.eval(xq, phi);
+                    for (o, r) in out.iter_mut().zip(results) {
+                        *o = match r {
+                            Ok(s) => phi.iter().zip(&s.coefficients).map(|(a, b)| a * b).sum(),
+                            Err(_) => f64::NAN,
+                        };
+                    }
+                },
+            );
+        for q in (0..k).filter(|q| records.is_ok(start + q)) {
+            for (j, s) in sums.iter_mut().enumerate() {
+                s.push(y[q * m + j], predicted[q * m + j]);
+            }
+        }
+    }
+    sums
 }
 
 /// Run the analysis. Slot `i` of `records` is the record of design point `i`.

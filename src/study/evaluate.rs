@@ -84,12 +84,14 @@ pub fn evaluate_point_recorded(
     }
 }
 
-/// Evaluate the design points `todo` (global indices) with `threads` threads, appending each
-/// record to `sink` as it finishes (the records file, memory, ...). `stop` ends the loop early (samples in flight finish).
+/// Evaluate the design points i with `todo(i)` (global indices, in ascending order as the
+/// threads take them) with `threads` threads, appending each record to `sink` as it finishes
+/// (the records file, memory, ...). `stop` ends the loop early (samples in flight finish).
+/// What is to be done is a predicate, not a list, so that it costs no memory per point.
 pub fn evaluate(
     design: &StudyDesign,
     model: &dyn Model,
-    todo: &[usize],
+    todo: &(dyn Fn(usize) -> bool + Sync),
     sink: &dyn RecordSink,
     threads: usize,
     progress: &dyn Progress,
@@ -103,12 +105,12 @@ pub fn evaluate(
     let failed = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let res: Result<(), EvaluateError> = pool.install(|| {
-        todo.par_iter().with_max_len(1).try_for_each(|&i| {
+        (0..design.len()).into_par_iter().with_max_len(1).filter(|&i| todo(i)).try_for_each(|i| {
             if stop.load(Ordering::Relaxed) {
                 return Err(EvaluateError::Interrupted { done: done.load(Ordering::Relaxed) });
             }
             let (set, x) = design.point(i).ok_or(EvaluateError::BadIndex(i))?;
-            let result = evaluate_point_recorded(model, i, x);
+            let result = evaluate_point_recorded(model, i, &x);
             if result.is_err() && stop.load(Ordering::Relaxed) {
                 // A sample that fails while the run is being stopped (an external command
                 // killed by the interruption) is not recorded: a resume evaluates it again.
@@ -118,7 +120,7 @@ pub fn evaluate(
                 Ok(e) => Record {
                     index: i,
                     set: set.spec.name.clone(),
-                    x: x.to_vec(),
+                    x: x.clone(),
                     status: Status::Ok,
                     y: e.y,
                     error: None,
@@ -129,7 +131,7 @@ pub fn evaluate(
                     Record {
                         index: i,
                         set: set.spec.name.clone(),
-                        x: x.to_vec(),
+                        x,
                         status: Status::Failed,
                         y: vec![],
                         error: Some(e.to_string()),

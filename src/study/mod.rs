@@ -13,5 +13,6 @@ pub mod plan;
 pub mod records;
 pub mod report;
 pub mod results;
+pub mod store;
 pub mod tracking;
 pub mod warnings;

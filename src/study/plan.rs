@@ -111,7 +111,7 @@ pub fn plan(cfg: &StudyConfig, threads: usize, timed: usize) -> Result<Plan, Stu
         for j in 0..k {
             let i = j * n / k;
             let (_, x) = design.point(i).expect("index in the design");
-            if let Err(e) = evaluate_point(model.as_ref(), i, x) {
+            if let Err(e) = evaluate_point(model.as_ref(), i, &x) {
                 failed += 1;
                 first_error.get_or_insert(e.to_string());
             }

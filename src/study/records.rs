@@ -19,6 +19,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
+use super::store::{Rows, Spill};
+
 /// Outcome of one evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -53,16 +55,18 @@ pub struct Record {
 
 /// The records of a study's design points held compactly, slot `i` for design point `i` (what
 /// the analysis and the tables read once every record is back from the records files): a status
-/// byte and the responses of every point in one vector (`responses` values per point, NaN when
-/// not ok), the rare error messages and tracked assignments beside them. The set name and the
-/// parameter values are the design's (checked against each record when it is read back), so a
-/// point costs `1 + 8 * responses` bytes here instead of a [`Record`] with its allocations.
-#[derive(Debug, Clone, PartialEq)]
+/// byte per point in memory, the responses of every point in one [`Rows`] array (`responses`
+/// values per point; in a scratch file for a large study, [`Spill`]), the rare error messages
+/// and tracked assignments beside them. The set name and the parameter values are the
+/// design's (checked against each record when it is read back), so a point costs one byte of
+/// memory here (plus `8 * responses` bytes in memory or in the scratch file) instead of a
+/// [`Record`] with its allocations.
+#[derive(Debug)]
 pub struct RecordTable {
     responses: usize,
     /// 0: no record, 1: ok, 2: failed.
     status: Vec<u8>,
-    y: Vec<f64>,
+    y: Rows,
     errors: std::collections::BTreeMap<usize, Option<String>>,
     tracking: std::collections::BTreeMap<usize, crate::models::tracking::TrackRecord>,
 }
@@ -72,12 +76,18 @@ const OK: u8 = 1;
 const FAILED: u8 = 2;
 
 impl RecordTable {
-    /// `n` empty slots for records of `responses` responses.
+    /// `n` empty slots for records of `responses` responses (responses in a scratch file above
+    /// [`Spill::default`]).
     pub fn new(n: usize, responses: usize) -> Self {
+        Self::with_spill(n, responses, Spill::default())
+    }
+
+    /// [`RecordTable::new`] with the responses spilled above `spill`.
+    pub fn with_spill(n: usize, responses: usize, spill: Spill) -> Self {
         RecordTable {
             responses,
             status: vec![NONE; n],
-            y: vec![f64::NAN; n * responses],
+            y: Rows::new(n, responses, f64::NAN, spill),
             errors: Default::default(),
             tracking: Default::default(),
         }
@@ -118,7 +128,7 @@ impl RecordTable {
         match r.status {
             Status::Ok => {
                 self.status[i] = OK;
-                self.y[i * self.responses..(i + 1) * self.responses].copy_from_slice(&r.y[..self.responses]);
+                self.y.write(i, &r.y[..self.responses]);
             }
             Status::Failed => {
                 self.status[i] = FAILED;
@@ -156,12 +166,30 @@ impl RecordTable {
     }
 
     /// The responses of point `i` (empty unless ok).
-    pub fn y(&self, i: usize) -> &[f64] {
-        if self.status[i] == OK {
-            &self.y[i * self.responses..(i + 1) * self.responses]
+    pub fn y(&self, i: usize) -> Vec<f64> {
+        let mut y = vec![0.0; self.responses];
+        if self.read_y(i, &mut y) {
+            y
         } else {
-            &[]
+            Vec::new()
         }
+    }
+
+    /// Copies the responses of point `i` into `y` (`responses` values) when it is ok; false
+    /// (and `y` untouched) otherwise.
+    pub fn read_y(&self, i: usize, y: &mut [f64]) -> bool {
+        if self.status[i] == OK {
+            self.y.read(i, y);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Copies the responses of points `start..start + out.len() / responses` into `out`
+    /// (row-major; a point that is not ok holds NaN or what it held before: check its status).
+    pub fn read_block(&self, start: usize, out: &mut [f64]) {
+        self.y.read(start, out);
     }
 
     /// The error message of a failed point `i`.

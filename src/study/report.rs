@@ -9,8 +9,8 @@ use rayon::prelude::*;
 
 use crate::doe::{sampled_responses, stream_seed, Accuracy, Thresholds};
 use crate::io::plots::{
-    accuracy_by_order, file_name, marked_heat_map, predicted_vs_actual, reliability_histogram, sensitivity_panels,
-    Accept, MetricPanel, SensitivityPanel,
+    accuracy_by_order, file_name, marked_heat_map, predicted_vs_actual_thinned, reliability_histogram,
+    sensitivity_panels, Accept, MetricPanel, SensitivityPanel, ThinnedSeries, Thinning,
 };
 
 use crate::models::Reference;
@@ -82,7 +82,7 @@ pub fn report(cfg: &StudyConfig, design: &StudyDesign, recs: &RecordTable, a: &A
     if n_failed > 0 {
         let _ = writeln!(s, "Failed samples (first 10):\n");
         for (i, e) in recs.failed().take(10) {
-            let set = design.point(i).map(|(set, _)| set.spec.name.as_str()).unwrap_or_default();
+            let set = design.set_of(i).map(|set| set.spec.name.as_str()).unwrap_or_default();
             let _ = writeln!(s, "- {i} ({set}): {}", e.unwrap_or_default());
         }
         let _ = writeln!(s);
@@ -376,7 +376,8 @@ pub fn accuracy_panels(fits: &[&FitSummary], paper: Option<&Reference>) -> Vec<M
 
 /// (actual, predicted) of the ok points of set `set` (`train_o` or `val_o`) of `fit` on `surface`,
 /// in design order (the validation pairs are the ones the accuracy was computed on: the same
-/// sums as the analysis).
+/// sums as the analysis), thinned as [`predicted_vs_actual`] draws them, in two passes over
+/// blocks of the set so that the pairs of a large study are never held together.
 fn set_pairs(
     cfg: &StudyConfig,
     design: &StudyDesign,
@@ -384,15 +385,38 @@ fn set_pairs(
     fit: &FitSummary,
     surface: &crate::doe::ResponseSurface,
     set: &str,
-) -> Vec<(f64, f64)> {
+) -> ThinnedSeries {
     let ri = cfg.responses.iter().position(|r| r == &fit.response).unwrap_or(0);
-    let Some(set) = design.set(&format!("{set}_{}", fit.order)) else { return Vec::new() };
-    (set.first_index..set.first_index + set.spec.size)
-        .into_par_iter()
-        .with_min_len(1024)
-        .filter(|&i| recs.is_ok(i))
-        .filter_map(|i| design.point(i).map(|(_, x)| (recs.y(i)[ri], surface.predict(&design.space.code(x)))))
-        .collect()
+    let Some(set) = design.set(&format!("{set}_{}", fit.order)) else { return Thinning::default().selector().finish() };
+    let (dim, m) = (design.space.dim(), recs.responses());
+    const BLOCK: usize = 4096;
+    // The pairs of the ok points of one block, in design order.
+    let block = |start: usize| -> Vec<(f64, f64)> {
+        let k = BLOCK.min(set.first_index + set.spec.size - start);
+        let (mut x, mut y) = (vec![0.0; k * dim], vec![0.0; k * m]);
+        set.read_points(start - set.first_index, &mut x);
+        recs.read_block(start, &mut y);
+        x.par_chunks_mut(dim.max(1))
+            .zip(y.par_chunks(m.max(1)))
+            .enumerate()
+            .with_min_len(1024)
+            .filter(|(q, _)| recs.is_ok(start + q))
+            .map(|(_, (xq, yq))| {
+                design.space.code_in_place(xq);
+                (yq[ri], surface.predict(xq))
+            })
+            .collect()
+    };
+    let starts = || set.indices().step_by(BLOCK);
+    let mut thinning = Thinning::default();
+    for start in starts() {
+        block(start).into_iter().for_each(|p| thinning.count(p));
+    }
+    let mut selector = thinning.selector();
+    for start in starts() {
+        block(start).into_iter().for_each(|p| selector.offer(p));
+    }
+    selector.finish()
 }
 
 /// All plots of an analysis into `dir` (created): `accuracy_<response>.svg`,
@@ -466,13 +490,18 @@ fn response_plots(
     let Some(o) = sel else { return Ok(()) };
     let Some(k) = a.fits.iter().position(|f| f.response == resp && f.order == o) else { return Ok(()) };
     let f = &a.fits[k];
-    let pairs = |set: &str| d.surfaces[k].as_ref().map(|s| set_pairs(cfg, design, recs, f, s, set)).unwrap_or_default();
+    let pairs = |set: &str| {
+        d.surfaces[k]
+            .as_ref()
+            .map(|s| set_pairs(cfg, design, recs, f, s, set))
+            .unwrap_or_else(|| Thinning::default().selector().finish())
+    };
     let (training, validation) = (pairs("train"), pairs("val"));
     let note = match &f.accuracy {
         Some(x) => format!("order {o}: RS = {}, RAAE = {} (validation set)", g(Some(x.rs)), g(Some(x.raae))),
         None => format!("order {o} (no validation points)"),
     };
-    predicted_vs_actual(
+    predicted_vs_actual_thinned(
         &dir.join(format!("predicted_{name}.svg")),
         &format!("{resp}: order-{o} surface against the model"),
         &with_unit(cfg, resp),

@@ -31,6 +31,7 @@ use super::design::StudyDesign;
 use super::evaluate::{evaluate, EvaluateError};
 use super::lock::{lock_dir, lock_part, DIR_LOCK};
 use super::records::{self, part_path, Record, RecordTable, RecordsWriter, Status};
+pub use super::store::Spill;
 
 use super::error::{inconsistent, io_err};
 pub use super::error::{ResumePoint, StudyError};
@@ -48,6 +49,9 @@ pub struct RunOptions {
     pub resume: bool,
     /// Shard K of N (0 of 1 unsharded).
     pub shard: (usize, usize),
+    /// Arrays of the study (design points, responses) above this size wait in scratch files
+    /// ([`Spill`]; the results do not depend on it).
+    pub spill: Spill,
 }
 
 /// Counts of one set in the manifest.
@@ -314,7 +318,7 @@ pub(crate) fn read_records(
     design: &StudyDesign,
     n_responses: usize,
 ) -> Result<(RecordTable, usize), StudyError> {
-    let mut out = RecordTable::new(design.len(), n_responses);
+    let mut out = RecordTable::with_spill(design.len(), n_responses, design.spill);
     let mut dropped = 0;
     for f in files {
         // A record that does not fit the design stops the reading (carried out as an I/O error
@@ -330,7 +334,7 @@ pub(crate) fn read_records(
             };
             let same = set.spec.name == r.set
                 && r.x.len() == x.len()
-                && r.x.iter().zip(x).all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs().max(1e-300));
+                && r.x.iter().zip(&x).all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs().max(1e-300));
             if !same {
                 return fail(
                     format!("record {} does not match the design of this study file and seed", r.index),
@@ -384,7 +388,7 @@ fn manifest_for(
         .take(1000)
         .map(|(i, e)| FailedSample {
             index: i,
-            set: design.point(i).map(|(s, _)| s.spec.name.clone()).unwrap_or_default(),
+            set: design.set_of(i).map(|s| s.spec.name.clone()).unwrap_or_default(),
             error: e.unwrap_or_default().to_string(),
         })
         .collect();
@@ -463,10 +467,11 @@ impl PartWork<'_> {
         stop: &AtomicBool,
     ) -> Result<(f64, RecordsSync), StudyError> {
         let (k, n) = (self.k, self.n);
-        let todo: Vec<usize> = (0..self.design.len()).filter(|&i| i % n == k && !self.recs.has(i)).collect();
+        let todo = |i: usize| i % n == k && !self.recs.has(i);
+        let n_todo = (0..self.design.len()).filter(|&i| todo(i)).count();
         let mine = (0..self.design.len()).filter(|i| i % n == k).count();
         let writer = RecordsWriter::open(self.part).map_err(|e| io_fail(self.part, e))?;
-        progress.start(label, mine as u64, (mine - todo.len()) as u64);
+        progress.start(label, mine as u64, (mine - n_todo) as u64);
         let res = evaluate(self.design, self.model, &todo, &writer, threads, progress, stop);
         progress.finish();
         drop(writer);
@@ -574,8 +579,8 @@ pub fn run(
     // Everything that can reject the input comes before the directory is touched (so that a bad
     // study never clears an existing directory, even with --force).
     let t = Instant::now();
-    let design =
-        StudyDesign::build(cfg).map_err(|e| StudyError::Design { study: cfg.path.clone(), message: e.to_string() })?;
+    let design = StudyDesign::build_with(cfg, opts.spill)
+        .map_err(|e| StudyError::Design { study: cfg.path.clone(), message: e.to_string() })?;
     let design_seconds = t.elapsed().as_secs_f64();
     let model = build_model(cfg, &BuildContext { results_dir: Some(dir.clone()) })?;
     // One writer per directory: the lock comes before anything in it is read or written, and
@@ -921,8 +926,8 @@ fn run_shard(
         }
     }
     let t = Instant::now();
-    let design =
-        StudyDesign::build(cfg).map_err(|e| StudyError::Design { study: cfg.path.clone(), message: e.to_string() })?;
+    let design = StudyDesign::build_with(cfg, opts.spill)
+        .map_err(|e| StudyError::Design { study: cfg.path.clone(), message: e.to_string() })?;
     let mut timings = Timings { design: t.elapsed().as_secs_f64(), ..Default::default() };
     let model = build_model(cfg, &BuildContext { results_dir: Some(dir.clone()) })?;
     atomic_write_bytes(&own_study, cfg.text.as_bytes()).map_err(|e| io_err(&own_study, e))?;
@@ -1056,16 +1061,19 @@ fn write_samples(
 ) -> Result<(), StudyError> {
     let batch = |b: usize| {
         let rows = (b * SAMPLES_BATCH).min(recs.len())..((b + 1) * SAMPLES_BATCH).min(recs.len());
-        let points: Vec<(&super::design::DesignSet, &[f64])> =
-            rows.clone().map(|i| design.point(i).expect("in design")).collect();
+        let (dim, m, r0) = (design.space.dim(), recs.responses(), rows.start);
+        let mut x = vec![0.0; rows.len() * dim];
+        design.read_points(r0, &mut x);
+        let mut y = vec![0.0; rows.len() * m];
+        recs.read_block(r0, &mut y);
         let mut t = Table::new("samples")
             .u64("index", rows.clone().map(|i| i as u64).collect())
-            .str("set", points.iter().map(|(s, _)| s.spec.name.clone()).collect());
+            .str("set", rows.clone().map(|i| design.set_of(i).expect("in design").spec.name.clone()).collect());
         for (j, p) in cfg.parameters.iter().enumerate() {
-            t = t.f64(&p.name, points.iter().map(|(_, x)| x[j]).collect());
+            t = t.f64(&p.name, (0..rows.len()).map(|r| x[r * dim + j]).collect());
         }
         for (k, name) in cfg.responses.iter().enumerate() {
-            t = t.opt_f64(name, rows.clone().map(|i| recs.is_ok(i).then(|| recs.y(i)[k])).collect());
+            t = t.opt_f64(name, rows.clone().map(|i| recs.is_ok(i).then(|| y[(i - r0) * m + k])).collect());
         }
         t = super::tracking::with_mac_columns(t, analysis, recs, rows.clone());
         t.str(

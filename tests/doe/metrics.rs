@@ -88,3 +88,38 @@ fn paper_rule_picks_quadratic_on_table4() {
     let q = [(1u8, acc(0.95, 0.1, 0.2, 0.1)), (4, acc(0.999, 0.01, 0.05, 0.01))];
     assert_eq!(select_order(&q, SelectionRule::default()), Some(4));
 }
+
+/// The streamed sums (`Mean`, then `AccuracySums`, one point at a time, what a study of any
+/// size scores its validation set with) give the bits of each metric's own function on the
+/// slices, for sets of 2 to 5000 points with responses of very different scales.
+#[test]
+fn streamed_sums_give_the_bits_of_each_metric() {
+    use paquad::doe::{AccuracySums, Mean};
+    let mut s = 0x2545_F491_4F6C_DD1Du64;
+    let mut u = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for (n, scale) in [(2, 1.0), (3, 1e-6), (17, 40.0), (1000, 1e5), (5000, 0.3)] {
+        let y: Vec<f64> = (0..n).map(|_| scale * (1.0 + u())).collect();
+        let yhat: Vec<f64> = y.iter().map(|v| v * (1.0 + 0.01 * (u() - 0.5))).collect();
+        let mut mean = Mean::default();
+        y.iter().for_each(|v| mean.push(*v));
+        let mut sums = AccuracySums::new(mean.mean());
+        y.iter().zip(&yhat).for_each(|(a, b)| sums.push(*a, *b));
+        assert_eq!(sums.len(), n);
+        let (got, whole) = (sums.accuracy(), accuracy(&y, &yhat));
+        for (name, g, w, f) in [
+            ("RS", got.rs, whole.rs, rs(&y, &yhat)),
+            ("RAAE", got.raae, whole.raae, raae(&y, &yhat)),
+            ("RMAE", got.rmae, whole.rmae, rmae(&y, &yhat)),
+            ("RMSE", got.rmse, whole.rmse, rmse(&y, &yhat)),
+            ("NRMSE", got.nrmse, whole.nrmse, nrmse(&y, &yhat)),
+        ] {
+            assert_eq!(g.to_bits(), f.to_bits(), "{name}, n = {n}: streamed {g} vs {f}");
+            assert_eq!(w.to_bits(), f.to_bits(), "{name}, n = {n}: accuracy() {w} vs {f}");
+        }
+    }
+}

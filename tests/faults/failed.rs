@@ -6,7 +6,7 @@
 
 use paquad::mechanism::file::Mechanism;
 
-use crate::common::{cmd, csv, fresh, num};
+use crate::common::{analysis_outputs, cmd, csv, fresh, num};
 
 /// Solve the least-squares problem min |A c - y| by the normal equations (4 unknowns).
 fn least_squares(a: &[[f64; 4]], y: &[f64]) -> [f64; 4] {
@@ -139,5 +139,17 @@ fn unreachable_poses_fail_samples_that_are_recorded_excluded_and_counted() {
         let row = format!("| {} | {} | {} | {} |", s["name"].as_str().unwrap(), s["size"], s["ok"], s["failed"]);
         assert!(report.contains(&row), "report lacks {row}");
     }
+
+    // With every array in scratch files (`--spill-above 0`), the fits skip the same failed
+    // points: the same outputs, bit for bit.
+    let spilled = fresh("fault-failed-spilled");
+    let o = cmd()
+        .args(["run", "studies/faults/unreachable.toml", "--out", spilled.to_str().unwrap(), "--quiet"])
+        .args(["--spill-above", "0"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(analysis_outputs(&out), analysis_outputs(&spilled));
     let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(&spilled);
 }

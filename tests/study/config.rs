@@ -59,7 +59,7 @@ fn every_shipped_study_validates_and_its_design_is_deterministic() {
         let b = StudyDesign::build(&c).unwrap();
         assert_eq!(a.len(), c.n_points());
         for (x, y) in a.sets.iter().zip(&b.sets) {
-            assert_eq!(x.points, y.points, "{f}: {}", x.spec.name);
+            assert_eq!(x.to_vec(), y.to_vec(), "{f}: {}", x.spec.name);
         }
         // Sets are independent streams: no two sets share a seed.
         let mut seeds: Vec<u64> = a.sets.iter().map(|s| s.seed).collect();
@@ -87,4 +87,45 @@ fn paper_tracked_is_the_paper_design_with_the_lateral_pair_as_cluster1() {
     let lateral2 = plan.responses.iter().find(|x| x.name == "lateral2").unwrap();
     assert_eq!(lateral2.modes, vec![1]);
     assert_eq!(p.model.tracking(&p.nominal_parameters()).unwrap(), None);
+}
+
+/// A design held in scratch files (`study::store::Spill`) is the design held in memory, bit for
+/// bit, for the plain and the optimized samplers (the optimized ones hand their columns over
+/// after optimizing; plain LHS is drawn column by column straight into the file).
+#[test]
+fn a_spilled_design_holds_the_bits_of_the_design_in_memory() {
+    use paquad::study::store::Spill;
+    let bits = |v: Vec<f64>| v.into_iter().map(f64::to_bits).collect::<Vec<_>>();
+    let mut files = vec!["studies/paper.toml".to_string()];
+    for e in std::fs::read_dir(root().join("studies/analytic")).unwrap() {
+        let p = e.unwrap().path();
+        files.push(format!("studies/analytic/{}", p.file_name().unwrap().to_string_lossy()));
+    }
+    let mut samplers = std::collections::BTreeSet::new();
+    for f in &files {
+        let c = load(f);
+        samplers.insert(format!("{:?}", c.design.sampler));
+        let (mem, file) = (
+            StudyDesign::build_with(&c, Spill::never()).unwrap(),
+            StudyDesign::build_with(&c, Spill::above(0)).unwrap(),
+        );
+        assert_eq!(mem.len(), file.len());
+        for (x, y) in mem.sets.iter().zip(&file.sets) {
+            assert!(!x.points.is_spilled());
+            assert_eq!(y.points.is_spilled(), cfg!(unix), "{f}: {}", y.spec.name);
+            assert_eq!(bits(x.to_vec()), bits(y.to_vec()), "{f}: {}", x.spec.name);
+            assert_eq!(x.criterion, y.criterion);
+        }
+        // Point by point and across sets, too.
+        let d = mem.space.dim();
+        let (mut a, mut b) = (vec![0.0; 7 * d], vec![0.0; 7 * d]);
+        let start = mem.sets[0].spec.size.saturating_sub(3);
+        if start + 7 <= mem.len() {
+            mem.read_points(start, &mut a);
+            file.read_points(start, &mut b);
+            assert_eq!(bits(a), bits(b));
+        }
+        assert_eq!(bits(mem.point(mem.len() - 1).unwrap().1), bits(file.point(file.len() - 1).unwrap().1));
+    }
+    assert!(samplers.len() >= 2, "plain and optimized samplers among the shipped studies: {samplers:?}");
 }

@@ -1,6 +1,7 @@
 //! A study whose training sets span several chunks of the streamed fit (more than
 //! `doe::surrogate::multi::CHUNK_ROWS` points): its outputs are bit-identical for 1 and 3
-//! threads, and the order-2 surface recovers the quadratic it samples exactly.
+//! threads and with every array in scratch files, and the order-2 surface recovers the
+//! quadratic it samples exactly.
 
 use paquad::doe::surrogate::multi::CHUNK_ROWS;
 
@@ -50,8 +51,24 @@ fn a_study_of_several_chunks_is_identical_for_any_thread_count_and_exact_for_its
         ok(&paquad(&["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--threads", threads]));
         hashes.push(analysis_outputs(&out));
     }
+    // Every array in scratch files (`--spill-above 0`: the design's sets, the responses):
+    // the same outputs, bit for bit.
+    let out = dir.join("spilled");
+    ok(&paquad(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "2",
+        "--spill-above",
+        "0",
+    ]));
+    hashes.push(analysis_outputs(&out));
     assert!(hashes[0].iter().any(|(k, _)| k == "coefficients.csv"));
     assert_eq!(hashes[0], hashes[1], "outputs differ between 1 and 3 threads");
+    assert_eq!(hashes[0], hashes[2], "outputs differ when the arrays are spilled");
     // Coded variables: the order-2 surface of y reproduces it (the training RMSE vanishes and
     // every validation point is predicted), the linear one cannot.
     let (_, acc) = csv(&dir.join("t1/accuracy.csv"));

@@ -126,7 +126,14 @@ fn tracked_responses_are_exact_sorted_ones_kinked_and_the_series_system_bounded(
     cfg.model = StudyModel(Arc::new(CrossingSetup));
     cfg.responses = NAMES.iter().map(|s| s.to_string()).collect();
     let dir = fresh("tracking-crossing");
-    let opts = RunOptions { out: dir.clone(), threads: 2, force: false, resume: false, shard: (0, 1) };
+    let opts = RunOptions {
+        out: dir.clone(),
+        threads: 2,
+        force: false,
+        resume: false,
+        shard: (0, 1),
+        spill: Default::default(),
+    };
     run(&cfg, &opts, &paquad::io::progress::Silent, &AtomicBool::new(false)).unwrap();
 
     let (_, acc) = csv(&dir.join("accuracy.csv"));

@@ -15,14 +15,28 @@ pub fn lhs<R: rand::Rng>(n: usize, dim: usize, rng: &mut R) -> Vec<Vec<f64>> {
 /// one allocation per point (what a study of 10^5 points keeps in memory).
 pub fn lhs_flat<R: rand::Rng>(n: usize, dim: usize, rng: &mut R) -> Vec<f64> {
     let mut points = vec![0.0; n * dim];
+    lhs_columns(n, dim, rng, |j, column| {
+        for (i, v) in column.iter().enumerate() {
+            points[i * dim + j] = *v;
+        }
+    });
+    points
+}
+
+/// [`lhs`] one dimension at a time: `column(j, values)` receives the n values of dimension j,
+/// j = 0, 1, ..., dim - 1 (the same draws in the same order as [`lhs_flat`], which is built on
+/// it), so that a design of 10^6 points need not be held whole: what this holds is one
+/// permutation (4 bytes per point) and one column (8 bytes per point).
+pub fn lhs_columns<R: rand::Rng>(n: usize, dim: usize, rng: &mut R, mut column: impl FnMut(usize, &[f64])) {
     // u32 strata when n fits (half the memory of the permutation; the shuffle draws the same
     // indices whatever the element type).
     assert!(n < u32::MAX as usize, "a Latin hypercube of fewer than 2^32 - 1 points");
     let mut perm: Vec<u32> = (0..n as u32).collect();
+    let mut values = vec![0.0; n];
     let inv_n = 1.0 / n as f64;
     for j in 0..dim {
         perm.shuffle(rng);
-        for i in 0..n {
+        for (i, out) in values.iter_mut().enumerate() {
             let u: f64 = rng.sample(rand::distr::Open01);
             let k = perm[i] as usize;
             let mut v = (k as f64 + u) * inv_n;
@@ -30,10 +44,10 @@ pub fn lhs_flat<R: rand::Rng>(n: usize, dim: usize, rng: &mut R) -> Vec<f64> {
             while v >= 1.0 || (v * n as f64).floor() as usize > k {
                 v = v.next_down();
             }
-            points[i * dim + j] = v;
+            *out = v;
         }
+        column(j, &values);
     }
-    points
 }
 
 #[cfg(test)]

@@ -141,6 +141,42 @@ pub fn sample_flat(
 }
 
 /// SplitMix64 finalizer (Steele, Lea, Flood 2014): a bijective 64-bit mixer.
+/// [`sample`] one dimension at a time: `column(j, values)` receives the n values of dimension
+/// j in turn, j = 0..dim (the same design, bit for bit). Plain LHS is drawn column by column
+/// ([`lhs::lhs_columns`]: one permutation and one column held, 12 bytes per point, whatever
+/// the dimension), so that a study can put a design of any size straight into its store; the
+/// optimizers need the whole design and hand its columns over after.
+pub fn sample_columns(
+    sampler: &Sampler,
+    n: usize,
+    dim: usize,
+    seed: u64,
+    mut column: impl FnMut(usize, &[f64]),
+) -> Result<Option<Criterion>, DoeError> {
+    if n == 0 || dim == 0 {
+        return Err(DoeError::InvalidDesignSize { points: n, dim });
+    }
+    use rand::SeedableRng;
+    match sampler {
+        Sampler::Lhs => {
+            let mut rng = DoeRng::seed_from_u64(seed);
+            lhs::lhs_columns(n, dim, &mut rng, column);
+            Ok(None)
+        }
+        _ => {
+            let d = sample(sampler, n, dim, seed)?;
+            let mut values = vec![0.0; n];
+            for j in 0..dim {
+                for (v, p) in values.iter_mut().zip(&d.points) {
+                    *v = p[j];
+                }
+                column(j, &values);
+            }
+            Ok(d.criterion)
+        }
+    }
+}
+
 fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);

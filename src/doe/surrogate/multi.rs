@@ -43,7 +43,19 @@ pub trait TrainingRows: Sync {
     fn responses(&self) -> usize;
     /// Writes the coded point of row `i` into `x` (`dim` values) and its `m` responses into `y`.
     fn row(&self, i: usize, x: &mut [f64], y: &mut [f64]);
+    /// Rows `start..start + k` at once: the coded points into `x` (`k * dim` values, row-major)
+    /// and the responses into `y` (`k * m`), as [`TrainingRows::row`] gives them one at a time
+    /// (the default), so that rows held in a file can be read a block at a time.
+    fn rows(&self, start: usize, k: usize, x: &mut [f64], y: &mut [f64]) {
+        let (d, m) = (x.len() / k.max(1), self.responses());
+        for r in 0..k {
+            self.row(start + r, &mut x[r * d..(r + 1) * d], &mut y[r * m..(r + 1) * m]);
+        }
+    }
 }
+
+/// Rows read at a time by the fits ([`TrainingRows::rows`]).
+const READ_ROWS: usize = 256;
 
 /// Training rows held in memory: coded points and one response vector per response.
 #[derive(Debug, Clone, Copy)]
@@ -155,16 +167,22 @@ fn chunk_matrix(
     range: std::ops::Range<usize>,
 ) -> Mat<f64> {
     let (p, m) = (basis.n_terms(), rows.responses());
+    let d = basis.dim();
     let mut a = Mat::<f64>::zeros(range.len(), p + keep.len());
-    let (mut x, mut y, mut phi) = (vec![0.0; basis.dim()], vec![0.0; m], vec![0.0; p]);
-    for (r, i) in range.enumerate() {
-        rows.row(i, &mut x, &mut y);
-        basis.eval(&x, &mut phi);
-        for (k, v) in phi.iter().enumerate() {
-            a[(r, k)] = *v;
-        }
-        for (c, j) in keep.iter().enumerate() {
-            a[(r, p + c)] = y[*j];
+    let (mut x, mut y, mut phi) = (vec![0.0; READ_ROWS * d], vec![0.0; READ_ROWS * m], vec![0.0; p]);
+    let first = range.start;
+    for start in range.clone().step_by(READ_ROWS) {
+        let k = READ_ROWS.min(range.end - start);
+        rows.rows(start, k, &mut x[..k * d], &mut y[..k * m]);
+        for q in 0..k {
+            let r = start + q - first;
+            basis.eval(&x[q * d..(q + 1) * d], &mut phi);
+            for (c, v) in phi.iter().enumerate() {
+                a[(r, c)] = *v;
+            }
+            for (c, j) in keep.iter().enumerate() {
+                a[(r, p + c)] = y[q * m + *j];
+            }
         }
     }
     a
