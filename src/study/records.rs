@@ -67,8 +67,22 @@ pub struct RecordTable {
     /// 0: no record, 1: ok, 2: failed.
     status: Vec<u8>,
     y: Rows,
+    /// The block of a spilled `y` that inserts go to (records arrive in about design order):
+    /// written back to the file when an insert moves to another block, read over the file by
+    /// the readers, so that a spilled table costs one `pwrite` per block, not per record.
+    pending: Option<Pending>,
     errors: std::collections::BTreeMap<usize, Option<String>>,
     tracking: std::collections::BTreeMap<usize, crate::models::tracking::TrackRecord>,
+}
+
+/// Points per block of [`RecordTable`]'s pending responses.
+const PENDING_POINTS: usize = 1024;
+
+/// Rows `start..start + values.len() / responses` of a spilled table's responses.
+#[derive(Debug)]
+struct Pending {
+    start: usize,
+    values: Vec<f64>,
 }
 
 const NONE: u8 = 0;
@@ -88,6 +102,7 @@ impl RecordTable {
             responses,
             status: vec![NONE; n],
             y: Rows::new(n, responses, f64::NAN, spill),
+            pending: None,
             errors: Default::default(),
             tracking: Default::default(),
         }
@@ -128,7 +143,7 @@ impl RecordTable {
         match r.status {
             Status::Ok => {
                 self.status[i] = OK;
-                self.y.write(i, &r.y[..self.responses]);
+                self.write_y(i, &r.y[..self.responses]);
             }
             Status::Failed => {
                 self.status[i] = FAILED;
@@ -179,7 +194,7 @@ impl RecordTable {
     /// (and `y` untouched) otherwise.
     pub fn read_y(&self, i: usize, y: &mut [f64]) -> bool {
         if self.status[i] == OK {
-            self.y.read(i, y);
+            self.read_block(i, y);
             true
         } else {
             false
@@ -189,7 +204,36 @@ impl RecordTable {
     /// Copies the responses of points `start..start + out.len() / responses` into `out`
     /// (row-major; a point that is not ok holds NaN or what it held before: check its status).
     pub fn read_block(&self, start: usize, out: &mut [f64]) {
+        let m = self.responses;
         self.y.read(start, out);
+        if let (Some(p), true) = (&self.pending, m > 0) {
+            // The pending rows inside the range, over what the file holds.
+            let (a, b) = (start.max(p.start), (start + out.len() / m).min(p.start + p.values.len() / m));
+            if a < b {
+                out[(a - start) * m..(b - start) * m].copy_from_slice(&p.values[(a - p.start) * m..(b - p.start) * m]);
+            }
+        }
+    }
+
+    /// Stores the responses of point `i`: straight into memory, or into the pending block of
+    /// a spilled table (the block written back first when `i` is in another one).
+    fn write_y(&mut self, i: usize, y: &[f64]) {
+        let m = self.responses;
+        if !self.y.is_spilled() || m == 0 {
+            self.y.write(i, y);
+            return;
+        }
+        let start = i / PENDING_POINTS * PENDING_POINTS;
+        if self.pending.as_ref().map(|p| p.start) != Some(start) {
+            if let Some(p) = self.pending.take() {
+                self.y.write(p.start, &p.values);
+            }
+            let mut values = vec![0.0; PENDING_POINTS.min(self.len() - start) * m];
+            self.y.read(start, &mut values);
+            self.pending = Some(Pending { start, values });
+        }
+        let p = self.pending.as_mut().expect("just set");
+        p.values[(i - start) * m..(i - start + 1) * m].copy_from_slice(y);
     }
 
     /// The error message of a failed point `i`.
@@ -455,6 +499,57 @@ mod tests {
         for i in 0..6 {
             assert_eq!(full.status(i), Some(rec(i).status));
             assert_eq!(full.y(i), rec(i).y.as_slice());
+        }
+    }
+
+    /// A spilled table (responses in a scratch file, inserts through its pending block) reads
+    /// as the table in memory, whatever the order the records come in and wherever a block
+    /// read starts, pending block or not.
+    #[test]
+    fn a_spilled_table_reads_as_the_table_in_memory() {
+        let (n, m) = (3 * PENDING_POINTS + 77, 3);
+        let mut mem = RecordTable::with_spill(n, m, Spill::never());
+        let mut file = RecordTable::with_spill(n, m, Spill::above(0));
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        // About design order, with jumps back and forth across blocks, and a few failures.
+        let mut order: Vec<usize> = (0..n).collect();
+        for i in 0..n {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let j = (i + (s % 2500) as usize).min(n - 1);
+            order.swap(i, j);
+        }
+        for (k, &i) in order.iter().enumerate() {
+            let r = Record {
+                index: i,
+                set: "train_1".into(),
+                x: vec![],
+                status: if i % 17 == 5 { Status::Failed } else { Status::Ok },
+                y: if i % 17 == 5 { vec![] } else { (0..m).map(|j| (i * m + j) as f64 * 0.25 + 1e-3).collect() },
+                error: (i % 17 == 5).then(|| "boom".into()),
+                tracking: None,
+            };
+            assert_eq!(mem.insert(r.clone()), file.insert(r));
+            if k % 997 == 0 {
+                // Reads in the middle of the inserts see them too.
+                for q in [0, i, n - 1] {
+                    assert_eq!(mem.y(q), file.y(q), "point {q} after {k} inserts");
+                }
+            }
+        }
+        for i in 0..n {
+            assert_eq!(mem.y(i), file.y(i), "point {i}");
+        }
+        for start in [0, 1, PENDING_POINTS - 5, 2 * PENDING_POINTS + 3, n - 100] {
+            let (mut a, mut b) = (vec![0.0; 100 * m], vec![0.0; 100 * m]);
+            mem.read_block(start, &mut a);
+            file.read_block(start, &mut b);
+            for q in 0..100 {
+                if mem.is_ok(start + q) {
+                    assert_eq!(a[q * m..(q + 1) * m], b[q * m..(q + 1) * m], "block from {start}, point {}", start + q);
+                }
+            }
         }
     }
 

@@ -376,8 +376,10 @@ pub fn accuracy_panels(fits: &[&FitSummary], paper: Option<&Reference>) -> Vec<M
 
 /// (actual, predicted) of the ok points of set `set` (`train_o` or `val_o`) of `fit` on `surface`,
 /// in design order (the validation pairs are the ones the accuracy was computed on: the same
-/// sums as the analysis), thinned as [`predicted_vs_actual`] draws them, in two passes over
-/// blocks of the set so that the pairs of a large study are never held together.
+/// sums as the analysis), thinned as [`crate::io::plots::predicted_vs_actual`] draws them, in two passes: the
+/// pairs of a block of the set at a time into an array of the study's storage
+/// ([`super::store::Rows`], a scratch file for a large study), then read back and thinned, so
+/// that the pairs of a large study are never held in memory together.
 fn set_pairs(
     cfg: &StudyConfig,
     design: &StudyDesign,
@@ -407,14 +409,24 @@ fn set_pairs(
             })
             .collect()
     };
-    let starts = || set.indices().step_by(BLOCK);
+    // First pass: the pairs (predicted once) into an array of the study's storage, counted.
+    let n_ok = set.indices().filter(|&i| recs.is_ok(i)).count();
+    let mut pairs = super::store::Rows::new(n_ok, 2, f64::NAN, design.spill);
     let mut thinning = Thinning::default();
-    for start in starts() {
-        block(start).into_iter().for_each(|p| thinning.count(p));
+    let mut at = 0;
+    for start in set.indices().step_by(BLOCK) {
+        let b = block(start);
+        b.iter().for_each(|p| thinning.count(*p));
+        pairs.write(at, &b.iter().flat_map(|p| [p.0, p.1]).collect::<Vec<f64>>());
+        at += b.len();
     }
+    // Second pass: the points to draw.
     let mut selector = thinning.selector();
-    for start in starts() {
-        block(start).into_iter().for_each(|p| selector.offer(p));
+    let mut buf = vec![0.0; 2 * BLOCK];
+    for start in (0..n_ok).step_by(BLOCK) {
+        let k = BLOCK.min(n_ok - start);
+        pairs.read(start, &mut buf[..2 * k]);
+        buf[..2 * k].chunks_exact(2).for_each(|p| selector.offer((p[0], p[1])));
     }
     selector.finish()
 }

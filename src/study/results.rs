@@ -320,6 +320,11 @@ pub(crate) fn read_records(
 ) -> Result<(RecordTable, usize), StudyError> {
     let mut out = RecordTable::with_spill(design.len(), n_responses, design.spill);
     let mut dropped = 0;
+    // The design points the records are checked against, a block at a time (records arrive in
+    // about design order; a spilled design is read a block per call, not a point).
+    const CHECK_BLOCK: usize = 1024;
+    let dim = design.space.dim();
+    let (mut block_start, mut block) = (usize::MAX, vec![0.0; CHECK_BLOCK * dim]);
     for f in files {
         // A record that does not fit the design stops the reading (carried out as an I/O error
         // of kind Other holding the message, told apart from a real one by `bad`).
@@ -329,12 +334,19 @@ pub(crate) fn read_records(
                 *bad = Some(inconsistent(f, msg));
                 Err(std::io::Error::other("inconsistent record"))
             };
-            let Some((set, x)) = design.point(r.index) else {
+            let Some(set) = design.set_of(r.index) else {
                 return fail(format!("record {} is outside the design of this study", r.index), &mut bad);
             };
+            let b = r.index / CHECK_BLOCK * CHECK_BLOCK;
+            if b != block_start {
+                let k = CHECK_BLOCK.min(design.len() - b);
+                design.read_points(b, &mut block[..k * dim]);
+                block_start = b;
+            }
+            let x = &block[(r.index - b) * dim..(r.index - b + 1) * dim];
             let same = set.spec.name == r.set
                 && r.x.len() == x.len()
-                && r.x.iter().zip(&x).all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs().max(1e-300));
+                && r.x.iter().zip(x).all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs().max(1e-300));
             if !same {
                 return fail(
                     format!("record {} does not match the design of this study file and seed", r.index),
