@@ -418,7 +418,8 @@ fn score_validation(
 ) -> Vec<AccuracySums> {
     let dim = design.space.dim();
     let mut means = vec![crate::doe::Mean::default(); m];
-    let (mut x, mut y) = (vec![0.0; SCORE_BLOCK * dim], vec![0.0; SCORE_BLOCK * m]);
+    let block = SCORE_BLOCK.min(val.spec.size);
+    let (mut x, mut y) = (vec![0.0; block * dim], vec![0.0; block * m]);
     let blocks = || (val.first_index..val.first_index + val.spec.size).step_by(SCORE_BLOCK);
     let block_len = |start: usize| SCORE_BLOCK.min(val.first_index + val.spec.size - start);
     for start in blocks() {
@@ -431,7 +432,7 @@ fn score_validation(
         }
     }
     let mut sums: Vec<AccuracySums> = means.iter().map(|mean| AccuracySums::new(mean.mean())).collect();
-    let mut predicted = vec![f64::NAN; SCORE_BLOCK * m];
+    let mut predicted = vec![f64::NAN; block * m];
     for start in blocks() {
         let k = block_len(start);
         val.read_points(start - val.first_index, &mut x[..k * dim]);
