@@ -104,44 +104,25 @@ pub fn evaluate(
         .map_err(|e| EvaluateError::Threads { threads, message: e.to_string() })?;
     let failed = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
+    let evaluate_one =
+        |i: usize, x: Vec<f64>| evaluate_one_point(design, model, sink, progress, stop, &failed, &done, i, x);
     let res: Result<(), EvaluateError> = pool.install(|| {
-        (0..design.len()).into_par_iter().with_max_len(1).filter(|&i| todo(i)).try_for_each(|i| {
-            if stop.load(Ordering::Relaxed) {
-                return Err(EvaluateError::Interrupted { done: done.load(Ordering::Relaxed) });
+        // Points are taken by blocks of up to EVAL_BLOCK (one read of a spilled design per
+        // block), small enough that every thread gets at least 64 blocks.
+        let n = design.len();
+        let block = (n / (threads.max(1) * 64)).clamp(1, EVAL_BLOCK);
+        let dim = design.space.dim();
+        (0..n.div_ceil(block)).into_par_iter().with_max_len(1).try_for_each(|b| {
+            let range = b * block..((b + 1) * block).min(n);
+            if !range.clone().any(todo) {
+                return Ok(());
             }
-            let (set, x) = design.point(i).ok_or(EvaluateError::BadIndex(i))?;
-            let result = evaluate_point_recorded(model, i, &x);
-            if result.is_err() && stop.load(Ordering::Relaxed) {
-                // A sample that fails while the run is being stopped (an external command
-                // killed by the interruption) is not recorded: a resume evaluates it again.
-                return Err(EvaluateError::Interrupted { done: done.load(Ordering::Relaxed) });
+            let mut xs = vec![0.0; range.len() * dim];
+            design.read_points(range.start, &mut xs);
+            for i in range.clone().filter(|&i| todo(i)) {
+                let x = xs[(i - range.start) * dim..(i - range.start + 1) * dim].to_vec();
+                evaluate_one(i, x)?;
             }
-            let rec = match result {
-                Ok(e) => Record {
-                    index: i,
-                    set: set.spec.name.clone(),
-                    x: x.clone(),
-                    status: Status::Ok,
-                    y: e.y,
-                    error: None,
-                    tracking: e.tracking,
-                },
-                Err(e) => {
-                    failed.fetch_add(1, Ordering::Relaxed);
-                    Record {
-                        index: i,
-                        set: set.spec.name.clone(),
-                        x,
-                        status: Status::Failed,
-                        y: vec![],
-                        error: Some(e.to_string()),
-                        tracking: None,
-                    }
-                }
-            };
-            sink.put(&rec).map_err(|e| EvaluateError::Write { path: sink.name(), source: e })?;
-            done.fetch_add(1, Ordering::Relaxed);
-            progress.advance(1);
             Ok(())
         })
     });
@@ -151,4 +132,59 @@ pub fn evaluate(
         failed: failed.load(Ordering::Relaxed),
         seconds: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// Points per block at most of [`evaluate`]'s parallel loop.
+const EVAL_BLOCK: usize = 16;
+
+/// [`evaluate`]'s loop body for point `i` at `x`.
+#[allow(clippy::too_many_arguments)]
+fn evaluate_one_point(
+    design: &StudyDesign,
+    model: &dyn Model,
+    sink: &dyn RecordSink,
+    progress: &dyn Progress,
+    stop: &AtomicBool,
+    failed: &AtomicUsize,
+    done: &AtomicUsize,
+    i: usize,
+    x: Vec<f64>,
+) -> Result<(), EvaluateError> {
+    if stop.load(Ordering::Relaxed) {
+        return Err(EvaluateError::Interrupted { done: done.load(Ordering::Relaxed) });
+    }
+    let set = design.set_of(i).ok_or(EvaluateError::BadIndex(i))?;
+    let result = evaluate_point_recorded(model, i, &x);
+    if result.is_err() && stop.load(Ordering::Relaxed) {
+        // A sample that fails while the run is being stopped (an external command
+        // killed by the interruption) is not recorded: a resume evaluates it again.
+        return Err(EvaluateError::Interrupted { done: done.load(Ordering::Relaxed) });
+    }
+    let rec = match result {
+        Ok(e) => Record {
+            index: i,
+            set: set.spec.name.clone(),
+            x,
+            status: Status::Ok,
+            y: e.y,
+            error: None,
+            tracking: e.tracking,
+        },
+        Err(e) => {
+            failed.fetch_add(1, Ordering::Relaxed);
+            Record {
+                index: i,
+                set: set.spec.name.clone(),
+                x,
+                status: Status::Failed,
+                y: vec![],
+                error: Some(e.to_string()),
+                tracking: None,
+            }
+        }
+    };
+    sink.put(&rec).map_err(|e| EvaluateError::Write { path: sink.name(), source: e })?;
+    done.fetch_add(1, Ordering::Relaxed);
+    progress.advance(1);
+    Ok(())
 }

@@ -67,22 +67,29 @@ pub struct RecordTable {
     /// 0: no record, 1: ok, 2: failed.
     status: Vec<u8>,
     y: Rows,
-    /// The block of a spilled `y` that inserts go to (records arrive in about design order):
-    /// written back to the file when an insert moves to another block, read over the file by
-    /// the readers, so that a spilled table costs one `pwrite` per block, not per record.
-    pending: Option<Pending>,
+    /// The blocks of a spilled `y` that inserts go to (records arrive in about design order,
+    /// from as many regions of the design as threads evaluated it): the least recently used is
+    /// written back to the file when an insert needs another one, and the readers read them
+    /// over the file, so that a spilled table costs about one `pwrite` per block, not per record.
+    pending: Vec<Pending>,
+    /// Insert count, the pending blocks' clock.
+    clock: u64,
     errors: std::collections::BTreeMap<usize, Option<String>>,
     tracking: std::collections::BTreeMap<usize, crate::models::tracking::TrackRecord>,
 }
 
 /// Points per block of [`RecordTable`]'s pending responses.
-const PENDING_POINTS: usize = 1024;
+const PENDING_POINTS: usize = 512;
+
+/// Pending blocks at most (more than the threads of a machine evaluate regions at once).
+const PENDING_BLOCKS: usize = 64;
 
 /// Rows `start..start + values.len() / responses` of a spilled table's responses.
 #[derive(Debug)]
 struct Pending {
     start: usize,
     values: Vec<f64>,
+    used: u64,
 }
 
 const NONE: u8 = 0;
@@ -102,7 +109,8 @@ impl RecordTable {
             responses,
             status: vec![NONE; n],
             y: Rows::new(n, responses, f64::NAN, spill),
-            pending: None,
+            pending: Vec::new(),
+            clock: 0,
             errors: Default::default(),
             tracking: Default::default(),
         }
@@ -206,7 +214,10 @@ impl RecordTable {
     pub fn read_block(&self, start: usize, out: &mut [f64]) {
         let m = self.responses;
         self.y.read(start, out);
-        if let (Some(p), true) = (&self.pending, m > 0) {
+        if m == 0 {
+            return;
+        }
+        for p in &self.pending {
             // The pending rows inside the range, over what the file holds.
             let (a, b) = (start.max(p.start), (start + out.len() / m).min(p.start + p.values.len() / m));
             if a < b {
@@ -215,24 +226,33 @@ impl RecordTable {
         }
     }
 
-    /// Stores the responses of point `i`: straight into memory, or into the pending block of
-    /// a spilled table (the block written back first when `i` is in another one).
+    /// Stores the responses of point `i`: straight into memory, or into its pending block of a
+    /// spilled table (loaded from the file first, the least recently used block written back
+    /// when [`PENDING_BLOCKS`] are pending).
     fn write_y(&mut self, i: usize, y: &[f64]) {
         let m = self.responses;
         if !self.y.is_spilled() || m == 0 {
             self.y.write(i, y);
             return;
         }
+        self.clock += 1;
         let start = i / PENDING_POINTS * PENDING_POINTS;
-        if self.pending.as_ref().map(|p| p.start) != Some(start) {
-            if let Some(p) = self.pending.take() {
-                self.y.write(p.start, &p.values);
+        let k = match self.pending.iter().position(|p| p.start == start) {
+            Some(k) => k,
+            None => {
+                if self.pending.len() == PENDING_BLOCKS {
+                    let (old, _) = self.pending.iter().enumerate().min_by_key(|(_, p)| p.used).expect("blocks pending");
+                    let p = self.pending.swap_remove(old);
+                    self.y.write(p.start, &p.values);
+                }
+                let mut values = vec![0.0; PENDING_POINTS.min(self.len() - start) * m];
+                self.y.read(start, &mut values);
+                self.pending.push(Pending { start, values, used: 0 });
+                self.pending.len() - 1
             }
-            let mut values = vec![0.0; PENDING_POINTS.min(self.len() - start) * m];
-            self.y.read(start, &mut values);
-            self.pending = Some(Pending { start, values });
-        }
-        let p = self.pending.as_mut().expect("just set");
+        };
+        let p = &mut self.pending[k];
+        p.used = self.clock;
         p.values[(i - start) * m..(i - start + 1) * m].copy_from_slice(y);
     }
 

@@ -320,11 +320,15 @@ pub(crate) fn read_records(
 ) -> Result<(RecordTable, usize), StudyError> {
     let mut out = RecordTable::with_spill(design.len(), n_responses, design.spill);
     let mut dropped = 0;
-    // The design points the records are checked against, a block at a time (records arrive in
-    // about design order; a spilled design is read a block per call, not a point).
-    const CHECK_BLOCK: usize = 1024;
+    // The design points the records are checked against, a block at a time: records arrive in
+    // about design order from as many regions of the design as threads evaluated it, so a few
+    // blocks are kept (least recently used replaced) and a spilled design is read a block per
+    // call, not a point.
+    const CHECK_BLOCK: usize = 256;
+    const CHECK_BLOCKS: usize = 64;
     let dim = design.space.dim();
-    let (mut block_start, mut block) = (usize::MAX, vec![0.0; CHECK_BLOCK * dim]);
+    let mut blocks: Vec<(usize, u64, Vec<f64>)> = Vec::with_capacity(CHECK_BLOCKS);
+    let mut clock = 0u64;
     for f in files {
         // A record that does not fit the design stops the reading (carried out as an I/O error
         // of kind Other holding the message, told apart from a real one by `bad`).
@@ -338,12 +342,22 @@ pub(crate) fn read_records(
                 return fail(format!("record {} is outside the design of this study", r.index), &mut bad);
             };
             let b = r.index / CHECK_BLOCK * CHECK_BLOCK;
-            if b != block_start {
-                let k = CHECK_BLOCK.min(design.len() - b);
-                design.read_points(b, &mut block[..k * dim]);
-                block_start = b;
-            }
-            let x = &block[(r.index - b) * dim..(r.index - b + 1) * dim];
+            clock += 1;
+            let slot = match blocks.iter().position(|(s, _, _)| *s == b) {
+                Some(k) => k,
+                None => {
+                    let mut values = vec![0.0; CHECK_BLOCK.min(design.len() - b) * dim];
+                    design.read_points(b, &mut values);
+                    if blocks.len() == CHECK_BLOCKS {
+                        let old = blocks.iter().enumerate().min_by_key(|(_, (_, used, _))| *used).map(|(k, _)| k);
+                        blocks.swap_remove(old.expect("blocks held"));
+                    }
+                    blocks.push((b, 0, values));
+                    blocks.len() - 1
+                }
+            };
+            blocks[slot].1 = clock;
+            let x = &blocks[slot].2[(r.index - b) * dim..(r.index - b + 1) * dim];
             let same = set.spec.name == r.set
                 && r.x.len() == x.len()
                 && r.x.iter().zip(x).all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs().max(1e-300));

@@ -128,15 +128,19 @@ pub fn fit_responses(basis: &PolynomialBasis, rows: &dyn TrainingRows) -> Vec<Re
     }
     // Check the data once; responses with a non-finite value are left out of [A | Y].
     let mut bad: Vec<Option<usize>> = vec![None; m];
-    let (mut x, mut y) = (vec![0.0; d], vec![0.0; m]);
-    for i in 0..n {
-        rows.row(i, &mut x, &mut y);
-        if let Some(_k) = x.iter().position(|v| !v.is_finite()) {
-            return all(DoeError::NonFinite { what: "design points", index: i });
-        }
-        for (j, v) in y.iter().enumerate() {
-            if !v.is_finite() && bad[j].is_none() {
-                bad[j] = Some(i);
+    let (mut x, mut y) = (vec![0.0; READ_ROWS * d], vec![0.0; READ_ROWS * m]);
+    for start in (0..n).step_by(READ_ROWS) {
+        let k = READ_ROWS.min(n - start);
+        rows.rows(start, k, &mut x[..k * d], &mut y[..k * m]);
+        for q in 0..k {
+            let i = start + q;
+            if x[q * d..(q + 1) * d].iter().any(|v| !v.is_finite()) {
+                return all(DoeError::NonFinite { what: "design points", index: i });
+            }
+            for (j, v) in y[q * m..(q + 1) * m].iter().enumerate() {
+                if !v.is_finite() && bad[j].is_none() {
+                    bad[j] = Some(i);
+                }
             }
         }
     }
