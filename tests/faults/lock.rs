@@ -4,7 +4,7 @@
 //! and identical to a clean run. Two different shards run side by side and `analyze` after them
 //! gives the unsharded tables. A run killed with SIGKILL leaves no lock behind. A full disk (a
 //! small tmpfs, root only) is a clear error, and after space is freed `--resume` ends identical
-//! to a clean run.
+//! to a clean run. A full or missing scratch directory (`$TMPDIR`) leaves a spilled study in memory.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -231,6 +231,41 @@ fn a_full_disk_is_a_clear_error_and_resume_after_freeing_space_completes() {
         assert_eq!(tables(&dir), clean);
     };
     let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(result));
+    let _ = Command::new("umount").arg(&mnt).status();
+    if let Err(e) = r {
+        std::panic::resume_unwind(e);
+    }
+}
+
+/// The scratch files of a spilled study (`--spill-above 0`: every array) in a temporary
+/// directory that is full (an 8 KiB tmpfs as `$TMPDIR`, root only: the first arrays fit, the
+/// others meet ENOSPC while their file is filled) or missing: each array that cannot have its
+/// file falls back to memory, the run succeeds, and its tables are those of a clean run, byte for byte;
+/// nothing is left in the scratch directory (the files are unlinked when created).
+#[test]
+fn a_full_or_missing_scratch_directory_falls_back_to_memory() {
+    let clean = clean_run("clean-scratch");
+    let spilled = |tmpdir: &Path, tag: &str| {
+        let dir = fresh(tag);
+        let o = cmd(&["run", STUDY, "--out", dir.to_str().unwrap(), "--quiet", "--threads", "2", "--spill-above", "0"])
+            .env("TMPDIR", tmpdir)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "TMPDIR={}: {}", tmpdir.display(), String::from_utf8_lossy(&o.stderr));
+        tables(&dir)
+    };
+    // A scratch directory with room: spilled, the same tables, and nothing left behind.
+    let roomy = fresh("scratch-roomy");
+    std::fs::create_dir_all(&roomy).unwrap();
+    assert_eq!(spilled(&roomy, "spilled-roomy"), clean);
+    assert_eq!(std::fs::read_dir(&roomy).unwrap().count(), 0, "scratch files left in {}", roomy.display());
+    assert_eq!(spilled(&fresh("scratch-missing").join("nowhere"), "spilled-missing"), clean);
+    let mnt = fresh("scratch-tmpfs");
+    if !mount_tmpfs(&mnt, "8k") {
+        eprintln!("SKIPPED (full scratch directory): cannot mount a tmpfs here (not root?)");
+        return;
+    }
+    let r = std::panic::catch_unwind(|| assert_eq!(spilled(&mnt, "spilled-full"), clean));
     let _ = Command::new("umount").arg(&mnt).status();
     if let Err(e) = r {
         std::panic::resume_unwind(e);
