@@ -241,7 +241,8 @@ fn a_full_disk_is_a_clear_error_and_resume_after_freeing_space_completes() {
 /// directory that is full (an 8 KiB tmpfs as `$TMPDIR`, root only: the first arrays fit, the
 /// others meet ENOSPC while their file is filled) or missing: each array that cannot have its
 /// file falls back to memory, the run succeeds, and its tables are those of a clean run, byte for byte;
-/// nothing is left in the scratch directory (the files are unlinked when created).
+/// nothing is left in the scratch directory (the files are unlinked when created), not even by
+/// a SIGKILL in the middle of the run, which `--resume` then completes.
 #[test]
 fn a_full_or_missing_scratch_directory_falls_back_to_memory() {
     let clean = clean_run("clean-scratch");
@@ -260,6 +261,43 @@ fn a_full_or_missing_scratch_directory_falls_back_to_memory() {
     assert_eq!(spilled(&roomy, "spilled-roomy"), clean);
     assert_eq!(std::fs::read_dir(&roomy).unwrap().count(), 0, "scratch files left in {}", roomy.display());
     assert_eq!(spilled(&fresh("scratch-missing").join("nowhere"), "spilled-missing"), clean);
+    // SIGKILL in the middle of a spilled run (its records file growing): no scratch file is
+    // left, and --resume ends with the clean tables.
+    let (scratch, dir) = (fresh("scratch-killed"), fresh("spilled-killed"));
+    std::fs::create_dir_all(&scratch).unwrap();
+    let mut child =
+        cmd(&["run", STUDY, "--out", dir.to_str().unwrap(), "--quiet", "--threads", "1", "--spill-above", "0"])
+            .env("TMPDIR", &scratch)
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+    let part = dir.join("records/part-0-of-1.jsonl");
+    let t0 = Instant::now();
+    while !std::fs::metadata(&part).is_ok_and(|m| m.len() > 0) {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before it was seen evaluating");
+        assert!(t0.elapsed() < Duration::from_secs(60), "no records in {part:?}");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert_eq!(std::fs::read_dir(&scratch).unwrap().count(), 0, "scratch files left after SIGKILL");
+    let o = cmd(&[
+        "run",
+        STUDY,
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "2",
+        "--spill-above",
+        "0",
+        "--resume",
+    ])
+    .env("TMPDIR", &scratch)
+    .output()
+    .unwrap();
+    assert!(o.status.success(), "resume: {}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(tables(&dir), clean);
     let mnt = fresh("scratch-tmpfs");
     if !mount_tmpfs(&mnt, "8k") {
         eprintln!("SKIPPED (full scratch directory): cannot mount a tmpfs here (not root?)");
