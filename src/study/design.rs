@@ -124,8 +124,9 @@ impl StudyDesign {
                     *o = p.distribution.quantile(*u);
                 }
             };
-            let mut columns = Rows::new(dim, n, 0.0, spill);
-            let (points, criterion) = if columns.is_spilled() {
+            // The columns wait in a scratch file of their own when the set is spilled.
+            let mut columns = if spill.wants(n * dim) { Some(Rows::new(dim, n, 0.0, spill)) } else { None };
+            let (points, criterion) = if let Some(columns) = columns.as_mut().filter(|c| c.is_spilled()) {
                 let mut mapped = vec![0.0; n];
                 let criterion = sample_columns(&sampler, n, dim, seed, |j, column| {
                     map(j, column, &mut mapped);

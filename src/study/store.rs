@@ -39,7 +39,8 @@ impl Spill {
         Spill { bytes }
     }
 
-    fn wants(&self, values: usize) -> bool {
+    /// True when an array of `values` values goes to a scratch file (if one can be made).
+    pub fn wants(&self, values: usize) -> bool {
         cfg!(unix) && values.saturating_mul(8) > self.bytes
     }
 }
