@@ -588,8 +588,21 @@ impl GroupedM {
         }
     }
 
-    /// `y = M x`, group by group ([`group_product`]).
+    /// `y = M x`, group by group ([`group_product`]); multiversioned ([`super::simd`]).
     fn matvec(&self, g: &MassGroups, x: &[f64], y: &mut [f64]) {
+        super::simd::dispatch!(self.matvec_avx2(g, x, y), self.matvec_body(g, x, y))
+    }
+
+    /// [`GroupedM::matvec`] compiled for AVX2 ([`super::simd`]; the same bits).
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    #[target_feature(enable = "avx2")]
+    fn matvec_avx2(&self, g: &MassGroups, x: &[f64], y: &mut [f64]) {
+        self.matvec_body(g, x, y);
+    }
+
+    /// The body of [`GroupedM::matvec`].
+    #[inline(always)]
+    fn matvec_body(&self, g: &MassGroups, x: &[f64], y: &mut [f64]) {
         let (mut c0, mut v0) = (0, 0);
         for (&(r0, h), &c1) in g.rows.iter().zip(&self.col_end) {
             let (r0, h) = (r0 as usize, h as usize);
@@ -638,6 +651,7 @@ fn group_product<const H: usize>(cols: &[u32], vals: &[f64], x: &[f64], y: &mut 
 
 /// [`group_product`] for a group of `h` rows without a specialization (the same sums in the
 /// same order, row by row).
+#[inline(always)]
 fn group_product_rows(h: usize, cols: &[u32], vals: &[f64], x: &[f64], y: &mut [f64]) {
     for (r, yr) in y.iter_mut().enumerate() {
         let mut acc = [0.0f64; 4];
@@ -806,6 +820,48 @@ mod tests {
         let mut m = cantilever(2, 7800.0);
         m.sections[0].ip = 0.0;
         assert!(!holds(&m));
+    }
+
+    /// The AVX2 copy of the grouped M product ([`super::super::simd`]) gives the bits of the
+    /// baseline one, on the plan of a curved cantilever with lumped masses and a few fixed
+    /// DoFs (dense rotated blocks, groups of several sizes) and random vectors.
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    #[test]
+    fn the_avx2_m_product_gives_the_baseline_bits() {
+        if !super::super::simd::cpu_has_avx2() {
+            eprintln!("no AVX2 on this CPU: only the baseline copy exists to run");
+            return;
+        }
+        let mut m = cantilever(12, 7800.0);
+        for (i, node) in m.nodes.iter_mut().enumerate() {
+            let t = i as f64;
+            node.xyz = [0.2 * t, 0.05 * t * t, 0.1 * t.sin()];
+        }
+        // a few fixed DoFs inside: nodes of 5 and 3 free DoFs, groups of other sizes
+        m.fixed.extend([(5, 2), (9, 0), (9, 4), (9, 5)]);
+        for node in [3, 7, 12] {
+            m.masses.push(NodalMass {
+                node,
+                mass: [2.0, 2.5, 3.0],
+                inertia: [[0.1, 0.01, 0.0], [0.01, 0.2, 0.02], [0.0, 0.02, 0.3]],
+                offset: [0.01, 0.0, 0.02],
+            });
+        }
+        let mut ev = Evaluator::new();
+        let n = ev.reduce_stage(&m).unwrap();
+        let plan = ev.plan.as_ref().unwrap();
+        let sizes: std::collections::BTreeSet<u32> = plan.mass.rows.iter().map(|r| r.1).collect();
+        assert!(sizes.len() > 1, "group sizes {sizes:?}");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for seed in 1..=5 {
+            let x = super::super::lanczos::start_vector(n, seed);
+            let (mut yb, mut yf) = (vec![f64::NAN; n], vec![f64::NAN; n]);
+            ev.m_nz.matvec_body(&plan.mass, &x, &mut yb);
+            // SAFETY: the CPU has AVX2 (checked above)
+            unsafe { ev.m_nz.matvec_avx2(&plan.mass, &x, &mut yf) };
+            assert!(yb.iter().all(|v| v.is_finite()));
+            assert_eq!(bits(&yb), bits(&yf), "seed {seed}");
+        }
     }
 
     /// A group's product: the specialized kernels (1 to 6 rows) give the bits of the row-by-row

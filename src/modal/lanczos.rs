@@ -997,6 +997,7 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// `y += a x`.
+#[inline(always)]
 fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     y.iter_mut().zip(x).for_each(|(u, v)| *u += a * v);
 }
@@ -1036,6 +1037,7 @@ impl Basis {
     fn mq(&self, j: usize) -> &[f64] {
         &self.mq[j * self.n..(j + 1) * self.n]
     }
+    #[inline(always)]
     fn push(&mut self, w: &[f64], mw: &[f64], scale: f64) {
         self.q.extend(w.iter().map(|v| v / scale));
         self.mq.extend(mw.iter().map(|v| v / scale));
@@ -1243,7 +1245,50 @@ fn gap_allowed_residuals(vals: &[f64], idx: &[usize], sigma: f64, tol: f64) -> V
 /// designs), then at steps predicted from the decay of the residuals (each test costs O(m^2)
 /// with the last-row QL of [`tridiagonal_eigen`], about 1.5 Lanczos steps here). The gap
 /// route's values-only solve (`gap`) tests first after [`GapStop::first_check`] steps.
+///
+/// Multiversioned ([`super::simd`]): the loop's own vector work (the divisions of
+/// [`Basis::push`], the dot products and updates) runs in an AVX2 copy on CPUs that have it,
+/// with the same bits; the pencil's solves and products dispatch on their own.
+#[allow(clippy::too_many_arguments)]
 fn lanczos<P: Pencil>(
+    p: &P,
+    n: usize,
+    want: usize,
+    want_vectors: bool,
+    locked: &mut Basis,
+    seed: u64,
+    start: Option<&[f64]>,
+    select: Select,
+    gap: Option<GapStop>,
+) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
+    super::simd::dispatch!(
+        lanczos_avx2(p, n, want, want_vectors, locked, seed, start, select, gap),
+        lanczos_body(p, n, want, want_vectors, locked, seed, start, select, gap)
+    )
+}
+
+/// [`lanczos`] compiled for AVX2 ([`super::simd`]; the same bits).
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn lanczos_avx2<P: Pencil>(
+    p: &P,
+    n: usize,
+    want: usize,
+    want_vectors: bool,
+    locked: &mut Basis,
+    seed: u64,
+    start: Option<&[f64]>,
+    select: Select,
+    gap: Option<GapStop>,
+) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
+    lanczos_body(p, n, want, want_vectors, locked, seed, start, select, gap)
+}
+
+/// The body of [`lanczos`] (inlined into its baseline and its AVX2 copy).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn lanczos_body<P: Pencil>(
     p: &P,
     n: usize,
     want: usize,
@@ -1590,6 +1635,93 @@ mod tests {
         let all = super::super::dense::eigen(&k, &m, n, false, 0).unwrap().values;
         for (a, b) in e.values.iter().zip(&all) {
             assert!((a - b).abs() < 1e-11 * b.abs(), "{a} vs {b}");
+        }
+    }
+
+    /// A pencil whose operator `(K + tau M)^-1` is a given dense symmetric matrix (any
+    /// symmetric one makes `A^-1 M` self-adjoint in the M inner product, all Lanczos needs)
+    /// and M a graded tridiagonal, for [`lanczos`] alone.
+    struct DensePencil {
+        n: usize,
+        s: Vec<f64>,
+        m: SparseColMat<usize, f64>,
+    }
+
+    impl Pencil for DensePencil {
+        fn n(&self) -> usize {
+            self.n
+        }
+        fn lambda_scale(&self) -> f64 {
+            1.0
+        }
+        fn mass_positive_definite(&mut self) -> bool {
+            true
+        }
+        fn factor_operator(&mut self, _tau: f64) -> bool {
+            true
+        }
+        fn nnz_l(&self) -> usize {
+            0
+        }
+        fn solve(&self, x: &mut [f64], _work: &mut Vec<f64>) {
+            let y: Vec<f64> = self.s.chunks_exact(self.n).map(|row| dot(row, x)).collect();
+            x.copy_from_slice(&y);
+        }
+        fn m_matvec(&self, x: &[f64], y: &mut [f64]) {
+            matvec(&self.m, x, y);
+        }
+        fn inertia(&mut self, _mu: f64) -> Option<usize> {
+            None
+        }
+        fn factor_indefinite(&mut self, _tau: f64) -> Option<usize> {
+            None
+        }
+    }
+
+    /// The AVX2 copy of the Lanczos loop ([`super::super::simd`]) gives the bits of the
+    /// baseline one (values, vectors, steps) on random dense operators with a tridiagonal M.
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    #[test]
+    fn the_avx2_lanczos_gives_the_baseline_bits() {
+        if !super::super::simd::cpu_has_avx2() {
+            eprintln!("no AVX2 on this CPU: only the baseline copy exists to run");
+            return;
+        }
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (n, seed) in [(37, 1), (120, 2), (315, 3)] {
+            // S = B B^T / n + diag: symmetric positive definite, random
+            let b = start_vector(n * n, seed);
+            let mut s = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    s[i * n + j] = dot(&b[i * n..(i + 1) * n], &b[j * n..(j + 1) * n]) / n as f64;
+                }
+                s[i * n + i] += 1.0 + i as f64 / n as f64;
+            }
+            let mut tm = Vec::new();
+            for i in 0..n {
+                tm.push(faer::sparse::Triplet::new(i, i, 2.0 + (i % 7) as f64 / 7.0));
+                if i + 1 < n {
+                    tm.push(faer::sparse::Triplet::new(i, i + 1, 0.3));
+                    tm.push(faer::sparse::Triplet::new(i + 1, i, 0.3));
+                }
+            }
+            let m = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &tm).unwrap();
+            let p = DensePencil { n, s, m };
+            for want in [1, 6] {
+                let base = lanczos_body(&p, n, want, true, &mut Basis::new(n), 1, None, Select::Largest, None).unwrap();
+                // SAFETY: the CPU has AVX2 (checked above)
+                let fast =
+                    unsafe { lanczos_avx2(&p, n, want, true, &mut Basis::new(n), 1, None, Select::Largest, None) }
+                        .unwrap();
+                assert_eq!(bits(&base.0), bits(&fast.0), "n {n} want {want}");
+                assert_eq!(base.2, fast.2, "n {n} want {want}");
+                let (vb, vf) = (base.1.unwrap(), fast.1.unwrap());
+                for c in 0..want {
+                    let col = |v: &Mat<f64>| v.col(c).iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(col(&vb), col(&vf), "n {n} want {want} vector {c}");
+                }
+            }
         }
     }
 

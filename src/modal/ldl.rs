@@ -613,6 +613,44 @@ impl LdlFactor {
         alpha: f64,
         beta: f64,
     ) -> bool {
+        super::simd::dispatch!(
+            self.factor_avx2(s, cp, ri, upper_end, kx, mx, alpha, beta),
+            self.factor_body(s, cp, ri, upper_end, kx, mx, alpha, beta)
+        )
+    }
+
+    /// [`LdlFactor::factor`] compiled for AVX2 ([`super::simd`]; the same bits).
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    fn factor_avx2(
+        &mut self,
+        s: &LdlSymbolic,
+        cp: &[usize],
+        ri: &[u32],
+        upper_end: &[usize],
+        kx: &[f64],
+        mx: &[f64],
+        alpha: f64,
+        beta: f64,
+    ) -> bool {
+        self.factor_body(s, cp, ri, upper_end, kx, mx, alpha, beta)
+    }
+
+    /// The body of [`LdlFactor::factor`] (inlined into its baseline and its AVX2 copy).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn factor_body(
+        &mut self,
+        s: &LdlSymbolic,
+        cp: &[usize],
+        ri: &[u32],
+        upper_end: &[usize],
+        kx: &[f64],
+        mx: &[f64],
+        alpha: f64,
+        beta: f64,
+    ) -> bool {
         debug_assert!(cp.len() == s.n + 1 && ri.len() == kx.len() && upper_end.len() == s.n);
         assert!(kx.len() == mx.len() && kx.len() == cp[s.n], "values on the structure's pattern");
         let (n, nb) = (s.n, s.bp[s.sn.len() - 1]);
@@ -625,14 +663,20 @@ impl LdlFactor {
             let p = src as usize;
             self.ld[dst as usize] = alpha * kx[p] + beta * mx[p];
         }
-        (0..s.sn.len() - 1).all(|t| {
+        // a loop, not `Iterator::all` with a closure: that stayed a call of its own, outside
+        // the AVX2 copy (`perf report`)
+        for t in 0..s.sn.len() - 1 {
             self.update_supernode(s, t);
-            self.factor_block(s, t)
-        })
+            if !self.factor_block(s, t) {
+                return false;
+            }
+        }
+        true
     }
 
     /// Subtract from supernode t's block the products `(L D)[rows, :] L[cols, :]^T` of every
     /// earlier supernode that reaches it.
+    #[inline(always)]
     fn update_supernode(&mut self, s: &LdlSymbolic, t: usize) {
         let ms = s.srp[t + 1] - s.srp[t];
         let (done, cur) = self.ld.split_at_mut(s.bp[t]);
@@ -647,6 +691,7 @@ impl LdlFactor {
     }
 
     /// Dense `L D L^T` of supernode t's updated block; false at a zero or non-finite pivot.
+    #[inline(always)]
     fn factor_block(&mut self, s: &LdlSymbolic, t: usize) -> bool {
         let (f, w, base) = (s.sn[t], s.sn[t + 1] - s.sn[t], s.bp[t]);
         let m = s.srp[t + 1] - s.srp[t];
@@ -675,6 +720,10 @@ impl LdlFactor {
     /// sums) and then its own supernode's entries one by one, the latest last, so that the
     /// chain of dependent operations from one unknown to the next is one product and one
     /// subtraction.
+    ///
+    /// Not multiversioned ([`super::simd`]): an AVX2 copy ran no faster (`cargo bench --bench
+    /// ldl_min solve`: best 2.36 us against 2.37 us; the chain of dependent scalar operations
+    /// sets its pace), where the block solve gains.
     pub fn solve_compact(&self, x: &mut [f64]) {
         self.solve_lanes::<1>(x, 1, 0);
     }
@@ -684,6 +733,19 @@ impl LdlFactor {
     /// gets exactly the arithmetic of a single solve (the same sums in the same order), in
     /// groups of up to eight.
     pub fn solve_compact_block(&self, x: &mut [f64], nrhs: usize) {
+        super::simd::dispatch!(self.solve_compact_block_avx2(x, nrhs), self.solve_compact_block_body(x, nrhs))
+    }
+
+    /// [`LdlFactor::solve_compact_block`] compiled for AVX2 ([`super::simd`]; the same bits).
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    #[target_feature(enable = "avx2")]
+    fn solve_compact_block_avx2(&self, x: &mut [f64], nrhs: usize) {
+        self.solve_compact_block_body(x, nrhs);
+    }
+
+    /// The body of [`LdlFactor::solve_compact_block`].
+    #[inline(always)]
+    fn solve_compact_block_body(&self, x: &mut [f64], nrhs: usize) {
         let n = self.compact.fwd.line.len();
         assert_eq!(x.len(), n * nrhs, "x must hold n * nrhs values");
         let mut off = 0;
@@ -757,6 +819,7 @@ impl LdlFactor {
 /// becomes `L D`; `lb` becomes L), left-looking by columns: column j (rows j..) minus
 /// `sum_t (L D)[:, t] L[j, t]` over the earlier columns, four rows at a time; its pivot checked
 /// at once; then `L[:, j] = (L D)[:, j] / d_j`.
+#[inline(always)]
 fn factor_block(ld: &mut [f64], lb: &mut [f64], m: usize, d: &mut [f64], dinv: &mut [f64]) -> bool {
     for (j, (dj, dij)) in d.iter_mut().zip(dinv.iter_mut()).enumerate() {
         let (prev, rest) = ld.split_at_mut(j * m);
@@ -808,6 +871,7 @@ fn l_entry(v: f64, dinv: f64) -> f64 {
 /// `cur[rel[r] + ms rel[c]] -= sum_t (L D)_d[r, t] L_d[c, t]` for the block rows `c in a..b`,
 /// `r in c..` of a descendant (`ldd`, `ld`: md rows by columns), four rows at a time.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn apply_update(ldd: &[f64], ld: &[f64], md: usize, rel: &[u32], a: usize, b: usize, cur: &mut [f64], ms: usize) {
     let wd = ldd.len() / md;
     let rows4 = |r: usize, c: usize| {
@@ -1100,6 +1164,85 @@ mod tests {
             }
         }
         SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    /// A random frame-like pencil: `nodes` nodes of six DoFs, a chain plus links `i - (7 i + 3)
+    /// mod nodes`, every link and node a dense 6 x 6 block with every fifth entry an exact zero
+    /// (K and M on one pattern, diagonally dominant: both positive definite).
+    fn random_pencil(nodes: usize, seed: u64) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+        let n = 6 * nodes;
+        let mut links: Vec<(usize, usize)> = (0..nodes).map(|i| (i, i)).collect();
+        links.extend((1..nodes).map(|i| (i - 1, i)));
+        links.extend((0..nodes).map(|i| (i, (7 * i + 3) % nodes)).filter(|&(a, b)| a != b));
+        let mut e = std::collections::BTreeMap::new();
+        let r = super::super::lanczos::start_vector(72 * links.len(), seed);
+        for (l, &(a, b)) in links.iter().enumerate() {
+            for p in 0..6 {
+                for q in 0..6 {
+                    let (i, j) = (6 * a + p, 6 * b + q);
+                    let t = 72 * l + 12 * p + 2 * q;
+                    let zero = (t / 2) % 5 == 0 && i != j;
+                    let (k, m) = if zero { (0.0, 0.0) } else { (r[t] - 1.0, 0.1 * (r[t + 1] - 1.0)) };
+                    let (k, m) = if i == j { (80.0 + k, 8.0 + m) } else { (k, m) };
+                    e.insert((i.min(j), i.max(j)), (k, m));
+                }
+            }
+        }
+        let (mut tk, mut tm) = (Vec::new(), Vec::new());
+        for (&(i, j), &(k, m)) in &e {
+            tk.push(Triplet::new(i, j, k));
+            tm.push(Triplet::new(i, j, m));
+            if i != j {
+                tk.push(Triplet::new(j, i, k));
+                tm.push(Triplet::new(j, i, m));
+            }
+        }
+        let k = SparseColMat::try_new_from_triplets(n, n, &tk).unwrap();
+        let m = SparseColMat::try_new_from_triplets(n, n, &tm).unwrap();
+        (k, m)
+    }
+
+    /// The AVX2 copies of the factorization and of the block solve ([`super::super::simd`])
+    /// give the bits of the baseline ones, on random pencils, definite and indefinite, and 1
+    /// to 10 right-hand sides (every lane width of the block solve).
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    #[test]
+    fn the_avx2_factor_and_block_solve_give_the_baseline_bits() {
+        if !super::super::simd::cpu_has_avx2() {
+            eprintln!("no AVX2 on this CPU: only the baseline copies exist to run");
+            return;
+        }
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (nodes, seed) in [(9, 1), (23, 2), (40, 3)] {
+            let (k, m) = random_pencil(nodes, seed);
+            let n = k.ncols();
+            let perm = amd(k.symbolic());
+            let p = PermutedPencil::new(&k, &m, &perm);
+            let sym = LdlSymbolic::new(n, &p.cp, &p.ri);
+            for tau in [0.5, -10.0] {
+                let (mut base, mut fast) = (LdlFactor::default(), LdlFactor::default());
+                let ok = base.factor_body(&sym, &p.cp, &p.ri, &p.upper_end, &p.kx, &p.mx, 1.0, tau);
+                // SAFETY: the CPU has AVX2 (checked above)
+                let ok_fast = unsafe { fast.factor_avx2(&sym, &p.cp, &p.ri, &p.upper_end, &p.kx, &p.mx, 1.0, tau) };
+                assert!(ok && ok_fast, "nodes {nodes} tau {tau}");
+                // tau = -10: K - 10 M has pivots of both signs
+                assert!(base.d.iter().any(|&d| d > 0.0));
+                assert_eq!(tau < 0.0, base.d.iter().any(|&d| d < 0.0), "nodes {nodes} tau {tau}");
+                for (a, b) in [(&base.ld, &fast.ld), (&base.l, &fast.l), (&base.d, &fast.d), (&base.dinv, &fast.dinv)] {
+                    assert_eq!(bits(a), bits(b), "nodes {nodes} tau {tau}");
+                }
+                base.compact(&sym);
+                fast.compact(&sym);
+                for nrhs in 1..=10 {
+                    let x0 = super::super::lanczos::start_vector(n * nrhs, seed + nrhs as u64);
+                    let (mut xb, mut xf) = (x0.clone(), x0);
+                    base.solve_compact_block_body(&mut xb, nrhs);
+                    // SAFETY: as above
+                    unsafe { fast.solve_compact_block_avx2(&mut xf, nrhs) };
+                    assert_eq!(bits(&xb), bits(&xf), "nodes {nodes} tau {tau} nrhs {nrhs}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -45,6 +45,7 @@ pub mod lanczos;
 pub mod ldl;
 pub mod mac;
 pub mod reduce;
+pub mod simd;
 
 use faer::sparse::SparseColMat;
 

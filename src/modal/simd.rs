@@ -1,0 +1,110 @@
+//! Run-time selection of the hot kernels' AVX2 copies (multiversioning). The default build
+//! targets baseline x86-64 (SSE2), so it runs on any x86-64 CPU; a few kernels of one
+//! evaluation also have a copy compiled with `#[target_feature(enable = "avx2")]` (the same
+//! `#[inline(always)]` body behind two thin wrappers), taken when the CPU has AVX2.
+//!
+//! The copies give the same bits: the compiler vectorizes floating-point code only where that
+//! keeps every operation and its order (no reassociation, and no contraction to FMA: `fma` is
+//! not enabled and Rust does not fuse on its own), so a wider vector does the same IEEE
+//! operations in the same order. Each multiversioned kernel has a unit test that calls both
+//! copies on a random problem and compares the bits; `PAQUAD_SIMD=baseline` in the environment
+//! makes a whole run take the baseline copies (to compare a study's outputs on one machine).
+//!
+//! The kernels, where AVX2 pays (found by `perf record` of `paquad bench`, the whole crate
+//! built with `-C target-cpu=x86-64-v3` against the default build, which ran 4.5 % faster with
+//! the same result bits): the Lanczos loop ([`super::lanczos`]; half of its own time was the
+//! `divpd` of the basis normalization `q = w / beta`, four divisions per instruction with AVX
+//! instead of two), the supernodal factorization and the block solve ([`super::ldl`]), and
+//! the grouped products with M ([`super::evaluator`]). With them one evaluation took 0.1605
+//! ms against 0.1693 ms (`paquad bench --evaluations 2000 --threads 1`, medians of 9 runs
+//! alternating with the binary before; `PAQUAD_SIMD=baseline` ran as fast as that binary,
+//! median pair ratio 0.999). `cargo bench --bench ldl_min`, AVX2 against
+//! `PAQUAD_SIMD=baseline`: factor 9.6-9.9 against 10.8 us, M product 1.00-1.04 against
+//! 1.08-1.16 us, block solve of 8 right-hand sides 4.26 against 6.2-6.4 us. The single
+//! compact solve gained nothing (2.36 against 2.37 us) and has no copy.
+
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+use std::sync::atomic::{AtomicU8, Ordering};
+
+/// The selection: 0 not yet made, 1 baseline, 2 AVX2.
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+static LEVEL: AtomicU8 = AtomicU8::new(0);
+
+/// Whether the AVX2 copies run: the CPU has AVX2 and `PAQUAD_SIMD` is not `baseline`
+/// (detected once per process, then one relaxed load). Always false off x86.
+#[inline]
+pub fn avx2() -> bool {
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    {
+        match LEVEL.load(Ordering::Relaxed) {
+            1 => false,
+            2 => true,
+            _ => detect(),
+        }
+    }
+    #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
+    {
+        false
+    }
+}
+
+/// Whether the CPU has AVX2, whatever `PAQUAD_SIMD` says (for the tests that compare the two
+/// copies).
+#[inline]
+pub fn cpu_has_avx2() -> bool {
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
+    {
+        false
+    }
+}
+
+/// The first [`avx2`]: detect and store.
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+#[cold]
+fn detect() -> bool {
+    let forced_off = std::env::var_os("PAQUAD_SIMD").is_some_and(|v| v == "baseline");
+    let on = !forced_off && cpu_has_avx2();
+    LEVEL.store(if on { 2 } else { 1 }, Ordering::Relaxed);
+    on
+}
+
+/// Call `$body` (an expression, typically a call of an `#[inline(always)]` generic body) on
+/// the AVX2 copy `$fast` when [`avx2`] holds, else on the baseline path: `dispatch!(fast_call,
+/// base_call)`. `fast_call` must be a call of a `#[target_feature(enable = "avx2")]` function.
+macro_rules! dispatch {
+    ($fast:expr, $base:expr) => {{
+        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+        {
+            if $crate::modal::simd::avx2() {
+                // SAFETY: the CPU has AVX2 (`avx2` checked it at run time).
+                #[allow(unused_unsafe)]
+                unsafe {
+                    $fast
+                }
+            } else {
+                $base
+            }
+        }
+        #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
+        {
+            $base
+        }
+    }};
+}
+pub(crate) use dispatch;
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_selection_is_stable() {
+        let a = super::avx2();
+        assert_eq!(a, super::avx2());
+        if a {
+            assert!(super::cpu_has_avx2());
+        }
+    }
+}
