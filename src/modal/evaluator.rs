@@ -250,7 +250,7 @@ impl Evaluator {
         warm: Option<&WarmStart>,
     ) -> Result<(Eigen, Reduction), ModalError> {
         self.reduce(model, &map, &reduction)?;
-        if self.kx.iter().chain(&self.mx).chain(&self.f).any(|v| !v.is_finite()) {
+        if !(all_finite(&self.kx) && all_finite(&self.mx) && all_finite(&self.f)) {
             return Err(ModalError::NonFinite);
         }
         let plan = self.plan.as_ref().expect("reduced");
@@ -376,6 +376,19 @@ impl Evaluator {
             (p.ri.len(), p.sym.nnz_l(), ops(&p.ops_k) + ops(&p.ops_m))
         })
     }
+}
+
+/// Whether every value is finite, without an early exit: per value, its exponent field plus
+/// one unit of it, which carries into the sign bit only for the all-ones exponent of an
+/// infinity or a NaN; the OR of them all (integer operations, so it vectorizes). The
+/// `Iterator::any` test it replaced, one compare and branch per value, was 2 % of an
+/// evaluation (`perf record` of `paquad bench`); `paquad bench --evaluations 2000 --threads 1`
+/// 0.1591 against 0.1616 ms (median pair ratio 0.985, 9 pairs).
+fn all_finite(v: &[f64]) -> bool {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    const ONE: u64 = 1 << 52;
+    let or = v.iter().fold(0u64, |a, x| a | ((x.to_bits() & EXP) + ONE));
+    or >> 63 == 0
 }
 
 /// A sufficient condition for `M_r = T^T M T` to be positive definite, read from the elements
@@ -861,6 +874,20 @@ mod tests {
             unsafe { ev.m_nz.matvec_avx2(&plan.mass, &x, &mut yf) };
             assert!(yb.iter().all(|v| v.is_finite()));
             assert_eq!(bits(&yb), bits(&yf), "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn all_finite_finds_every_infinity_and_nan() {
+        let finite = [0.0, -0.0, 1.0, -2.5, f64::MAX, f64::MIN, f64::MIN_POSITIVE, 5e-324, -5e-324];
+        assert!(all_finite(&finite));
+        assert!(all_finite(&[]));
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN, f64::from_bits(0x7ff0_0000_0000_0001)] {
+            for at in 0..=finite.len() {
+                let mut v = finite.to_vec();
+                v.insert(at, bad);
+                assert!(!all_finite(&v), "{bad} at {at}");
+            }
         }
     }
 
