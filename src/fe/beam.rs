@@ -45,6 +45,27 @@ pub enum AxesError {
 /// `x = (xj - xi)/L`, `y = unit(vecxz x x)`, `z = x x y`. Returns the rotation matrix R whose
 /// rows are x, y, z in global coordinates (so `u_local = R u_global`) and the length L (m).
 pub fn local_axes(xi: [f64; 3], xj: [f64; 3], vecxz: [f64; 3]) -> Result<(Matrix3<f64>, f64), AxesError> {
+    let (x, yv, len) = axes_checked(xi, xj, vecxz)?;
+    let y = yv.normalize();
+    let z = x.cross(&y);
+    let r = Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()]);
+    Ok((r, len))
+}
+
+/// Whether [`local_axes`] succeeds, and its error otherwise (the same checks on the same
+/// numbers, without building the axes): for [`super::FrameModel::validate`], which every
+/// evaluation calls before the assembly builds the axes again. `perf record` of `paquad bench`
+/// (20000 evaluations): 400 samples in `local_axes` before, 212 + 90 in `local_axes` and
+/// `check_axes` after, of 15.7 K (-0.6 %); `paquad bench --evaluations 2000 --threads 1`
+/// median pair ratio 0.994 (9 pairs).
+pub fn check_axes(xi: [f64; 3], xj: [f64; 3], vecxz: [f64; 3]) -> Result<(), AxesError> {
+    axes_checked(xi, xj, vecxz).map(|_| ())
+}
+
+/// The checks of [`local_axes`] and the numbers they leave: the unit axis x, the
+/// unnormalized `vecxz x x` and the length.
+#[inline(always)]
+fn axes_checked(xi: [f64; 3], xj: [f64; 3], vecxz: [f64; 3]) -> Result<(Vector3<f64>, Vector3<f64>, f64), AxesError> {
     let a = Vector3::from(xi);
     let b = Vector3::from(xj);
     let v = Vector3::from(vecxz);
@@ -63,10 +84,7 @@ pub fn local_axes(xi: [f64; 3], xj: [f64; 3], vecxz: [f64; 3]) -> Result<(Matrix
     if vn == 0.0 || yv.norm() <= 1e-9 * vn {
         return Err(AxesError::VecxzParallel);
     }
-    let y = yv.normalize();
-    let z = x.cross(&y);
-    let r = Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()]);
-    Ok((r, len))
+    Ok((x, yv, len))
 }
 
 /// The 12x12 transformation `T = diag(R, R, R, R)` of eq. (12).
@@ -345,6 +363,27 @@ mod tests {
         assert!((r - expect).norm() < 1e-15);
         assert!(matches!(local_axes([0.0; 3], [0.0; 3], [1.0, 0.0, 0.0]), Err(AxesError::ZeroLength(_))));
         assert_eq!(local_axes([0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]), Err(AxesError::VecxzParallel));
+    }
+
+    #[test]
+    fn check_axes_decides_as_local_axes() {
+        let (o, z, big) = ([0.0; 3], [0.0, 0.0, 0.6], [1e13, 0.0, 0.0]);
+        let cases = [
+            (o, z, [1.0, 0.0, 0.0]),
+            ([0.1, -0.2, 0.3], [0.7, 0.4, -0.1], [0.3, 1.0, 0.2]),
+            (o, o, [1.0, 0.0, 0.0]),
+            (big, [1e13, 1e-2, 0.0], [0.0, 0.0, 1.0]),
+            (big, [1e13, 1e2, 0.0], [0.0, 0.0, 1.0]),
+            (o, [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]),
+            (o, [1.0, 0.0, 0.0], [1.0, 1e-10, 0.0]),
+            (o, [1.0, 0.0, 0.0], [1.0, 1e-8, 0.0]),
+            (o, [1.0, 0.0, 0.0], [0.0; 3]),
+            (o, [f64::NAN, 0.0, 0.0], [0.0, 0.0, 1.0]),
+            (o, z, [f64::INFINITY, 0.0, 0.0]),
+        ];
+        for (xi, xj, v) in cases {
+            assert_eq!(check_axes(xi, xj, v), local_axes(xi, xj, v).map(|_| ()), "{xi:?} {xj:?} {v:?}");
+        }
     }
 
     #[test]

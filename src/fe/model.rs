@@ -207,7 +207,7 @@ impl FrameModel {
             if b.section >= self.sections.len() {
                 return Err(FeError::UnknownRef { element: b.id, what: "section", index: b.section });
             }
-            super::beam::local_axes(self.nodes[pi].xyz, self.nodes[pj].xyz, b.vecxz)
+            super::beam::check_axes(self.nodes[pi].xyz, self.nodes[pj].xyz, b.vecxz)
                 .map_err(|err| FeError::Element { element: b.id, err })?;
         }
         for (i, m) in self.masses.iter().enumerate() {
