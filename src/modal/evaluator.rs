@@ -383,8 +383,23 @@ impl Evaluator {
 /// infinity or a NaN; the OR of them all (integer operations, so it vectorizes). The
 /// `Iterator::any` test it replaced, one compare and branch per value, was 2 % of an
 /// evaluation (`perf record` of `paquad bench`); `paquad bench --evaluations 2000 --threads 1`
-/// 0.1591 against 0.1616 ms (median pair ratio 0.985, 9 pairs).
+/// 0.1591 against 0.1616 ms (median pair ratio 0.985, 9 pairs). Multiversioned
+/// ([`super::simd`]): 79 perf samples in it and its caller against 197 for the baseline copy
+/// (of 14-15 K, 20000 evaluations); `paquad bench` median pair ratio 0.9965 (9 pairs).
 fn all_finite(v: &[f64]) -> bool {
+    super::simd::dispatch!(all_finite_avx2(v), all_finite_body(v))
+}
+
+/// [`all_finite`] compiled for AVX2 ([`super::simd`]).
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+#[target_feature(enable = "avx2")]
+fn all_finite_avx2(v: &[f64]) -> bool {
+    all_finite_body(v)
+}
+
+/// The body of [`all_finite`].
+#[inline(always)]
+fn all_finite_body(v: &[f64]) -> bool {
     const EXP: u64 = 0x7ff0_0000_0000_0000;
     const ONE: u64 = 1 << 52;
     let or = v.iter().fold(0u64, |a, x| a | ((x.to_bits() & EXP) + ONE));
@@ -877,16 +892,30 @@ mod tests {
         }
     }
 
+    /// [`all_finite`], its baseline and (on a CPU with AVX2) its AVX2 copy, on short and long
+    /// vectors (the vectorized loop and its remainder).
     #[test]
     fn all_finite_finds_every_infinity_and_nan() {
+        let check = |v: &[f64], expect: bool| {
+            assert_eq!(all_finite(v), expect, "{v:?}");
+            assert_eq!(all_finite_body(v), expect, "{v:?}");
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            if super::super::simd::cpu_has_avx2() {
+                // SAFETY: the CPU has AVX2
+                assert_eq!(unsafe { all_finite_avx2(v) }, expect, "{v:?}");
+            }
+        };
         let finite = [0.0, -0.0, 1.0, -2.5, f64::MAX, f64::MIN, f64::MIN_POSITIVE, 5e-324, -5e-324];
-        assert!(all_finite(&finite));
-        assert!(all_finite(&[]));
-        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN, f64::from_bits(0x7ff0_0000_0000_0001)] {
-            for at in 0..=finite.len() {
-                let mut v = finite.to_vec();
-                v.insert(at, bad);
-                assert!(!all_finite(&v), "{bad} at {at}");
+        check(&[], true);
+        for len in [finite.len(), 40, 101] {
+            let v: Vec<f64> = finite.iter().cycle().take(len).copied().collect();
+            check(&v, true);
+            for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN, f64::from_bits(0x7ff0_0000_0000_0001)] {
+                for at in 0..=len {
+                    let mut w = v.clone();
+                    w.insert(at, bad);
+                    check(&w, false);
+                }
             }
         }
     }

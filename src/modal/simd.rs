@@ -15,7 +15,8 @@
 //! the same result bits): the Lanczos loop ([`super::lanczos`]; half of its own time was the
 //! `divpd` of the basis normalization `q = w / beta`, four divisions per instruction with AVX
 //! instead of two), the supernodal factorization and the block solve ([`super::ldl`]), and
-//! the grouped products with M ([`super::evaluator`]). With them one evaluation took 0.1605
+//! the grouped products with M and the finiteness check of the assembled values
+//! ([`super::evaluator`]). With the first four one evaluation took 0.1605
 //! ms against 0.1693 ms (`paquad bench --evaluations 2000 --threads 1`, medians of 9 runs
 //! alternating with the binary before; `PAQUAD_SIMD=baseline` ran as fast as that binary,
 //! median pair ratio 0.999). `cargo bench --bench ldl_min`, AVX2 against
