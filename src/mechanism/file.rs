@@ -390,8 +390,18 @@ impl Mechanism {
                 Ok(())
             }
         };
+        // the composed field names are formatted on failure only: every evaluation with design
+        // overrides validates ([`Mechanism::with_design`]), and the 29 `format!` of a passing
+        // validation were 0.3 % of its instructions (callgrind of `paquad bench`)
+        let positive_named = |field: &dyn Fn() -> String, v: f64| -> Result<(), FileError> {
+            if !v.is_finite() || v <= 0.0 {
+                positive(&field(), v)
+            } else {
+                Ok(())
+            }
+        };
         for (p, v) in TABLE3.iter().zip(self.design.to_array()) {
-            positive(&format!("design.{}", p.name), v)?;
+            positive_named(&|| format!("design.{}", p.name), v)?;
         }
         let g = &self.geometry;
         for (f, v) in [
@@ -431,9 +441,9 @@ impl Mechanism {
             ("masses.in_part2", ms.in_part2_mass, ms.in_part2_inertia),
             ("masses.out_part", ms.out_part_mass, ms.out_part_inertia),
         ] {
-            positive(&format!("{f}_mass"), m)?;
+            positive_named(&|| format!("{f}_mass"), m)?;
             for v in i {
-                positive(&format!("{f}_inertia"), v)?;
+                positive_named(&|| format!("{f}_inertia"), v)?;
             }
         }
         let s = &self.stiffness;
@@ -512,6 +522,14 @@ mod tests {
         let t = DEFAULT_TOML.replace("h_b   = 0.16", "h_b   = -0.16");
         let e = Mechanism::from_toml_str(&t, "x.toml").unwrap_err().to_string();
         assert!(e.contains("design.h_b"), "{e}");
+        // the names composed on failure only ([`Mechanism::validate`])
+        let t = DEFAULT_TOML.replace("in_part1_mass = 13.13", "in_part1_mass = 0.0");
+        let e = Mechanism::from_toml_str(&t, "x.toml").unwrap_err().to_string();
+        assert!(e.contains("masses.in_part1_mass"), "{e}");
+        let t =
+            DEFAULT_TOML.replace("out_part_inertia = [0.348, 0.348, 0.681]", "out_part_inertia = [0.348, -1, 0.681]");
+        let e = Mechanism::from_toml_str(&t, "x.toml").unwrap_err().to_string();
+        assert!(e.contains("masses.out_part_inertia"), "{e}");
         assert!(matches!(Mechanism::default().with_design(&[("foo", 1.0)]), Err(FileError::UnknownParameter(_))));
     }
 }
