@@ -16,13 +16,18 @@
 //! `divpd` of the basis normalization `q = w / beta`, four divisions per instruction with AVX
 //! instead of two), the supernodal factorization and the block solve ([`super::ldl`]), and
 //! the grouped products with M and the finiteness check of the assembled values
-//! ([`super::evaluator`]). With the first four one evaluation took 0.1605
-//! ms against 0.1693 ms (`paquad bench --evaluations 2000 --threads 1`, medians of 9 runs
-//! alternating with the binary before; `PAQUAD_SIMD=baseline` ran as fast as that binary,
-//! median pair ratio 0.999). `cargo bench --bench ldl_min`, AVX2 against
+//! ([`super::evaluator`]). With the first four (the finiteness check came later) one
+//! evaluation took 0.1605 ms against 0.1693 ms (`paquad bench --evaluations 2000 --threads
+//! 1`, medians of 9 runs alternating with the binary before; `PAQUAD_SIMD=baseline` ran as
+//! fast as that binary, median pair ratio 0.999). `cargo bench --bench ldl_min`, AVX2 against
 //! `PAQUAD_SIMD=baseline`: factor 9.6-9.9 against 10.8 us, M product 1.00-1.04 against
 //! 1.08-1.16 us, block solve of 8 right-hand sides 4.26 against 6.2-6.4 us. The single
 //! compact solve gained nothing (2.36 against 2.37 us) and has no copy.
+//!
+//! Left out: AVX-512 copies (`avx512f`, the same bits on the paper study) ran 1.7 % faster
+//! still on this project's AMD EPYC host (median pair ratio 0.983, 7 pairs), mostly the Lanczos
+//! divisions, but 512-bit floating-point work lowers the clock of Skylake-SP and Cascade
+//! Lake cores for milliseconds, which could make those machines slower.
 
 #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 use std::sync::atomic::{AtomicU8, Ordering};
