@@ -166,10 +166,13 @@ impl Evaluator {
         // models can share T's pattern with another DoF free, `tests/fe/joints.rs`)
         self.key.push(reduction.n_reduced);
         self.key.extend_from_slice(&reduction.free);
-        for row in &reduction.rows {
-            self.key.push(row.len());
-            self.key.extend(row.iter().map(|e| e.0));
-        }
+        // T's pattern as its flat arrays (row pointers, then the columns; the same information
+        // as each row's length and columns in turn): two bulk copies instead of a push per row
+        // (callgrind of `paquad bench`: 4.000 against 4.022 million instructions per evaluation)
+        let (tp, te) = (reduction.rows.ptr(), reduction.rows.entries());
+        self.key.push(tp.len());
+        self.key.extend_from_slice(tp);
+        self.key.extend(te.iter().map(|e| e.0));
         if matches!(&self.plan, Some(p) if p.key == self.key) {
             self.hits += 1;
         } else {
