@@ -166,10 +166,13 @@ impl Evaluator {
         // models can share T's pattern with another DoF free, `tests/fe/joints.rs`)
         self.key.push(reduction.n_reduced);
         self.key.extend_from_slice(&reduction.free);
-        for row in &reduction.rows {
-            self.key.push(row.len());
-            self.key.extend(row.iter().map(|e| e.0));
-        }
+        // T's pattern as its flat arrays (row pointers, then the columns; the same information
+        // as each row's length and columns in turn): two bulk copies instead of a push per row
+        // (callgrind of `paquad bench`: 4.000 against 4.022 million instructions per evaluation)
+        let (tp, te) = (reduction.rows.ptr(), reduction.rows.entries());
+        self.key.push(tp.len());
+        self.key.extend_from_slice(tp);
+        self.key.extend(te.iter().map(|e| e.0));
         if matches!(&self.plan, Some(p) if p.key == self.key) {
             self.hits += 1;
         } else {
@@ -250,7 +253,7 @@ impl Evaluator {
         warm: Option<&WarmStart>,
     ) -> Result<(Eigen, Reduction), ModalError> {
         self.reduce(model, &map, &reduction)?;
-        if self.kx.iter().chain(&self.mx).chain(&self.f).any(|v| !v.is_finite()) {
+        if !(all_finite(&self.kx) && all_finite(&self.mx) && all_finite(&self.f)) {
             return Err(ModalError::NonFinite);
         }
         let plan = self.plan.as_ref().expect("reduced");
@@ -376,6 +379,34 @@ impl Evaluator {
             (p.ri.len(), p.sym.nnz_l(), ops(&p.ops_k) + ops(&p.ops_m))
         })
     }
+}
+
+/// Whether every value is finite, without an early exit: per value, its exponent field plus
+/// one unit of it, which carries into the sign bit only for the all-ones exponent of an
+/// infinity or a NaN; the OR of them all (integer operations, so it vectorizes). The
+/// `Iterator::any` test it replaced, one compare and branch per value, was 2 % of an
+/// evaluation (`perf record` of `paquad bench`); `paquad bench --evaluations 2000 --threads 1`
+/// 0.1591 against 0.1616 ms (median pair ratio 0.985, 9 pairs). Multiversioned
+/// ([`super::simd`]): 79 perf samples in it and its caller against 197 for the baseline copy
+/// (of 14-15 K, 20000 evaluations); `paquad bench` median pair ratio 0.9965 (9 pairs).
+fn all_finite(v: &[f64]) -> bool {
+    super::simd::dispatch!(all_finite_avx2(v), all_finite_body(v))
+}
+
+/// [`all_finite`] compiled for AVX2 ([`super::simd`]).
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+#[target_feature(enable = "avx2")]
+fn all_finite_avx2(v: &[f64]) -> bool {
+    all_finite_body(v)
+}
+
+/// The body of [`all_finite`].
+#[inline(always)]
+fn all_finite_body(v: &[f64]) -> bool {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    const ONE: u64 = 1 << 52;
+    let or = v.iter().fold(0u64, |a, x| a | ((x.to_bits() & EXP) + ONE));
+    or >> 63 == 0
 }
 
 /// A sufficient condition for `M_r = T^T M T` to be positive definite, read from the elements
@@ -588,8 +619,21 @@ impl GroupedM {
         }
     }
 
-    /// `y = M x`, group by group ([`group_product`]).
+    /// `y = M x`, group by group ([`group_product`]); multiversioned ([`super::simd`]).
     fn matvec(&self, g: &MassGroups, x: &[f64], y: &mut [f64]) {
+        super::simd::dispatch!(self.matvec_avx2(g, x, y), self.matvec_body(g, x, y))
+    }
+
+    /// [`GroupedM::matvec`] compiled for AVX2 ([`super::simd`]; the same bits).
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    #[target_feature(enable = "avx2")]
+    fn matvec_avx2(&self, g: &MassGroups, x: &[f64], y: &mut [f64]) {
+        self.matvec_body(g, x, y);
+    }
+
+    /// The body of [`GroupedM::matvec`].
+    #[inline(always)]
+    fn matvec_body(&self, g: &MassGroups, x: &[f64], y: &mut [f64]) {
         let (mut c0, mut v0) = (0, 0);
         for (&(r0, h), &c1) in g.rows.iter().zip(&self.col_end) {
             let (r0, h) = (r0 as usize, h as usize);
@@ -638,6 +682,7 @@ fn group_product<const H: usize>(cols: &[u32], vals: &[f64], x: &[f64], y: &mut 
 
 /// [`group_product`] for a group of `h` rows without a specialization (the same sums in the
 /// same order, row by row).
+#[inline(always)]
 fn group_product_rows(h: usize, cols: &[u32], vals: &[f64], x: &[f64], y: &mut [f64]) {
     for (r, yr) in y.iter_mut().enumerate() {
         let mut acc = [0.0f64; 4];
@@ -806,6 +851,76 @@ mod tests {
         let mut m = cantilever(2, 7800.0);
         m.sections[0].ip = 0.0;
         assert!(!holds(&m));
+    }
+
+    /// The AVX2 copy of the grouped M product ([`super::super::simd`]) gives the bits of the
+    /// baseline one, on the plan of a curved cantilever with lumped masses and a few fixed
+    /// DoFs (dense rotated blocks, groups of several sizes) and random vectors.
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    #[test]
+    fn the_avx2_m_product_gives_the_baseline_bits() {
+        if !super::super::simd::cpu_has_avx2() {
+            eprintln!("no AVX2 on this CPU: only the baseline copy exists to run");
+            return;
+        }
+        let mut m = cantilever(12, 7800.0);
+        for (i, node) in m.nodes.iter_mut().enumerate() {
+            let t = i as f64;
+            node.xyz = [0.2 * t, 0.05 * t * t, 0.1 * t.sin()];
+        }
+        // a few fixed DoFs inside: nodes of 5 and 3 free DoFs, groups of other sizes
+        m.fixed.extend([(5, 2), (9, 0), (9, 4), (9, 5)]);
+        for node in [3, 7, 12] {
+            m.masses.push(NodalMass {
+                node,
+                mass: [2.0, 2.5, 3.0],
+                inertia: [[0.1, 0.01, 0.0], [0.01, 0.2, 0.02], [0.0, 0.02, 0.3]],
+                offset: [0.01, 0.0, 0.02],
+            });
+        }
+        let mut ev = Evaluator::new();
+        let n = ev.reduce_stage(&m).unwrap();
+        let plan = ev.plan.as_ref().unwrap();
+        let sizes: std::collections::BTreeSet<u32> = plan.mass.rows.iter().map(|r| r.1).collect();
+        assert!(sizes.len() > 1, "group sizes {sizes:?}");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for seed in 1..=5 {
+            let x = super::super::lanczos::start_vector(n, seed);
+            let (mut yb, mut yf) = (vec![f64::NAN; n], vec![f64::NAN; n]);
+            ev.m_nz.matvec_body(&plan.mass, &x, &mut yb);
+            // SAFETY: the CPU has AVX2 (checked above)
+            unsafe { ev.m_nz.matvec_avx2(&plan.mass, &x, &mut yf) };
+            assert!(yb.iter().all(|v| v.is_finite()));
+            assert_eq!(bits(&yb), bits(&yf), "seed {seed}");
+        }
+    }
+
+    /// [`all_finite`], its baseline and (on a CPU with AVX2) its AVX2 copy, on short and long
+    /// vectors (the vectorized loop and its remainder).
+    #[test]
+    fn all_finite_finds_every_infinity_and_nan() {
+        let check = |v: &[f64], expect: bool| {
+            assert_eq!(all_finite(v), expect, "{v:?}");
+            assert_eq!(all_finite_body(v), expect, "{v:?}");
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            if super::super::simd::cpu_has_avx2() {
+                // SAFETY: the CPU has AVX2
+                assert_eq!(unsafe { all_finite_avx2(v) }, expect, "{v:?}");
+            }
+        };
+        let finite = [0.0, -0.0, 1.0, -2.5, f64::MAX, f64::MIN, f64::MIN_POSITIVE, 5e-324, -5e-324];
+        check(&[], true);
+        for len in [finite.len(), 40, 101] {
+            let v: Vec<f64> = finite.iter().cycle().take(len).copied().collect();
+            check(&v, true);
+            for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN, f64::from_bits(0x7ff0_0000_0000_0001)] {
+                for at in 0..=len {
+                    let mut w = v.clone();
+                    w.insert(at, bad);
+                    check(&w, false);
+                }
+            }
+        }
     }
 
     /// A group's product: the specialized kernels (1 to 6 rows) give the bits of the row-by-row
