@@ -18,6 +18,8 @@ use std::hint::black_box;
 use std::time::Instant;
 
 fn main() {
+    // PAQUAD_SIMD=baseline: time the kernels' baseline copies (paquad::modal::simd).
+    paquad::modal::simd::from_env_value(std::env::var_os("PAQUAD_SIMD").as_deref()).expect("PAQUAD_SIMD");
     let mut all: Vec<String> = ["symbolic", "factor", "compact", "solve"].iter().map(|s| s.to_string()).collect();
     all.extend((1..=8).map(|k| format!("block{k}")));
     all.extend((1..=8).map(|k| format!("mprod{k}")));

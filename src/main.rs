@@ -31,6 +31,8 @@ fn main() {
 }
 
 fn run(cli: cli::Cli) -> anyhow::Result<()> {
+    // PAQUAD_SIMD=baseline: the hot kernels' baseline copies (paquad::modal::simd).
+    paquad::modal::simd::from_env_value(std::env::var_os("PAQUAD_SIMD").as_deref()).map_err(cli::CliError::input)?;
     cli::dispatch(cli)?;
     Ok(())
 }

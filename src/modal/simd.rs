@@ -7,8 +7,10 @@
 //! keeps every operation and its order (no reassociation, and no contraction to FMA: `fma` is
 //! not enabled and Rust does not fuse on its own), so a wider vector does the same IEEE
 //! operations in the same order. Each multiversioned kernel has a unit test that calls both
-//! copies on a random problem and compares the bits; `PAQUAD_SIMD=baseline` in the environment
-//! makes a whole run take the baseline copies (to compare a study's outputs on one machine).
+//! copies on a random problem and compares the bits; [`use_baseline`] makes a whole process take
+//! the baseline copies (the binary and the benchmarks call it for `PAQUAD_SIMD=baseline` in the
+//! environment, to compare a study's outputs or a kernel's time on one machine; the library
+//! reads no environment).
 //!
 //! The kernels, where AVX2 pays (found by `perf record` of `paquad bench`, the whole crate
 //! built with `-C target-cpu=x86-64-v3` against the default build, which ran 4.5 % faster with
@@ -36,7 +38,7 @@ use std::sync::atomic::{AtomicU8, Ordering};
 #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 static LEVEL: AtomicU8 = AtomicU8::new(0);
 
-/// Whether the AVX2 copies run: the CPU has AVX2 and `PAQUAD_SIMD` is not `baseline`
+/// Whether the AVX2 copies run: the CPU has AVX2 and [`use_baseline`] was not called
 /// (detected once per process, then one relaxed load). Always false off x86.
 #[inline]
 pub fn avx2() -> bool {
@@ -54,8 +56,8 @@ pub fn avx2() -> bool {
     }
 }
 
-/// Whether the CPU has AVX2, whatever `PAQUAD_SIMD` says (for the tests that compare the two
-/// copies).
+/// Whether the CPU has AVX2, whatever [`use_baseline`] chose (for the tests that compare the
+/// two copies).
 #[inline]
 pub fn cpu_has_avx2() -> bool {
     #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
@@ -72,10 +74,32 @@ pub fn cpu_has_avx2() -> bool {
 #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
 #[cold]
 fn detect() -> bool {
-    let forced_off = std::env::var_os("PAQUAD_SIMD").is_some_and(|v| v == "baseline");
-    let on = !forced_off && cpu_has_avx2();
+    let on = cpu_has_avx2();
     LEVEL.store(if on { 2 } else { 1 }, Ordering::Relaxed);
     on
+}
+
+/// From now on, every kernel of this process takes its baseline copy (as on a CPU without
+/// AVX2): call it before the work whose bits or time are compared (the copies give the same
+/// bits, so switching midway changes no result, only the speed).
+pub fn use_baseline() {
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    LEVEL.store(1, Ordering::Relaxed);
+}
+
+/// [`use_baseline`] when the environment variable `PAQUAD_SIMD` is `baseline`; `auto` or unset
+/// keeps the run-time choice. Any other value is an error naming it (for the binary and the
+/// benchmarks, which read their environment; the library reads none).
+pub fn from_env_value(value: Option<&std::ffi::OsStr>) -> Result<(), String> {
+    match value.map(|v| v.to_string_lossy().to_string()) {
+        None => Ok(()),
+        Some(v) if v == "auto" => Ok(()),
+        Some(v) if v == "baseline" => {
+            use_baseline();
+            Ok(())
+        }
+        Some(v) => Err(format!("PAQUAD_SIMD={v:?}: expected `baseline` or `auto`")),
+    }
 }
 
 /// Call `$body` (an expression, typically a call of an `#[inline(always)]` generic body) on

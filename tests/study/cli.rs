@@ -512,3 +512,24 @@ fn interrupted_and_killed_runs_resume_to_the_same_tables() {
     same_tables(&full, &out, &files);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `PAQUAD_SIMD=baseline` makes a run take the hot kernels' baseline copies (as on a CPU
+/// without AVX2): the same bits as the run-time choice, here a whole small study; another value
+/// is bad input (exit 2, one line naming the variable).
+#[test]
+fn paquad_simd_baseline_gives_the_same_bits_and_a_bad_value_is_refused() {
+    let (a, b) = (fresh("simd-auto"), fresh("simd-baseline"));
+    ok(&paquad(&["run", "studies/smoke.toml", "--out", a.to_str().unwrap(), "--quiet", "--threads", "2"]));
+    let o = cmd()
+        .args(["run", "studies/smoke.toml", "--out", b.to_str().unwrap(), "--quiet", "--threads", "2"])
+        .env("PAQUAD_SIMD", "baseline")
+        .output()
+        .unwrap();
+    ok(&o);
+    assert_eq!(crate::common::analysis_outputs(&a), crate::common::analysis_outputs(&b));
+    let o = cmd().args(["freq", "--pose", "1,0,0,0"]).env("PAQUAD_SIMD", "avx9").output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("PAQUAD_SIMD") && err.contains("avx9"), "{err}");
+}
