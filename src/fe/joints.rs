@@ -22,7 +22,7 @@ use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use super::assemble::{skew, DofMap};
 use super::error::FeError;
-use super::model::{Constraint, Dof, FrameModel, Term};
+use super::model::{Constraint, Dof, FrameModel, Term, Terms};
 
 /// Coefficients below this (relative to 1) are dropped.
 const DROP: f64 = 1e-14;
@@ -63,15 +63,15 @@ fn unit_axis(axis: [f64; 3]) -> Result<Vector3<f64>, FeError> {
     Ok(a / n)
 }
 
-fn push_term(terms: &mut Vec<Term>, node: usize, dof: Dof, coef: f64) {
+fn push_term(terms: &mut Terms, node: usize, dof: Dof, coef: f64) {
     if coef.abs() > DROP {
         terms.push(Term { node, dof, coef });
     }
 }
 
 /// Terms of `(C x_m)_i` for the DoF kind at offset `o` (0 translations, 3 rotations).
-fn equal_terms(p: &Pair, i: usize, o: usize) -> Vec<Term> {
-    let mut t = Vec::new();
+fn equal_terms(p: &Pair, i: usize, o: usize) -> Terms {
+    let mut t = Terms::new();
     for j in 0..3 {
         push_term(&mut t, p.master, o + j, p.c[(i, j)]);
     }
@@ -86,7 +86,7 @@ fn free_along(p: &Pair, a: &Vector3<f64>, o: usize) -> (Vec<Constraint>, usize, 
     let mut out = Vec::new();
     for i in (0..3).filter(|&i| i != ks) {
         let rho = proj[i] / proj[ks];
-        let mut terms = Vec::new();
+        let mut terms = Terms::new();
         for j in 0..3 {
             push_term(&mut terms, p.master, o + j, p.c[(i, j)] - rho * p.c[(ks, j)]);
         }
@@ -157,7 +157,7 @@ pub fn helical(
     for i in 0..3 {
         let ai = p.rs.row(i).transpose().dot(&a);
         let g = c * ai / aks;
-        let mut terms = Vec::new();
+        let mut terms = Terms::new();
         for j in 0..3 {
             push_term(&mut terms, screw, j, p.c[(i, j)]);
         }
@@ -183,7 +183,7 @@ pub fn rigid_link(model: &FrameModel, master: usize, slave: usize, dofs: &[Dof])
         if d >= 6 {
             return Err(FeError::BadDof { what: "joint", node: slave, dof: d });
         }
-        let mut terms = Vec::new();
+        let mut terms = Terms::new();
         for j in 0..6 {
             push_term(&mut terms, master, j, c6[(d, j)]);
         }

@@ -134,8 +134,14 @@ pub struct Term {
 pub struct Constraint {
     pub slave_node: usize,
     pub slave_dof: Dof,
-    pub terms: Vec<Term>,
+    pub terms: Terms,
 }
+
+/// The terms of a [`Constraint`]: up to 8 inline (a rigid link has at most 6, a helical joint's
+/// axial row 10, which then spills to the heap), so that building the ~100 constraints of a
+/// PaQuad model allocates nothing per constraint (99 allocations per evaluation were these,
+/// `heaptrack paquad bench`).
+pub type Terms = smallvec::SmallVec<[Term; 8]>;
 
 /// The model: everything needed to assemble M and K.
 #[derive(Debug, Clone, PartialEq, Default)]

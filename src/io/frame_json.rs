@@ -327,7 +327,7 @@ fn build(fj: FileJ) -> Result<FrameModel, String> {
                 node(n, format!("constraint on node {}", c.slave))?;
                 terms.push(Term { node: n, dof: dof1(&format!("constraint on node {}", c.slave), d)?, coef });
             }
-            model.constraints.push(Constraint { slave_node: c.slave, slave_dof: sd, terms });
+            model.constraints.push(Constraint { slave_node: c.slave, slave_dof: sd, terms: terms.into() });
         }
     }
     model.gravity = fj.gravity;

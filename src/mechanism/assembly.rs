@@ -78,7 +78,7 @@ pub fn build_from_ik(mech: &Mechanism, ik: IkSolution) -> BuiltMechanism {
         b.model.constraints.push(Constraint {
             slave_node: l9,
             slave_dof: rot,
-            terms: vec![Term { node: l8, dof: rot, coef: 1.0 }],
+            terms: std::iter::once(Term { node: l8, dof: rot, coef: 1.0 }).collect(),
         });
         // Eqs. (32)-(33): S joint as 3 translational springs.
         let ks = mech.stiffness.s_joint;

@@ -165,8 +165,8 @@ impl Builder {
             if free.contains(&s) {
                 continue;
             }
-            // room for the helical lead terms (H joint): the vector is not grown afterwards
-            let mut terms = Vec::with_capacity(8);
+            // inline (fe::Terms), with room for the helical lead terms of an H joint
+            let mut terms = crate::fe::Terms::new();
             terms.extend((0..6).filter(|&m| c[s][m].abs() > 1e-15).map(|m| Term {
                 node: master,
                 dof: m,

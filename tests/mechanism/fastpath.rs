@@ -249,7 +249,7 @@ fn a_changed_topology_never_reuses_a_stale_plan() {
         m.constraints.push(paquad::fe::Constraint {
             slave_node: s / 6,
             slave_dof: s % 6,
-            terms: vec![paquad::fe::Term { node: f / 6, dof: f % 6, coef: 0.5 }],
+            terms: std::iter::once(paquad::fe::Term { node: f / 6, dof: f % 6, coef: 0.5 }).collect(),
         });
         m
     };
