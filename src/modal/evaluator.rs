@@ -621,7 +621,18 @@ impl GroupedM {
 
     /// `y = M x`, group by group ([`group_product`]); multiversioned ([`super::simd`]).
     fn matvec(&self, g: &MassGroups, x: &[f64], y: &mut [f64]) {
-        super::simd::dispatch!(self.matvec_avx2(g, x, y), self.matvec_body(g, x, y))
+        super::simd::dispatch!(
+            avx512: self.matvec_avx512(g, x, y),
+            avx2: self.matvec_avx2(g, x, y),
+            base: self.matvec_body(g, x, y)
+        )
+    }
+
+    /// [`GroupedM::matvec`] compiled for AVX-512 ([`super::simd::avx512`]; the same bits).
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512bw,avx512dq,avx512vbmi2")]
+    fn matvec_avx512(&self, g: &MassGroups, x: &[f64], y: &mut [f64]) {
+        self.matvec_body(g, x, y);
     }
 
     /// [`GroupedM::matvec`] compiled for AVX2 ([`super::simd`]; the same bits).
@@ -853,8 +864,8 @@ mod tests {
         assert!(!holds(&m));
     }
 
-    /// The AVX2 copy of the grouped M product ([`super::super::simd`]) gives the bits of the
-    /// baseline one, on the plan of a curved cantilever with lumped masses and a few fixed
+    /// The AVX2 and AVX-512 copies of the grouped M product ([`super::super::simd`]) give the
+    /// bits of the baseline one, on the plan of a curved cantilever with lumped masses and a few fixed
     /// DoFs (dense rotated blocks, groups of several sizes) and random vectors.
     #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
     #[test]
@@ -892,6 +903,12 @@ mod tests {
             unsafe { ev.m_nz.matvec_avx2(&plan.mass, &x, &mut yf) };
             assert!(yb.iter().all(|v| v.is_finite()));
             assert_eq!(bits(&yb), bits(&yf), "seed {seed}");
+            if super::super::simd::cpu_has_avx512() {
+                let mut yw = vec![f64::NAN; n];
+                // SAFETY: the CPU has the AVX-512 set (checked just now)
+                unsafe { ev.m_nz.matvec_avx512(&plan.mass, &x, &mut yw) };
+                assert_eq!(bits(&yb), bits(&yw), "AVX-512: seed {seed}");
+            }
         }
     }
 

@@ -1262,9 +1262,28 @@ fn lanczos<P: Pencil>(
     gap: Option<GapStop>,
 ) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
     super::simd::dispatch!(
-        lanczos_avx2(p, n, want, want_vectors, locked, seed, start, select, gap),
-        lanczos_body(p, n, want, want_vectors, locked, seed, start, select, gap)
+        avx512: lanczos_avx512(p, n, want, want_vectors, locked, seed, start, select, gap),
+        avx2: lanczos_avx2(p, n, want, want_vectors, locked, seed, start, select, gap),
+        base: lanczos_body(p, n, want, want_vectors, locked, seed, start, select, gap)
     )
+}
+
+/// [`lanczos`] compiled for AVX-512 ([`super::simd::avx512`]; the same bits).
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+#[target_feature(enable = "avx2,avx512f,avx512vl,avx512bw,avx512dq,avx512vbmi2")]
+#[allow(clippy::too_many_arguments)]
+fn lanczos_avx512<P: Pencil>(
+    p: &P,
+    n: usize,
+    want: usize,
+    want_vectors: bool,
+    locked: &mut Basis,
+    seed: u64,
+    start: Option<&[f64]>,
+    select: Select,
+    gap: Option<GapStop>,
+) -> Result<(Vec<f64>, Option<Mat<f64>>, usize), ModalError> {
+    lanczos_body(p, n, want, want_vectors, locked, seed, start, select, gap)
 }
 
 /// [`lanczos`] compiled for AVX2 ([`super::simd`]; the same bits).
@@ -1678,8 +1697,9 @@ mod tests {
         }
     }
 
-    /// The AVX2 copy of the Lanczos loop ([`super::super::simd`]) gives the bits of the
-    /// baseline one (values, vectors, steps) on random dense operators with a tridiagonal M.
+    /// The AVX2 and AVX-512 copies of the Lanczos loop ([`super::super::simd`]) give the bits of
+    /// the baseline one (values, vectors, steps) on random dense operators with a tridiagonal M
+    /// (the AVX-512 one where the CPU has it).
     #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
     #[test]
     fn the_avx2_lanczos_gives_the_baseline_bits() {
@@ -1720,6 +1740,20 @@ mod tests {
                 for c in 0..want {
                     let col = |v: &Mat<f64>| v.col(c).iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                     assert_eq!(col(&vb), col(&vf), "n {n} want {want} vector {c}");
+                }
+                if super::super::simd::cpu_has_avx512() {
+                    // SAFETY: the CPU has the AVX-512 set (checked just now)
+                    let wide = unsafe {
+                        lanczos_avx512(&p, n, want, true, &mut Basis::new(n), 1, None, Select::Largest, None)
+                    }
+                    .unwrap();
+                    assert_eq!(bits(&base.0), bits(&wide.0), "AVX-512: n {n} want {want}");
+                    assert_eq!(base.2, wide.2, "AVX-512: n {n} want {want}");
+                    let vw = wide.1.unwrap();
+                    for c in 0..want {
+                        let col = |v: &Mat<f64>| v.col(c).iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(col(&vb), col(&vw), "AVX-512: n {n} want {want} vector {c}");
+                    }
                 }
             }
         }

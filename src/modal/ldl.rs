@@ -614,9 +614,28 @@ impl LdlFactor {
         beta: f64,
     ) -> bool {
         super::simd::dispatch!(
-            self.factor_avx2(s, cp, ri, upper_end, kx, mx, alpha, beta),
-            self.factor_body(s, cp, ri, upper_end, kx, mx, alpha, beta)
+            avx512: self.factor_avx512(s, cp, ri, upper_end, kx, mx, alpha, beta),
+            avx2: self.factor_avx2(s, cp, ri, upper_end, kx, mx, alpha, beta),
+            base: self.factor_body(s, cp, ri, upper_end, kx, mx, alpha, beta)
         )
+    }
+
+    /// [`LdlFactor::factor`] compiled for AVX-512 ([`super::simd::avx512`]; the same bits).
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512bw,avx512dq,avx512vbmi2")]
+    #[allow(clippy::too_many_arguments)]
+    fn factor_avx512(
+        &mut self,
+        s: &LdlSymbolic,
+        cp: &[usize],
+        ri: &[u32],
+        upper_end: &[usize],
+        kx: &[f64],
+        mx: &[f64],
+        alpha: f64,
+        beta: f64,
+    ) -> bool {
+        self.factor_body(s, cp, ri, upper_end, kx, mx, alpha, beta)
     }
 
     /// [`LdlFactor::factor`] compiled for AVX2 ([`super::simd`]; the same bits).
@@ -1202,8 +1221,9 @@ mod tests {
         (k, m)
     }
 
-    /// The AVX2 copies of the factorization and of the block solve ([`super::super::simd`])
-    /// give the bits of the baseline ones, on random pencils, definite and indefinite, and 1
+    /// The AVX2 copies of the factorization and of the block solve, and the AVX-512 copy of
+    /// the factorization where the CPU has it ([`super::super::simd`]), give the bits of the
+    /// baseline ones, on random pencils, definite and indefinite, and 1
     /// to 10 right-hand sides (every lane width of the block solve).
     #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
     #[test]
@@ -1230,6 +1250,18 @@ mod tests {
                 assert_eq!(tau < 0.0, base.d.iter().any(|&d| d < 0.0), "nodes {nodes} tau {tau}");
                 for (a, b) in [(&base.ld, &fast.ld), (&base.l, &fast.l), (&base.d, &fast.d), (&base.dinv, &fast.dinv)] {
                     assert_eq!(bits(a), bits(b), "nodes {nodes} tau {tau}");
+                }
+                if super::super::simd::cpu_has_avx512() {
+                    let mut wide = LdlFactor::default();
+                    // SAFETY: the CPU has the AVX-512 set (checked just now)
+                    let ok_wide =
+                        unsafe { wide.factor_avx512(&sym, &p.cp, &p.ri, &p.upper_end, &p.kx, &p.mx, 1.0, tau) };
+                    assert!(ok_wide);
+                    for (a, b) in
+                        [(&base.ld, &wide.ld), (&base.l, &wide.l), (&base.d, &wide.d), (&base.dinv, &wide.dinv)]
+                    {
+                        assert_eq!(bits(a), bits(b), "AVX-512: nodes {nodes} tau {tau}");
+                    }
                 }
                 base.compact(&sym);
                 fast.compact(&sym);
