@@ -315,6 +315,9 @@ impl TrainingRows for StudyRows<'_> {
         self.records.read_y(k, y);
     }
     fn rows(&self, start: usize, k: usize, x: &mut [f64], y: &mut [f64]) {
+        if k == 0 {
+            return;
+        }
         let (g0, g1) = (self.global(start), self.global(start + k - 1));
         if g1 - g0 + 1 != k {
             // Skipped points inside: one row at a time.
