@@ -22,6 +22,11 @@ pub struct AnalyzeArgs {
     /// instead of DIR, which is only read.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Arrays of the study (design points, responses) larger than this many bytes wait in
+    /// scratch files in the temporary directory ($TMPDIR), as for `run`; 0 spills every array.
+    /// The results are the same bits.
+    #[arg(long, value_name = "BYTES", default_value_t = paquad::study::results::Spill::DEFAULT_BYTES)]
+    pub spill_above: usize,
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
@@ -33,7 +38,8 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
         Some(p) => Some(StudyConfig::load(p).map_err(|e| CliError::input(e.to_string()))?),
         None => None,
     };
-    let m = reanalyze(&args.dir, over.as_ref(), args.out.as_deref()).map_err(cli_error)?;
+    let spill = paquad::study::results::Spill::above(args.spill_above);
+    let m = reanalyze(&args.dir, over.as_ref(), args.out.as_deref(), spill).map_err(cli_error)?;
     if !args.quiet {
         eprintln!(
             "paquad: analyzed {} samples of study {} ({} failed); results in {}",

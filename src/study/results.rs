@@ -755,8 +755,14 @@ fn finish(
 /// `paquad analyze`: fit, score and rank again from the records of `dir`. `override_cfg`
 /// replaces the surrogate, reliability and export settings (not the design). With `out` (not
 /// `dir`), the analysis files, `study.toml`, `inputs/` and `manifest.json` go there and `dir` is
-/// only read (its lock taken shared).
-pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>, out: Option<&Path>) -> Result<Manifest, StudyError> {
+/// only read (its lock taken shared). Arrays above `spill` wait in scratch files ([`Spill`]; the
+/// results do not depend on it).
+pub fn reanalyze(
+    dir: &Path,
+    override_cfg: Option<&StudyConfig>,
+    out: Option<&Path>,
+    spill: Spill,
+) -> Result<Manifest, StudyError> {
     let t_all = Instant::now();
     let out = out.filter(|o| !same_dir(o, dir));
     // Refused while a run or a shard writes the directory (naming the shards in use).
@@ -792,7 +798,7 @@ pub fn reanalyze(dir: &Path, override_cfg: Option<&StudyConfig>, out: Option<&Pa
         copy_dir_files(&dir.join(INPUTS_DIR), &o.join(INPUTS_DIR))?;
     }
     let mut cfg = StudyConfig::load(&study_path)?;
-    let design = StudyDesign::build(&cfg).map_err(|e| StudyError::Analysis(e.to_string()))?;
+    let design = StudyDesign::build_with(&cfg, spill).map_err(|e| StudyError::Analysis(e.to_string()))?;
     if let Some(o) = override_cfg {
         for order in &o.surrogate.orders {
             if !cfg.surrogate.orders.contains(order) {

@@ -69,6 +69,16 @@ fn a_study_of_several_chunks_is_identical_for_any_thread_count_and_exact_for_its
     assert!(hashes[0].iter().any(|(k, _)| k == "coefficients.csv"));
     assert_eq!(hashes[0], hashes[1], "outputs differ between 1 and 3 threads");
     assert_eq!(hashes[0], hashes[2], "outputs differ when the arrays are spilled");
+    // `analyze` of the in-memory run's records with every array spilled, into another
+    // directory: the same analysis files.
+    let again = dir.join("reanalyzed");
+    let t1 = dir.join("t1");
+    ok(&paquad(&["analyze", t1.to_str().unwrap(), "--out", again.to_str().unwrap(), "--quiet", "--spill-above", "0"]));
+    let (a, b) = (analysis_outputs(&t1), analysis_outputs(&again));
+    for k in ["coefficients.csv", "accuracy.csv", "samples.csv", "samples.parquet", "analysis.json"] {
+        assert!(a.contains_key(k) && b.contains_key(k), "{k} written by run and by analyze");
+        assert_eq!(a.get(k), b.get(k), "analyze --spill-above 0: {k}");
+    }
     // Coded variables: the order-2 surface of y reproduces it (the training RMSE vanishes and
     // every validation point is predicted), the linear one cannot.
     let (_, acc) = csv(&dir.join("t1/accuracy.csv"));
