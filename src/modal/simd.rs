@@ -181,14 +181,8 @@ macro_rules! dispatch {
                 unsafe {
                     $wide
                 }
-            } else if $crate::modal::simd::avx2() {
-                // SAFETY: the CPU has AVX2 (`avx2` checked it at run time).
-                #[allow(unused_unsafe)]
-                unsafe {
-                    $fast
-                }
             } else {
-                $base
+                $crate::modal::simd::dispatch!($fast, $base)
             }
         }
         #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
