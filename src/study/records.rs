@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use super::store::{Rows, Spill};
+use super::store::{BlockCache, Rows, Spill};
 
 /// Outcome of one evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -71,9 +71,7 @@ pub struct RecordTable {
     /// from as many regions of the design as threads evaluated it): the least recently used is
     /// written back to the file when an insert needs another one, and the readers read them
     /// over the file, so that a spilled table costs about one `pwrite` per block, not per record.
-    pending: Vec<Pending>,
-    /// Insert count, the pending blocks' clock.
-    clock: u64,
+    pending: BlockCache,
     errors: std::collections::BTreeMap<usize, Option<String>>,
     tracking: std::collections::BTreeMap<usize, crate::models::tracking::TrackRecord>,
 }
@@ -83,14 +81,6 @@ const PENDING_POINTS: usize = 512;
 
 /// Pending blocks at most (more than the threads of a machine evaluate regions at once).
 const PENDING_BLOCKS: usize = 64;
-
-/// Rows `start..start + values.len() / responses` of a spilled table's responses.
-#[derive(Debug)]
-struct Pending {
-    start: usize,
-    values: Vec<f64>,
-    used: u64,
-}
 
 const NONE: u8 = 0;
 const OK: u8 = 1;
@@ -109,8 +99,7 @@ impl RecordTable {
             responses,
             status: vec![NONE; n],
             y: Rows::new(n, responses, f64::NAN, spill),
-            pending: Vec::new(),
-            clock: 0,
+            pending: BlockCache::new(PENDING_POINTS, responses, PENDING_BLOCKS),
             errors: Default::default(),
             tracking: Default::default(),
         }
@@ -217,11 +206,11 @@ impl RecordTable {
         if m == 0 {
             return;
         }
-        for p in &self.pending {
+        for (p, values) in self.pending.blocks() {
             // The pending rows inside the range, over what the file holds.
-            let (a, b) = (start.max(p.start), (start + out.len() / m).min(p.start + p.values.len() / m));
+            let (a, b) = (start.max(p), (start + out.len() / m).min(p + values.len() / m));
             if a < b {
-                out[(a - start) * m..(b - start) * m].copy_from_slice(&p.values[(a - p.start) * m..(b - p.start) * m]);
+                out[(a - start) * m..(b - start) * m].copy_from_slice(&values[(a - p) * m..(b - p) * m]);
             }
         }
     }
@@ -235,25 +224,12 @@ impl RecordTable {
             self.y.write(i, y);
             return;
         }
-        self.clock += 1;
-        let start = i / PENDING_POINTS * PENDING_POINTS;
-        let k = match self.pending.iter().position(|p| p.start == start) {
-            Some(k) => k,
-            None => {
-                if self.pending.len() == PENDING_BLOCKS {
-                    let (old, _) = self.pending.iter().enumerate().min_by_key(|(_, p)| p.used).expect("blocks pending");
-                    let p = self.pending.swap_remove(old);
-                    self.y.write(p.start, &p.values);
-                }
-                let mut values = vec![0.0; PENDING_POINTS.min(self.len() - start) * m];
-                self.y.read(start, &mut values);
-                self.pending.push(Pending { start, values, used: 0 });
-                self.pending.len() - 1
-            }
-        };
-        let p = &mut self.pending[k];
-        p.used = self.clock;
-        p.values[(i - start) * m..(i - start + 1) * m].copy_from_slice(y);
+        let (n, rows) = (self.status.len(), &self.y);
+        let (row, replaced) = self.pending.row_mut(i, n, |start, values| rows.read(start, values));
+        row.copy_from_slice(y);
+        if let Some((start, values)) = replaced {
+            self.y.write(start, &values);
+        }
     }
 
     /// The error message of a failed point `i`.

@@ -327,8 +327,7 @@ pub(crate) fn read_records(
     const CHECK_BLOCK: usize = 256;
     const CHECK_BLOCKS: usize = 64;
     let dim = design.space.dim();
-    let mut blocks: Vec<(usize, u64, Vec<f64>)> = Vec::with_capacity(CHECK_BLOCKS);
-    let mut clock = 0u64;
+    let mut blocks = super::store::BlockCache::new(CHECK_BLOCK, dim, CHECK_BLOCKS);
     for f in files {
         // A record that does not fit the design stops the reading (carried out as an I/O error
         // of kind Other holding the message, told apart from a real one by `bad`).
@@ -341,23 +340,8 @@ pub(crate) fn read_records(
             let Some(set) = design.set_of(r.index) else {
                 return fail(format!("record {} is outside the design of this study", r.index), &mut bad);
             };
-            let b = r.index / CHECK_BLOCK * CHECK_BLOCK;
-            clock += 1;
-            let slot = match blocks.iter().position(|(s, _, _)| *s == b) {
-                Some(k) => k,
-                None => {
-                    let mut values = vec![0.0; CHECK_BLOCK.min(design.len() - b) * dim];
-                    design.read_points(b, &mut values);
-                    if blocks.len() == CHECK_BLOCKS {
-                        let old = blocks.iter().enumerate().min_by_key(|(_, (_, used, _))| *used).map(|(k, _)| k);
-                        blocks.swap_remove(old.expect("blocks held"));
-                    }
-                    blocks.push((b, 0, values));
-                    blocks.len() - 1
-                }
-            };
-            blocks[slot].1 = clock;
-            let x = &blocks[slot].2[(r.index - b) * dim..(r.index - b + 1) * dim];
+            let (x, _) = blocks.row_mut(r.index, design.len(), |start, values| design.read_points(start, values));
+            let x = &*x;
             let same = set.spec.name == r.set
                 && r.x.len() == x.len()
                 && r.x.iter().zip(x).all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs().max(1e-300));

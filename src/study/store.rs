@@ -132,6 +132,71 @@ impl Rows {
     }
 }
 
+/// A few blocks of rows of a larger array held in memory, for accesses that come in about
+/// ascending order from several regions at once (as many as threads evaluated): the least
+/// recently used block makes room for a new one. The blocks are loaded by the caller's
+/// function and a replaced one is handed back (for a caller that writes it back), so that the
+/// cache serves both a read-only copy (a spilled design read by blocks) and a write-back
+/// buffer (a spilled table's inserts).
+#[derive(Debug)]
+pub struct BlockCache {
+    block_rows: usize,
+    width: usize,
+    max_blocks: usize,
+    clock: u64,
+    blocks: Vec<Block>,
+}
+
+#[derive(Debug)]
+struct Block {
+    start: usize,
+    values: Vec<f64>,
+    used: u64,
+}
+
+impl BlockCache {
+    /// Up to `max_blocks` blocks of `block_rows` rows of `width` values.
+    pub fn new(block_rows: usize, width: usize, max_blocks: usize) -> Self {
+        BlockCache { block_rows: block_rows.max(1), width, max_blocks: max_blocks.max(1), clock: 0, blocks: Vec::new() }
+    }
+
+    /// Row `i` (of `len` rows) in its block: the block is `load(start, values)`-ed first when
+    /// it is not held (rows `start..` up to the block's size or `len`); the block it replaced,
+    /// if any, comes back as `(start, values)`.
+    pub fn row_mut(
+        &mut self,
+        i: usize,
+        len: usize,
+        load: impl FnOnce(usize, &mut [f64]),
+    ) -> (&mut [f64], Option<(usize, Vec<f64>)>) {
+        self.clock += 1;
+        let start = i / self.block_rows * self.block_rows;
+        let mut replaced = None;
+        let k = match self.blocks.iter().position(|b| b.start == start) {
+            Some(k) => k,
+            None => {
+                if self.blocks.len() == self.max_blocks {
+                    let (old, _) = self.blocks.iter().enumerate().min_by_key(|(_, b)| b.used).expect("blocks held");
+                    let b = self.blocks.swap_remove(old);
+                    replaced = Some((b.start, b.values));
+                }
+                let mut values = vec![0.0; self.block_rows.min(len - start) * self.width];
+                load(start, &mut values);
+                self.blocks.push(Block { start, values, used: 0 });
+                self.blocks.len() - 1
+            }
+        };
+        let (b, w) = (&mut self.blocks[k], self.width);
+        b.used = self.clock;
+        (&mut b.values[(i - start) * w..(i - start + 1) * w], replaced)
+    }
+
+    /// The blocks held, as (first row, values).
+    pub fn blocks(&self) -> impl Iterator<Item = (usize, &[f64])> {
+        self.blocks.iter().map(|b| (b.start, b.values.as_slice()))
+    }
+}
+
 /// A scratch file of `values` values `fill`, unlinked (Unix) as soon as it is open.
 fn scratch_file(values: usize, fill: f64) -> std::io::Result<File> {
     use std::sync::atomic::{AtomicU64, Ordering};
