@@ -129,14 +129,34 @@ pub fn eigen_dense(
     }
     cholesky_lower(m).ok_or(ModalError::MassNotPositiveDefinite)?;
     let shifted = |tau: f64| cholesky_lower(&Mat::from_fn(n, n, |i, j| k[(i, j)] + tau * m[(i, j)]));
-    let (tau, l) = match (max_rigid_modes == 0).then(|| shifted(0.0)).flatten() {
-        Some(l) => (0.0, l),
-        None => {
-            let tau = 1e-8 * scale;
-            (tau, shifted(tau).ok_or(ModalError::NonFinite)?)
+    if max_rigid_modes == 0 {
+        if let Some(l) = shifted(0.0) {
+            match eigen_with_factor(&l, 0.0, m, nev, want_vectors, max_rigid_modes, scale) {
+                // K singular to rounding although its Cholesky factor exists (a free frame's
+                // rigid modes left pivots of rounding size): the shifted route below finds its
+                // zero modes and says so (`Mechanism`), instead of a non-finite C or mu here.
+                Err(ModalError::NonFinite) => {}
+                r => return r,
+            }
         }
-    };
-    let c = congruence(&l, m);
+    }
+    let tau = 1e-8 * scale;
+    let l = shifted(tau).ok_or(ModalError::NonFinite)?;
+    eigen_with_factor(&l, tau, m, nev, want_vectors, max_rigid_modes, scale)
+}
+
+/// The rest of [`eigen_dense`] with `L L^T = K + tau M`.
+fn eigen_with_factor(
+    l: &Mat<f64>,
+    tau: f64,
+    m: &Mat<f64>,
+    nev: usize,
+    want_vectors: bool,
+    max_rigid_modes: usize,
+    scale: f64,
+) -> Result<Eigen, ModalError> {
+    let n = l.nrows();
+    let c = congruence(l, m);
     if c.col_iter().any(|col| col.iter().any(|v| !v.is_finite())) {
         return Err(ModalError::NonFinite);
     }

@@ -114,7 +114,7 @@ proptest! {
                 prop_assert!(*f < 1e-4 * f7, "{:?}: {:?}", method, r.frequencies_hz);
             }
             let err = solve(&m, &ModalOptions { n_modes: 7, max_rigid_modes: 0, method, ..Default::default() });
-            prop_assert!(matches!(err, Err(paquad::modal::ModalError::Mechanism { zero_modes: 6, .. })), "{:?}", err);
+            prop_assert!(matches!(err, Err(paquad::modal::ModalError::Mechanism { zero_modes: 6, .. })), "{:?}: {:?}", method, err);
         }
     }
 }
